@@ -1,0 +1,106 @@
+"""The paper's friction leapfrog (Eqs. 5-6) as an OpenMM ``CustomIntegrator``, with optional
+on-device area-pressure feedback (Eqs. 12-13)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import openmm as mm
+
+from openmm_shell.forces import AREA_GROUP, DYNAMICS_GROUP, PRESSURE
+
+#: Feedback gain g in p = p0 (1 + g (A - A0) / (Amax - A0)): Eq. (12) negative, Eq. (13) positive.
+FEEDBACK_GAINS = {"negative": -1.0, "positive": 1.0}
+
+
+@dataclass(frozen=True)
+class PressureFeedback:
+    """Area-pressure coupling p(A) = p0 (1 -/+ (A - A0) / (Amax - A0)), Eqs. (12)-(13).
+
+    Parameters
+    ----------
+    mode : {"negative", "positive"}
+        "negative" (Eq. 12): pressure falls as the area grows; "positive" (Eq. 13): it rises.
+    p0 : float
+        Pressure at A = A0 (paper 0.1), energy / length^3.
+    A0 : float
+        Reference area (paper 651.36, the steady area at p0), length^2.
+    Amax : float
+        Area scale (paper 1100); must exceed A0.
+    """
+
+    mode: str
+    p0: float
+    A0: float
+    Amax: float
+
+    def __post_init__(self) -> None:
+        if self.mode not in FEEDBACK_GAINS:
+            raise ValueError(f"feedback mode must be one of {sorted(FEEDBACK_GAINS)}, got {self.mode!r}")
+        if not self.Amax > self.A0:
+            raise ValueError(f"feedback needs Amax > A0, got Amax={self.Amax!r} <= A0={self.A0!r}")
+
+    @property
+    def gain(self) -> float:
+        """g = -1 (negative) or +1 (positive)."""
+        return FEEDBACK_GAINS[self.mode]
+
+    def pressure(self, area: float | np.ndarray) -> float | np.ndarray:
+        """p(A) of Eq. (12)/(13) for an area (or an array of areas)."""
+        return self.p0 * (1.0 + self.gain * (area - self.A0) / (self.Amax - self.A0))
+
+
+class FrictionLeapfrogIntegrator(mm.CustomIntegrator):
+    """Friction leapfrog of Eqs. (5)-(6) for m dv/dt = -zeta v + F.
+
+    Each step, with gamma = zeta / m per particle::
+
+        v <- exp(-gamma dt) v + exp(-gamma dt / 2) dt F(x) / m      (Eq. 5)
+        x <- x + dt v                                               (Eq. 6)
+
+    OpenMM's ``v`` is the half-step velocity v((n - 1/2) dt). F is the force of group
+    :data:`~openmm_shell.forces.DYNAMICS_GROUP` (``f0``). With ``feedback``, each step first
+    sets the pressure parameter from the current area read-out (``energy1``, the force of
+    :func:`~openmm_shell.forces.area_force`), so the force at x(n dt) uses p(A(n dt)).
+
+    Parameters
+    ----------
+    dt : float
+        Time step Delta (paper 0.01), time units (ps).
+    friction : float
+        zeta (paper 6), mass / time. Zero gives undamped leapfrog.
+    feedback : PressureFeedback, optional
+        On-device area-pressure feedback; the System then needs the area read-out.
+    """
+
+    def __init__(self, dt: float = 0.01, friction: float = 6.0, feedback: PressureFeedback | None = None) -> None:
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be positive, got {dt!r}")
+        if not (math.isfinite(friction) and friction >= 0):
+            raise ValueError(f"friction must be non-negative, got {friction!r}")
+        super().__init__(dt)
+        self._feedback = feedback
+        self.addGlobalVariable("friction", friction)
+        if feedback is not None:
+            # Eqs. (12)-(13): pressure from the area at the current positions.
+            self.addGlobalVariable("feedback_p0", feedback.p0)
+            self.addGlobalVariable("feedback_gain", feedback.gain)
+            self.addGlobalVariable("feedback_A0", feedback.A0)
+            self.addGlobalVariable("feedback_Amax", feedback.Amax)
+            self.addComputeGlobal(PRESSURE, f"feedback_p0*(1+feedback_gain*(energy{AREA_GROUP}-feedback_A0)"
+                                            "/(feedback_Amax-feedback_A0))")
+        # Eq. (5): damped kick with the force at x(n dt). A huge friction makes both exponentials
+        # underflow to 0 (the overdamped limit: nothing moves), never NaN.
+        self.addComputePerDof("v", f"exp(-friction*dt/m)*v + exp(-0.5*friction*dt/m)*dt*f{DYNAMICS_GROUP}/m")
+        # Eq. (6): drift.
+        self.addComputePerDof("x", "x + dt*v")
+
+    def getFriction(self) -> float:
+        """zeta, mass / time."""
+        return self.getGlobalVariableByName("friction")
+
+    def getFeedback(self) -> PressureFeedback | None:
+        """The area-pressure feedback, or None."""
+        return self._feedback
