@@ -12,7 +12,8 @@ import openmm as mm
 from openmm_shell.forces import AREA_GROUP, DYNAMICS_GROUP, PRESSURE
 
 #: Feedback gain g in p = p0 (1 + g (A - A0) / (Amax - A0)): Eq. (12) negative, Eq. (13) positive.
-FEEDBACK_GAINS = {"negative": -1.0, "positive": 1.0}
+#: "none" holds p = p0 (used while equilibrating before the feedback starts at t = 0).
+FEEDBACK_GAINS = {"negative": -1.0, "positive": 1.0, "none": 0.0}
 
 
 @dataclass(frozen=True)
@@ -21,8 +22,9 @@ class PressureFeedback:
 
     Parameters
     ----------
-    mode : {"negative", "positive"}
-        "negative" (Eq. 12): pressure falls as the area grows; "positive" (Eq. 13): it rises.
+    mode : {"negative", "positive", "none"}
+        "negative" (Eq. 12): pressure falls as the area grows; "positive" (Eq. 13): it rises;
+        "none": p = p0 whatever the area.
     p0 : float
         Pressure at A = A0 (paper 0.1), energy / length^3.
     A0 : float
@@ -100,6 +102,16 @@ class FrictionLeapfrogIntegrator(mm.CustomIntegrator):
     def getFriction(self) -> float:
         """zeta, mass / time."""
         return self.getGlobalVariableByName("friction")
+
+    def setFeedback(self, feedback: PressureFeedback) -> None:
+        """Change the feedback's p0, gain, A0 and Amax (of an integrator built with feedback).
+        The change takes effect in a Context from the next step."""
+        if self._feedback is None:
+            raise ValueError("this integrator was built without feedback")
+        for name, value in (("p0", feedback.p0), ("gain", feedback.gain), ("A0", feedback.A0),
+                            ("Amax", feedback.Amax)):
+            self.setGlobalVariableByName(f"feedback_{name}", value)
+        self._feedback = feedback
 
     def getFeedback(self) -> PressureFeedback | None:
         """The area-pressure feedback, or None."""

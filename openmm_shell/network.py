@@ -99,12 +99,16 @@ class ShellNetwork:
             raise NetworkError(f"positions must have shape (N, 3), got {positions.shape}")
         if triangles.ndim != 2 or triangles.shape[1] != 3:
             raise NetworkError(f"triangles must have shape (T, 3), got {triangles.shape}")
+        if len(triangles) == 0:
+            raise NetworkError("the network has no triangles")
         if triangles.min() < 0 or triangles.max() >= len(positions):
             raise NetworkError("triangles refer to a vertex index out of range")
         edges = _edges_of(triangles)
         springs = edges if self.springs is None else np.array(self.springs, dtype=np.int64)
         if springs.ndim != 2 or springs.shape[1] != 2:
             raise NetworkError(f"springs must have shape (M, 2), got {springs.shape}")
+        if springs.size and (springs.min() < 0 or springs.max() >= len(positions)):
+            raise NetworkError("springs refer to a vertex index out of range")
         rest = spring_lengths(positions, springs) if self.rest_lengths is None else self.rest_lengths
         rest = np.array(rest, dtype=np.float64)
         kinds = np.full(len(positions), "V") if self.vertex_kinds is None else self.vertex_kinds

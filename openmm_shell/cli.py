@@ -1,0 +1,72 @@
+"""The ``openmm-shell`` command line: run, resume, scenes (and the benchmark tools).
+
+Errors on bad input or a failed run print one line and exit non-zero: 2 for bad input, 3 for a
+run stopped by a guard, 1 for an I/O failure (disk full, unwritable directory).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from openmm_shell.network import NetworkError
+from openmm_shell.reporters import BlowUpError
+from openmm_shell.scenes import SceneError, builtin_scenes, load_scene
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="openmm-shell", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a scene (a TOML path or a built-in name)")
+    run.add_argument("scene")
+    run.add_argument("--out", help="output directory (default runs/<scene name>)")
+    run.add_argument("--platform", choices=["Reference", "CPU", "OpenCL", "CUDA"],
+                     help="OpenMM platform (overrides integrator.platform)")
+    run.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                     help="override a scene key (repeatable)")
+    run.add_argument("--overwrite", action="store_true", help="replace a run already in --out")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    resume = sub.add_parser("resume", help="continue a run from its last checkpoint")
+    resume.add_argument("dir")
+    resume.add_argument("--quiet", action="store_true", help="no progress bar")
+    sub.add_parser("scenes", help="list the built-in scenes")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit status."""
+    from openmm_shell.run import RunError, ShellRun
+
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "scenes":
+            for name, description in builtin_scenes().items():
+                print(f"{name:20s} {description}")
+            return 0
+        if args.command == "run":
+            overrides = list(args.set) + ([f"integrator.platform={args.platform}"] if args.platform else [])
+            scene = load_scene(args.scene, overrides)
+            out = Path(args.out) if args.out else Path("runs") / Path(args.scene).stem
+            shell_run = ShellRun.start(scene, out, args.overwrite, progress=not args.quiet)
+        else:
+            out = Path(args.dir)
+            shell_run = ShellRun.resume(out, progress=not args.quiet)
+        summary = shell_run.run()
+    except (SceneError, NetworkError, RunError) as exc:
+        print(f"openmm-shell: error: {exc}", file=sys.stderr)
+        return 2
+    except BlowUpError as exc:
+        print(f"openmm-shell: run stopped: {exc}", file=sys.stderr)
+        return 3
+    except OSError as exc:
+        print(f"openmm-shell: cannot write output: {exc.strerror or exc} ({exc.filename or ''})", file=sys.stderr)
+        return 1
+    print(f"steady area A_s = {summary['steady_area']!r}; final area at t = {summary['final_time']:g}: "
+          f"see {out / 'area.csv'}; {summary['steps_per_second']:,.0f} steps/s on {summary['platform']} "
+          f"({summary['precision']})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,331 @@
+"""Running a scene: build what it needs, equilibrate, run with reporters, checkpoint, resume.
+
+Data flows one way: scene -> network -> System, integrator, Simulation -> output files. A run
+directory holds ``scene.toml`` (the resolved scene), ``area.csv``, ``events.csv`` (when the
+scene has excitations), ``topology.pdb`` + ``trajectory.dcd`` (when asked), ``checkpoint.json``
+and, at the end, ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import platform as host
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import openmm as mm
+import openmm.app as app
+
+from openmm_shell.excitations import (
+    Excitation,
+    ExcitationReporter,
+    ExcitationTimeline,
+    nonperiodic_onsets,
+    periodic_onsets,
+    single_onsets,
+)
+from openmm_shell.forces import shell_system
+from openmm_shell.integrator import FrictionLeapfrogIntegrator, PressureFeedback
+from openmm_shell.network import ShellNetwork
+from openmm_shell.reporters import (
+    AreaReporter,
+    BlowUpError,
+    DCDWriter,
+    ProgressReporter,
+    ShellGuard,
+    TrajectoryReporter,
+    shell_topology,
+    write_topology_pdb,
+)
+from openmm_shell.scenes import dump_scene, load_scene, scene_network
+
+RUN_FILES = ("scene.toml", "area.csv", "events.csv", "summary.json", "checkpoint.json", "topology.pdb",
+             "trajectory.dcd")
+
+
+class RunError(RuntimeError):
+    """A run that cannot start or continue (occupied directory, nothing to resume, ...)."""
+
+
+def steps_of(time_: float, dt: float) -> int:
+    """Number of steps in ``time_`` at step ``dt`` (rounded to the nearest step)."""
+    return int(round(time_ / dt))
+
+
+def excitation_onsets(scene: dict[str, dict[str, Any]], n_springs: int) -> np.ndarray:
+    """The scene's excitation onsets, (K, 2) float64 rows of (time, spring), from its seed."""
+    ex, duration = scene["excitations"], scene["run"]["duration"]
+    rng = np.random.default_rng(scene["run"]["seed"])
+    if ex["mode"] == "single":
+        return single_onsets(ex["start"], ex["spring"], n_springs, rng)
+    if ex["mode"] == "periodic":
+        return periodic_onsets(ex["start"], ex["interval"], duration, n_springs, rng)
+    if ex["mode"] == "nonperiodic":
+        return nonperiodic_onsets(ex["start"], tuple(ex["interval_range"]), duration, n_springs, rng)
+    if ex["mode"] == "explicit":
+        return np.array(sorted(map(tuple, ex["events"])), dtype=np.float64).reshape(-1, 2)
+    return np.empty((0, 2))
+
+
+def create_platform(scene: dict[str, dict[str, Any]]) -> tuple[mm.Platform, dict[str, str]]:
+    """The named OpenMM platform and its properties (Precision where the platform has one)."""
+    name, precision = scene["integrator"]["platform"], scene["integrator"]["precision"]
+    try:
+        platform = mm.Platform.getPlatformByName(name)
+    except Exception:  # OpenMM raises a bare Exception for an unknown platform
+        available = [mm.Platform.getPlatform(i).getName() for i in range(mm.Platform.getNumPlatforms())]
+        raise RunError(f"integrator.platform {name!r} is not available here (available: {', '.join(available)})"
+                       ) from None
+    properties = {"Precision": precision} if "Precision" in platform.getPropertyNames() else {}
+    return platform, properties
+
+
+class ShellRun:
+    """One scene's run in one directory.
+
+    Build with :meth:`start` (fresh) or :meth:`resume` (from ``checkpoint.json``); then call
+    :meth:`run`. Everything the scene does not need is left out: the area read-out force only
+    with feedback, the event log only with excitations, the trajectory only when asked.
+    """
+
+    def __init__(self, scene: dict[str, dict[str, Any]], out_dir: str | Path, progress: bool = True) -> None:
+        self.scene, self.out = scene, Path(out_dir)
+        self.progress = progress
+        self.network: ShellNetwork = scene_network(scene)
+        m, p, integ, run = scene["model"], scene["pressure"], scene["integrator"], scene["run"]
+        self.dt = integ["dt"]
+        self.total_steps = steps_of(run["duration"], self.dt)
+        self.feedback_mode = p["feedback"]
+        self.system = shell_system(self.network, m["mass"], m["spring_law"], m["spring_constant"], p["value"],
+                                   with_area=self.feedback_mode != "none")
+        feedback = None
+        if self.feedback_mode != "none":  # held at p0 while equilibrating; A0 set at t = 0
+            feedback = PressureFeedback("none", p["value"], 0.0, p["Amax"])
+        self.integrator = FrictionLeapfrogIntegrator(self.dt, m["friction"], feedback)
+        platform, properties = create_platform(scene)
+        self.simulation = app.Simulation(shell_topology(self.network), self.system, self.integrator, platform,
+                                         properties)
+        self.spring_force = next(f for f in (self.system.getForce(i) for i in range(self.system.getNumForces()))
+                                 if f.getName() == "ShellSprings")
+        ex = scene["excitations"]
+        self.excitation = Excitation(ex["length_factor"], ex["stiffness"], ex["lifetime"])
+        self.timeline = ExcitationTimeline.from_onsets(excitation_onsets(scene, self.network.n_springs),
+                                                       ex["lifetime"], self.dt)
+        ground_area = self.network.total_area()
+        self.guard = ShellGuard(self.network, scene["guards"]["min_area_factor"] * ground_area,
+                                scene["guards"]["max_area_factor"] * ground_area,
+                                scene["guards"]["max_inverted_time"])
+        self.files: dict[str, Any] = {}
+        self.info: dict[str, Any] = {}
+        self.wall_used = 0.0
+
+    # --- starting ----------------------------------------------------------------------------
+    @classmethod
+    def start(cls, scene: dict[str, dict[str, Any]], out_dir: str | Path, overwrite: bool = False,
+              progress: bool = True) -> ShellRun:
+        """A fresh run: refuses a directory that holds a run unless ``overwrite``."""
+        out = Path(out_dir)
+        if not overwrite and out.exists() and any((out / f).exists() for f in RUN_FILES):
+            raise RunError(f"{out} already holds a run: use --overwrite to replace it, or `openmm-shell resume {out}`")
+        self = cls(scene, out, progress)
+        out.mkdir(parents=True, exist_ok=True)
+        for name in RUN_FILES:
+            (out / name).unlink(missing_ok=True)
+        (out / "scene.toml").write_text(dump_scene(scene))
+        self._equilibrate()
+        self._open_outputs(resume=None)
+        self.excitations.apply_due(self.simulation.context, 0)
+        state = self.simulation.context.getState(getPositions=True)
+        self.area_reporter.write_row(0, state.getPositions(asNumpy=True)._value)
+        return self
+
+    @classmethod
+    def resume(cls, out_dir: str | Path, progress: bool = True) -> ShellRun:
+        """Continue the run in ``out_dir`` from its last checkpoint."""
+        out = Path(out_dir)
+        if not (out / "scene.toml").exists():
+            raise RunError(f"{out} holds no run (no scene.toml)")
+        summary = out / "summary.json"
+        if summary.exists() and json.loads(summary.read_text()).get("status") == "completed":
+            raise RunError(f"{out}: the run has already completed")
+        if not (out / "checkpoint.json").exists():
+            raise RunError(f"{out}: no checkpoint.json, the run died before its first checkpoint; "
+                           "start it again with --overwrite")
+        self = cls(load_scene(out / "scene.toml"), out, progress)
+        checkpoint = json.loads((out / "checkpoint.json").read_text())
+        self.simulation.context.loadCheckpoint(base64.b64decode(checkpoint["openmm"]))
+        self.info = checkpoint["info"]
+        self.wall_used = checkpoint["wall_used"]
+        self._set_feedback(self.info["A0"])
+        self._open_outputs(resume=checkpoint)
+        self.excitations.reapply(self.simulation.context)  # checkpoints hold no per-bond parameters
+        return self
+
+    def _equilibrate(self) -> None:
+        """Relax at constant p0 for [run] equilibrate, then start the clock at t = 0."""
+        context = self.simulation.context
+        context.setPositions(self.network.positions)
+        self.integrator.step(steps_of(self.scene["run"]["equilibrate"], self.dt))
+        context.setTime(0.0)
+        self.simulation.currentStep = 0
+        positions = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+        self.guard(0, 0.0, positions, self.network.total_area(positions))
+        steady = self.network.total_area(positions)
+        given = self.scene["pressure"]["A0"]
+        self.info = {"steady_area": steady, "A0": steady if given is None else given}
+        if self.feedback_mode != "none" and not self.scene["pressure"]["Amax"] > self.info["A0"]:
+            raise RunError(f"pressure.Amax = {self.scene['pressure']['Amax']!r} must exceed A0 = "
+                           f"{self.info['A0']!r}")
+        self._set_feedback(self.info["A0"])
+
+    def _set_feedback(self, A0: float) -> None:
+        p = self.scene["pressure"]
+        self.feedback = None
+        if self.feedback_mode != "none":
+            self.feedback = PressureFeedback(self.feedback_mode, p["value"], A0, p["Amax"])
+            self.integrator.setFeedback(self.feedback)
+
+    def _open_outputs(self, resume: dict | None) -> None:
+        """Open the logs (appending after truncation to the checkpoint's sizes on resume) and
+        build the reporters."""
+        out, sizes = self.out, (resume or {}).get("sizes", {})
+        for name in ("area.csv", "events.csv"):
+            if resume is not None and name in sizes:
+                with open(out / name, "r+b") as handle:  # drop rows written after the checkpoint
+                    handle.truncate(sizes[name])
+            if name == "events.csv" and self.scene["excitations"]["mode"] == "none":
+                continue
+            self.files[name] = open(out / name, "a" if resume is not None else "w")
+        if resume is None and "events.csv" in self.files:
+            self.files["events.csv"].write("time,spring,action\n")
+            self.files["events.csv"].flush()
+        self.excitations = ExcitationReporter(self.spring_force, self.timeline, self.excitation,
+                                              self.network.rest_lengths, self.scene["model"]["spring_constant"],
+                                              self.dt, self.files.get("events.csv"),
+                                              next_action=(resume or {}).get("next_action", 0))
+        output = self.scene["output"]
+        pick = {k: np.arange(n) if output[k] == "all" else output[k]
+                for k, n in (("triangles", self.network.n_triangles), ("springs", self.network.n_springs))}
+        p0 = self.scene["pressure"]["value"]
+        pressure_of = (lambda area, state: p0) if self.feedback is None else (
+            lambda area, state: self.feedback.pressure(area))
+        self.area_reporter = AreaReporter(self.files["area.csv"], steps_of(output["interval"], self.dt),
+                                          self.network, self.dt, pressure_of, lambda: self.excitations.n_excited,
+                                          pick["triangles"], pick["springs"], self.guard, header=resume is None)
+        self.simulation.reporters = [self.excitations, self.area_reporter]
+        if output["trajectory_interval"] > 0:
+            interval = steps_of(output["trajectory_interval"], self.dt)
+            if resume is None:
+                state = self.simulation.context.getState(getPositions=True)
+                write_topology_pdb(self.network, state.getPositions(asNumpy=True)._value, out / "topology.pdb")
+            self.dcd = DCDWriter(out / "trajectory.dcd", self.network.n_vertices, self.dt, interval,
+                                 resume_frames=None if resume is None else resume["dcd_frames"])
+            self.simulation.reporters.append(TrajectoryReporter(self.dcd, interval))
+        if self.progress:
+            self.simulation.reporters.append(ProgressReporter(self.total_steps, self.dt))
+
+    # --- running -----------------------------------------------------------------------------
+    def run(self) -> dict[str, Any]:
+        """Integrate to the end of [run] duration, checkpointing on the way; returns the summary.
+
+        A :class:`~openmm_shell.reporters.BlowUpError` stops the run: the files written so far
+        stay valid, ``summary.json`` records the failure and the error is raised again.
+        """
+        run = self.scene["run"]
+        every = steps_of(run["checkpoint_interval"], self.dt) or self.total_steps
+        wall_every = run["checkpoint_wall"] or float("inf")
+        started = last_checkpoint = time.perf_counter()
+        first_step = self.simulation.currentStep
+        try:
+            while self.simulation.currentStep < self.total_steps:
+                step = self.simulation.currentStep
+                chunk = min(self.total_steps, (step // every + 1) * every, step + 2000) - step
+                self.simulation.step(chunk)
+                now = time.perf_counter()
+                if self.simulation.currentStep % every == 0 or now - last_checkpoint >= wall_every:
+                    self.checkpoint(now - started)
+                    last_checkpoint = now
+        except BlowUpError as exc:
+            self._finish("failed", str(exc), time.perf_counter() - started, first_step)
+            raise
+        self.checkpoint(time.perf_counter() - started)
+        return self._finish("completed", None, time.perf_counter() - started, first_step)
+
+    def checkpoint(self, wall_this_session: float) -> None:
+        """Write ``checkpoint.json`` atomically (temporary file, then rename): the OpenMM state,
+        integrator variables and parameters, the next excitation action (the excited springs
+        follow from it), the feedback's A0 and the size of every output file."""
+        for handle in self.files.values():
+            handle.flush()
+        payload = {
+            "step": self.simulation.currentStep,
+            "openmm": base64.b64encode(self.simulation.context.createCheckpoint()).decode("ascii"),
+            "next_action": self.excitations.next_action,
+            "sizes": {name: handle.tell() for name, handle in self.files.items()},
+            "dcd_frames": self.dcd.frames if hasattr(self, "dcd") else 0,
+            "info": self.info,
+            "wall_used": self.wall_used + wall_this_session,
+        }
+        write_atomic(self.out / "checkpoint.json", json.dumps(payload))
+
+    def _finish(self, status: str, message: str | None, wall: float, first_step: int) -> dict[str, Any]:
+        for handle in self.files.values():
+            handle.close()
+        if hasattr(self, "dcd"):
+            self.dcd.close()
+        steps = self.simulation.currentStep - first_step
+        integ = self.scene["integrator"]
+        summary = {
+            "status": status,
+            "error": message,
+            "steady_area": self.info.get("steady_area"),
+            "A0": self.info.get("A0"),
+            "final_step": self.simulation.currentStep,
+            "final_time": self.simulation.currentStep * self.dt,
+            "excitation_actions": self.excitations.next_action,
+            "platform": integ["platform"],
+            "precision": integ["precision"],
+            "steps_per_second": steps / wall if wall > 0 else None,
+            "wall_seconds": self.wall_used + wall,
+            "versions": versions(),
+            "scene": self.scene,
+        }
+        write_atomic(self.out / "summary.json", json.dumps(summary, indent=2))
+        return summary
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename (never half-written)."""
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w") as handle:
+        handle.write(text)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(tmp, path)
+
+
+def versions() -> dict[str, str]:
+    """Versions of the packages a result depends on."""
+    import mdtraj
+
+    from openmm_shell import __version__
+
+    return {"openmm_shell": __version__, "openmm": mm.__version__, "numpy": np.__version__,
+            "mdtraj": mdtraj.__version__, "python": sys.version.split()[0], "machine": host.platform()}
+
+
+def run_scene(scene: str | Path | dict, out_dir: str | Path, overrides: list[str] | None = None,
+              overwrite: bool = False, progress: bool = True) -> dict[str, Any]:
+    """Load, validate and run a scene into ``out_dir``; returns the summary dict."""
+    return ShellRun.start(load_scene(scene, overrides), out_dir, overwrite, progress).run()
+
+
+def resume_run(out_dir: str | Path, progress: bool = True) -> dict[str, Any]:
+    """Continue the run in ``out_dir`` from its last checkpoint; returns the summary dict."""
+    return ShellRun.resume(out_dir, progress).run()
+

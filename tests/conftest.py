@@ -1,0 +1,34 @@
+"""Shared fixtures: the Reference platform and the fullerene relaxed at p0 = 0.1."""
+
+import numpy as np
+import openmm as mm
+import pytest
+from openmm import unit
+
+from openmm_shell.forces import shell_system
+from openmm_shell.integrator import FrictionLeapfrogIntegrator
+from openmm_shell.network import fullerene
+
+#: Relaxation protocol of Fig. S2: p0 = 0.1, dt = 0.01, friction 6, m = 1, cubic springs, K = 1.
+RELAX_PRESSURE, RELAX_DT, RELAX_FRICTION, RELAX_STEPS = 0.1, 0.01, 6.0, 10_000
+
+
+@pytest.fixture(scope="session")
+def reference_platform() -> mm.Platform:
+    """OpenMM's double-precision Reference platform (always named explicitly)."""
+    return mm.Platform.getPlatformByName("Reference")
+
+
+@pytest.fixture(scope="session")
+def relaxed_fullerene(reference_platform) -> np.ndarray:
+    """(92, 3) float64 positions of the fullerene after 100 time units at p = 0.1 from its
+    ground state (total area about 651.08). Read-only."""
+    network = fullerene()
+    integrator = FrictionLeapfrogIntegrator(RELAX_DT, RELAX_FRICTION)
+    context = mm.Context(shell_system(network, pressure=RELAX_PRESSURE), integrator, reference_platform)
+    context.setPositions(network.positions)
+    integrator.step(RELAX_STEPS)
+    state = context.getState(getPositions=True)
+    positions = np.array(state.getPositions(asNumpy=True).value_in_unit(unit.nanometer), dtype=np.float64)
+    positions.setflags(write=False)
+    return positions
