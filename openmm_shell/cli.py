@@ -7,12 +7,17 @@ run stopped by a guard, 1 for an I/O failure (disk full, unwritable directory).
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from pathlib import Path
 
 from openmm_shell.network import NetworkError
 from openmm_shell.reporters import BlowUpError
 from openmm_shell.scenes import SceneError, builtin_scenes, load_scene
+
+#: Subcommands that live in their own module: each defines HELP, add_arguments(parser) and
+#: main(args) -> int.
+TOOLS = {"bench": "openmm_shell.bench", "tradeoff": "openmm_shell.tradeoff", "figures": "openmm_shell.figures"}
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -31,6 +36,16 @@ def _parser() -> argparse.ArgumentParser:
     resume.add_argument("dir")
     resume.add_argument("--quiet", action="store_true", help="no progress bar")
     sub.add_parser("scenes", help="list the built-in scenes")
+    for name, module_name in TOOLS.items():
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as exc:
+            if exc.name != module_name:
+                raise
+            continue
+        tool = sub.add_parser(name, help=module.HELP)
+        module.add_arguments(tool)
+        tool.set_defaults(tool=module)
     return parser
 
 
@@ -40,6 +55,8 @@ def main(argv: list[str] | None = None) -> int:
 
     args = _parser().parse_args(argv)
     try:
+        if args.command in TOOLS:
+            return args.tool.main(args)
         if args.command == "scenes":
             for name, description in builtin_scenes().items():
                 print(f"{name:20s} {description}")

@@ -68,6 +68,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
         "equilibrate": (100.0, NUMBER, _non_negative, "time at p0 before t = 0"),
         "duration": (100.0, NUMBER, _positive, "simulated time after t = 0"),
         "seed": (1, int, _non_negative, "seed of the excitation schedule"),
+        "replicas": (1, int, _positive, "independent shells in one Context"),
         "checkpoint_interval": (1000.0, NUMBER, _non_negative, "simulated time between checkpoints (0: off)"),
         "checkpoint_wall": (60.0, NUMBER, _non_negative, "wall seconds between checkpoints (0: off)"),
     },
