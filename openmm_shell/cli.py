@@ -76,6 +76,10 @@ def main(argv: list[str] | None = None) -> int:
     except BlowUpError as exc:
         print(f"openmm-shell: run stopped: {exc}", file=sys.stderr)
         return 3
+    except KeyboardInterrupt:
+        print("openmm-shell: interrupted; files are valid up to the last row, continue with "
+              "`openmm-shell resume DIR`", file=sys.stderr)
+        return 130
     except OSError as exc:
         print(f"openmm-shell: cannot write output: {exc.strerror or exc} ({exc.filename or ''})", file=sys.stderr)
         return 1

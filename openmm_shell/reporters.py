@@ -94,7 +94,7 @@ class DCDWriter:
                                  dt / 0.04888821)
             header += struct.pack("<13i", 0, 0, 0, 0, 0, 0, 0, 0, 0, 24, 84, 164, 2)
             header += struct.pack("<80s", b"Created by openmm-shell")
-            header += struct.pack("<80s", time.asctime().encode("ascii"))
+            header += struct.pack("<80s", b"Maji-Rabin shell network; coordinates in Angstrom")
             header += struct.pack("<4i", 164, 4, n_atoms, 4)
             self._file.write(header)
         else:

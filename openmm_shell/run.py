@@ -142,6 +142,7 @@ class ShellRun:
         self.excitations.apply_due(self.simulation.context, 0)
         state = self.simulation.context.getState(getPositions=True)
         self.area_reporter.write_row(0, state.getPositions(asNumpy=True)._value)
+        self.checkpoint(0.0)  # the equilibrated state at t = 0 is already worth keeping
         return self
 
     @classmethod
@@ -253,6 +254,11 @@ class ShellRun:
         except BlowUpError as exc:
             self._finish("failed", str(exc), time.perf_counter() - started, first_step)
             raise
+        except OSError:  # disk full or unwritable: keep every complete row, drop a partial one
+            self._close_files()
+            for name in self.files:
+                trim_partial_line(self.out / name)
+            raise
         self.checkpoint(time.perf_counter() - started)
         return self._finish("completed", None, time.perf_counter() - started, first_step)
 
@@ -273,11 +279,17 @@ class ShellRun:
         }
         write_atomic(self.out / "checkpoint.json", json.dumps(payload))
 
-    def _finish(self, status: str, message: str | None, wall: float, first_step: int) -> dict[str, Any]:
+    def _close_files(self) -> None:
         for handle in self.files.values():
-            handle.close()
+            try:
+                handle.close()
+            except OSError:  # a full disk can refuse the final flush; complete rows are on disk
+                pass
         if hasattr(self, "dcd"):
             self.dcd.close()
+
+    def _finish(self, status: str, message: str | None, wall: float, first_step: int) -> dict[str, Any]:
+        self._close_files()
         steps = self.simulation.currentStep - first_step
         integ = self.scene["integrator"]
         summary = {
@@ -299,14 +311,26 @@ class ShellRun:
         return summary
 
 
+def trim_partial_line(path: Path) -> None:
+    """Cut a text file after its last newline (a row half-written when the disk filled up)."""
+    with open(path, "r+b") as handle:
+        size = handle.seek(0, os.SEEK_END)
+        handle.seek(max(0, size - 65536))
+        tail = handle.read()
+        handle.truncate(size - len(tail) + tail.rfind(b"\n") + 1 if b"\n" in tail else size)
+
+
 def write_atomic(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file and a rename (never half-written)."""
     tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w") as handle:
-        handle.write(text)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "w") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def versions() -> dict[str, str]:

@@ -1,0 +1,237 @@
+"""Checkpoints, bit-for-bit resume after SIGKILL, valid files after a kill, no silent
+overwrite, and clear errors on a full or read-only disk (Reference platform)."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import mdtraj
+import numpy as np
+import pytest
+
+from openmm_shell.cli import main
+from openmm_shell.reporters import DCDWriter
+
+#: Non-periodic excitations + negative feedback + trajectory: every kind of state a resume needs.
+SCENE = ["excitations.mode=\"nonperiodic\"", "pressure.feedback=\"negative\"", "run.equilibrate=20.0",
+         "run.duration=400.0", "run.checkpoint_interval=7.0", "run.checkpoint_wall=0.0", "output.interval=0.5",
+         "output.trajectory_interval=2.0", "output.springs=[3, 100]", "integrator.platform=\"Reference\""]
+OUTPUTS = ("area.csv", "events.csv", "trajectory.dcd")
+
+
+def cli(*args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "openmm_shell.cli", *args, "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def run_args(out: Path) -> list[str]:
+    return ["run", "pressure-step", "--out", str(out), "--overwrite"] + [a for s in SCENE for a in ("--set", s)]
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("whole")
+    proc = cli(*run_args(out))
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    return out
+
+
+def test_uninterrupted_run_checkpointed(uninterrupted):
+    checkpoint = json.loads((uninterrupted / "checkpoint.json").read_text())
+    assert checkpoint["step"] == 40000
+    assert json.loads((uninterrupted / "summary.json").read_text())["status"] == "completed"
+    assert not list(uninterrupted.glob("*.tmp"))
+
+
+def test_sigkill_then_resume_is_bit_for_bit(uninterrupted, tmp_path):
+    """Kill the run with SIGKILL at several random moments (random progress points, polled, so
+    the test does not depend on the machine's speed), resume each time: the output files equal
+    the uninterrupted run's byte for byte."""
+    rng = np.random.default_rng(7)
+    total_rows = 801
+    targets = np.sort(rng.uniform(0.05, 0.95, size=4)) * total_rows
+    out = tmp_path / "killed"
+    proc = cli(*run_args(out))
+    for target in targets:
+        while proc.poll() is None and rows_written(out / "area.csv") < target:
+            time.sleep(0.005)
+        assert proc.poll() is None, "the run ended before its kill point"
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        for name in OUTPUTS:  # whatever the kill left, every file must parse up to its last record
+            assert_valid(out / name)
+        proc = cli("resume", str(out)) if (out / "checkpoint.json").exists() else cli(*run_args(out))
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    for name in OUTPUTS:
+        assert (out / name).read_bytes() == (uninterrupted / name).read_bytes(), name
+
+
+def rows_written(path: Path) -> int:
+    try:
+        return path.read_bytes().count(b"\n")
+    except FileNotFoundError:
+        return 0
+
+
+def assert_valid(path: Path) -> None:
+    if not path.exists():
+        return
+    if path.suffix == ".csv":
+        text = path.read_text()
+        rows = [line.split(",") for line in text.splitlines()]
+        assert all(len(r) == len(rows[0]) for r in rows[: -1]), path
+        if len(rows) > 1 and text.endswith("\n"):
+            np.genfromtxt(path, delimiter=",", skip_header=1, dtype=None, encoding=None)
+    else:
+        top = path.parent / "topology.pdb"
+        if top.exists() and path.stat().st_size > 300:
+            assert mdtraj.load(str(path), top=str(top)).n_frames >= 0
+
+
+def test_resume_truncates_partial_records(uninterrupted, tmp_path):
+    """A half-written CSV row and a half-written DCD frame after the checkpoint are dropped."""
+    out = tmp_path / "partial"
+    proc = cli(*run_args(out), "--set", "run.duration=60.0")
+    proc.communicate(timeout=300)
+    # Pretend the run died mid-write after its checkpoint at t = 56: continue it to 400.
+    scene = (out / "scene.toml").read_text().replace("duration = 60.0", "duration = 400.0")
+    (out / "scene.toml").write_text(scene)
+    (out / "summary.json").unlink()
+    with open(out / "area.csv", "a") as handle:
+        handle.write("123.5,651.0")
+    with open(out / "trajectory.dcd", "ab") as handle:
+        handle.write(b"\x00" * 100)
+    proc = cli("resume", str(out))
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    for name in OUTPUTS:
+        assert (out / name).read_bytes() == (uninterrupted / name).read_bytes(), name
+
+
+def test_checkpoint_restores_excited_springs(tmp_path):
+    """OpenMM checkpoints hold no per-bond parameters: resume must re-apply excited springs. An
+    explicit excitation spans the checkpoint at t = 1.5; the resumed trace equals the whole one."""
+    args = ["--set", "excitations.mode=\"explicit\"", "--set", "excitations.events=[[1.0, 7]]",
+            "--set", "excitations.lifetime=3.0", "--set", "run.equilibrate=100.0", "--set", "run.duration=6.0",
+            "--set", "output.interval=0.01", "--set", "output.springs=[7]", "--quiet"]
+    assert main(["run", "pressure-step", "--out", str(tmp_path / "a")] + args) == 0
+    assert main(["run", "pressure-step", "--out", str(tmp_path / "b"), "--set", "run.duration=1.5"] + args) == 0
+    scene = (tmp_path / "b" / "scene.toml").read_text().replace("duration = 1.5", "duration = 6.0")
+    (tmp_path / "b" / "scene.toml").write_text(scene)
+    (tmp_path / "b" / "summary.json").unlink()
+    assert main(["resume", str(tmp_path / "b"), "--quiet"]) == 0
+    a = np.genfromtxt(tmp_path / "a" / "area.csv", delimiter=",", names=True)
+    b = np.genfromtxt(tmp_path / "b" / "area.csv", delimiter=",", names=True)
+    assert a["l_7"].min() < 0.1 * a["l_7"][0]  # the excitation did happen
+    assert np.array_equal(a["l_7"], b["l_7"]) and np.array_equal(a["n_excited"], b["n_excited"])
+    assert b["n_excited"][b["time"] == 2.0][0] == 1
+
+
+def test_no_silent_overwrite(tmp_path, capsys):
+    args = ["run", "pressure-step", "--out", str(tmp_path), "--set", "run.duration=1.0", "--quiet"]
+    assert main(args) == 0
+    before = (tmp_path / "area.csv").read_bytes()
+    capsys.readouterr()
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--overwrite" in err[0] and "resume" in err[0]
+    assert (tmp_path / "area.csv").read_bytes() == before
+    assert main(args + ["--overwrite"]) == 0
+
+
+def test_resume_refuses_completed_and_empty(tmp_path, capsys):
+    assert main(["run", "pressure-step", "--out", str(tmp_path), "--set", "run.duration=1.0", "--quiet"]) == 0
+    assert main(["resume", str(tmp_path)]) == 2
+    assert main(["resume", str(tmp_path / "nothing")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "already completed" in err[-2] and "no run" in err[-1]
+
+
+def mount_tmpfs(path: Path, options: str) -> bool:
+    path.mkdir(parents=True, exist_ok=True)
+    return subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(path)],
+                          capture_output=True).returncode == 0
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    disk = tmp_path / "tiny"
+    if not mount_tmpfs(disk, "size=96k"):
+        pytest.skip("cannot mount a tmpfs here (needs root); the ENOSPC path is covered by the simulated test")
+    yield disk
+    subprocess.run(["umount", str(disk)], check=False)
+
+
+def test_disk_full_clear_error_nothing_lost(tiny_disk, capsys):
+    out = tiny_disk / "run"
+    code = main(["run", "pressure-step", "--out", str(out), "--set", "run.duration=400.0", "--set",
+                 "output.interval=0.01", "--set", "run.checkpoint_interval=0.0", "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1
+    assert len(err) == 1 and "No space left on device" in err[0] and "Traceback" not in err[0]
+    text = (out / "area.csv").read_text()
+    assert text.endswith("\n")
+    rows = np.genfromtxt(out / "area.csv", delimiter=",", names=True)
+    assert len(rows) > 100 and np.all(np.diff(rows["time"]) > 0)
+    assert np.all(np.isfinite(rows["area"]))
+
+
+def test_disk_full_simulated(tmp_path, capsys, monkeypatch):
+    """ENOSPC raised from a write after 300 rows: one line, exit 1, complete rows kept."""
+    from openmm_shell import reporters
+
+    original = reporters.AreaReporter.write_row
+    count = {"rows": 0}
+
+    def failing(self, step, positions, state=None):
+        count["rows"] += 1
+        if count["rows"] > 300:
+            self.file.write("12.5,65")  # half a row reaches the disk, then the disk is full
+            self.file.flush()
+            raise OSError(28, "No space left on device", str(tmp_path / "area.csv"))
+        original(self, step, positions, state)
+
+    monkeypatch.setattr(reporters.AreaReporter, "write_row", failing)
+    code = main(["run", "pressure-step", "--out", str(tmp_path), "--set", "run.duration=100.0", "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and len(err) == 1 and "No space left on device" in err[0]
+    rows = np.genfromtxt(tmp_path / "area.csv", delimiter=",", names=True)
+    assert len(rows) == 300 and rows["time"][-1] == pytest.approx(29.9)
+
+
+def test_read_only_output(tmp_path, capsys):
+    disk = tmp_path / "ro"
+    if not mount_tmpfs(disk, "ro,size=64k"):
+        pytest.skip("cannot mount a read-only tmpfs here (needs root)")
+    try:
+        t0 = time.perf_counter()
+        code = main(["run", "pressure-step", "--out", str(disk / "run"), "--quiet"])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 1 and len(err) == 1 and "Read-only file system" in err[0]
+        assert time.perf_counter() - t0 < 30  # refused at the start, not after the run
+    finally:
+        subprocess.run(["umount", str(disk)], check=False)
+
+
+def test_dcd_count_never_exceeds_frames(tmp_path):
+    """The header's frame count is raised only after the frame is on disk."""
+    path = tmp_path / "t.dcd"
+    writer = DCDWriter(path, 4, 0.01, 10)
+    x = np.arange(12.0).reshape(4, 3)
+    for _ in range(3):
+        writer.write(x)
+    writer.close()
+    data = path.read_bytes()
+    count = int(np.frombuffer(data[8:12], "<i4")[0])
+    frames = (len(data) - DCDWriter._HEADER) / writer.frame_bytes
+    assert count == 3 and frames == 3
+    resumed = DCDWriter(path, 4, 0.01, 10, resume_frames=2)
+    resumed.close()
+    assert (len(path.read_bytes()) - DCDWriter._HEADER) / writer.frame_bytes == 2
