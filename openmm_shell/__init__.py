@@ -15,6 +15,7 @@ from openmm_shell.forces import (
 )
 from openmm_shell.integrator import FrictionLeapfrogIntegrator, PressureFeedback
 from openmm_shell.network import NetworkError, ShellNetwork, fullerene, icosphere
+from openmm_shell.reporters import shell_topology
 
 __version__ = "0.1.0"
 
@@ -31,5 +32,6 @@ __all__ = [
     "hydrostatic_force",
     "icosphere",
     "shell_system",
+    "shell_topology",
     "spring_force",
 ]

@@ -1,0 +1,40 @@
+"""README stays true: its example script runs and prints the relaxed area, its scene-key table
+lists every key of the schema with its default, its test command is what CI runs."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+from openmm_shell.scenes import SCHEMA
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+
+
+def test_example_script_is_the_readme_one_and_prints_the_relaxed_area():
+    script = (ROOT / "examples" / "openmm_script.py").read_text()
+    block = re.search(r"```python\n(.*?)```", README, re.S).group(1)
+    assert block.strip() in script
+    out = subprocess.run([sys.executable, str(ROOT / "examples" / "openmm_script.py")], capture_output=True,
+                         text=True, check=True).stdout
+    area = float(out.split(":")[-1])
+    assert abs(area - 651.0797) < 1e-3  # the measured plateau, 0.04 % below the paper's 651.36
+
+
+def test_every_scene_key_is_documented_with_its_default():
+    for section, keys in SCHEMA.items():
+        for key, (default, *_rest) in keys.items():
+            rows = [line for line in README.splitlines() if line.startswith("| `") and f"`{section}.{key}`" in line]
+            assert rows, f"{section}.{key} missing from README's scene table"
+            if isinstance(default, (int, float, str)) and not isinstance(default, bool):
+                shown = f'"{default}"' if isinstance(default, str) else repr(default)
+                assert shown in rows[0], f"{section}.{key}: default {shown} not in README row {rows[0]}"
+
+
+def test_ci_runs_the_readme_test_command():
+    ci = (ROOT / ".ci" / "run").read_text()
+    command = next(line for line in ci.splitlines() if "pytest" in line)
+    assert command.strip() in README
