@@ -73,6 +73,8 @@ def test_relaxation_time(cubic_trace):
     # Within 0.1 % of 651.36 first at t = 60.7 (measured): the plateau, 651.08, lies 0.043 %
     # below the paper's A0, so the last stretch of the exponential approach takes a while.
     assert 55.0 <= first_time_within(t, areas, A0_PAPER, 1e-3) <= 65.0
+    # Within 0.1 % of its own plateau first at t = 57.6 (measured): inside the 40-60 window.
+    assert 40.0 <= first_time_within(t, areas, areas[-1], 1e-3) <= 60.0
     # Halfway (in area) from the ground state to the plateau at t = 19.5 (measured).
     halfway = areas[0] + 0.5 * (areas[-1] - areas[0])
     assert 17.0 < t[np.argmax(areas > halfway)] < 22.0
