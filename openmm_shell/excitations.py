@@ -177,10 +177,12 @@ class ExcitationReporter:
         return len(self.excited)
 
     def describeNextReport(self, simulation) -> dict:
-        if self.next_action >= len(self.timeline):
-            return {"steps": 0, "periodic": False, "include": []}
-        return {"steps": int(self.timeline.steps[self.next_action] - simulation.currentStep),
-                "periodic": False, "include": []}
+        # "positions" although unused: OpenMM's Simulation calls reporters that want positions
+        # before those that do not, and the parameter change must precede a row logged at the
+        # same step (reporters asking for the same things are called in list order).
+        steps = 0 if self.next_action >= len(self.timeline) else int(
+            self.timeline.steps[self.next_action] - simulation.currentStep)
+        return {"steps": steps, "periodic": False, "include": ["positions"]}
 
     def report(self, simulation, state=None) -> None:
         self.apply_due(simulation.context, simulation.currentStep)

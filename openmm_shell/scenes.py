@@ -18,8 +18,8 @@ BUILTIN_DIR = Path(__file__).parent / "scenes"
 PLATFORMS = ("Reference", "CPU", "OpenCL", "CUDA")
 #: Precisions each platform can run. Reference is double only; the CPU platform has no
 #: Precision property (it computes forces in single precision and integrates in double).
-PRECISIONS = {"Reference": ("double",), "CPU": ("mixed",), "OpenCL": ("single", "mixed", "double"),
-              "CUDA": ("single", "mixed", "double")}
+PRECISIONS = {"Reference": ("double",), "CPU": ("mixed",), "OpenCL": ("mixed", "single", "double"),
+              "CUDA": ("mixed", "single", "double")}  # the first is the default
 INDEX_LIST = "list of indices or \"all\""
 NUMBER = (int, float)
 
@@ -62,7 +62,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
     "integrator": {
         "dt": (0.01, NUMBER, _positive, "time step"),
         "platform": ("Reference", str, PLATFORMS, "OpenMM platform"),
-        "precision": ("double", str, ("single", "mixed", "double"), "OpenMM precision"),
+        "precision": (None, str, ("single", "mixed", "double"), "OpenMM precision; default: the platform's"),
     },
     "run": {
         "equilibrate": (100.0, NUMBER, _non_negative, "time at p0 before t = 0"),
@@ -130,9 +130,9 @@ def load_scene(scene: str | Path | dict, overrides: list[str] | None = None) -> 
         data = {k: dict(v) if isinstance(v, dict) else v for k, v in scene.items()}
     else:
         path = Path(scene)
-        if not path.exists() and (BUILTIN_DIR / f"{scene}.toml").exists():
+        if not path.is_file() and (BUILTIN_DIR / f"{scene}.toml").is_file():
             path = BUILTIN_DIR / f"{scene}.toml"
-        if not path.exists():
+        if not path.is_file():
             raise SceneError(f"scene {str(scene)!r}: no such file or built-in scene (see `openmm-shell scenes`)")
         try:
             data = tomllib.loads(path.read_text())
@@ -208,6 +208,8 @@ def _check_relations(s: dict[str, dict[str, Any]]) -> None:
         raise SceneError("network.path is required when network.kind = \"file\"")
     if net["kind"] == "file" and not Path(net["path"]).exists():
         raise SceneError(f"network.path: no such file {net['path']!r}")
+    if integ["precision"] is None:
+        integ["precision"] = PRECISIONS[integ["platform"]][0]
     if integ["precision"] not in PRECISIONS[integ["platform"]]:
         raise SceneError(f"integrator.precision {integ['precision']!r} not available on {integ['platform']} "
                          f"(choose {', '.join(PRECISIONS[integ['platform']])})")

@@ -1,0 +1,143 @@
+"""Scenes: defaults are the paper's values, ``--set`` overrides, refused inputs (one line naming
+the key), and the dump/load round trip."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from openmm_shell.scenes import BUILTIN_DIR, SCHEMA, SceneError, builtin_scenes, dump_scene, load_scene
+
+#: (overrides on the built-in scene single-tr1, the key the one-line error must name); checked
+#: here through load_scene and in test_cli.py through the command line.
+REFUSED = [
+    (["nosuch.key=1"], "nosuch"),
+    (["run.durations=5.0"], "run.durations"),
+    (["integrator.dt=abc"], "integrator.dt"),
+    (["integrator.dt=\"0.01\""], "integrator.dt"),
+    (["model.mass=true"], "model.mass"),
+    (["integrator.dt=0.0"], "integrator.dt"),
+    (["integrator.dt=-0.01"], "integrator.dt"),
+    (["model.mass=-1.0"], "model.mass"),
+    (["model.mass=0"], "model.mass"),
+    (["model.friction=-6.0"], "model.friction"),
+    (["excitations.lifetime=0.0"], "excitations.lifetime"),
+    (["excitations.lifetime=-1.0"], "excitations.lifetime"),
+    (["excitations.spring=270"], "excitations.spring"),
+    (["excitations.spring=-1"], "excitations.spring"),
+    (["excitations.mode=\"explicit\"", "excitations.events=[[0.5, 270]]"], "excitations.events"),
+    (["excitations.mode=\"explicit\"", "excitations.events=[[-0.5, 3]]"], "excitations.events"),
+    (["excitations.mode=\"explicit\""], "excitations.events"),
+    (["output.springs=[0, 270]"], "output.springs"),
+    (["output.springs=[-1]"], "output.springs"),
+    (["output.springs=\"some\""], "output.springs"),
+    (["output.triangles=[180]"], "output.triangles"),
+    (["pressure.feedback=\"negative\"", "pressure.A0=700.0", "pressure.Amax=700.0"], "pressure.Amax"),
+    (["pressure.feedback=\"positive\"", "pressure.A0=700.0", "pressure.Amax=650.0"], "pressure.Amax"),
+    (["excitations.interval_range=[2.0, 1.0]"], "excitations.interval_range"),
+    (["excitations.interval_range=[1.0]"], "excitations.interval_range"),
+    (["integrator.precision=\"single\""], "integrator.precision"),
+    (["integrator.platform=\"CPU\"", "integrator.precision=\"double\""], "integrator.precision"),
+    (["integrator.platform=\"Metal\""], "integrator.platform"),
+    (["pressure.feedback=\"sideways\""], "pressure.feedback"),
+    (["run.seed=1.5"], "run.seed"),
+    (["output.interval=0.001"], "output.interval"),
+    (["run.duration"], "run.duration"),
+]
+
+
+@pytest.mark.parametrize("overrides, key", REFUSED, ids=[" ".join(o) for o, _ in REFUSED])
+def test_refused_inputs_name_the_key(overrides, key):
+    with pytest.raises(SceneError) as error:
+        load_scene("single-tr1", overrides)
+    message = str(error.value)
+    assert key in message and "\n" not in message
+
+
+def test_refused_unknown_builtin():
+    with pytest.raises(SceneError, match=re.escape("'no-such-scene'")):
+        load_scene("no-such-scene")
+
+
+def test_refused_in_a_file(tmp_path):
+    """The same checks apply to a TOML file, and invalid TOML is one line naming the file."""
+    path = tmp_path / "bad.toml"
+    path.write_text("[model]\nmass = -2.0\n")
+    with pytest.raises(SceneError, match=re.escape("model.mass")):
+        load_scene(path)
+    path.write_text("[model\nmass = 2.0\n")
+    with pytest.raises(SceneError, match=re.escape(str(path))) as error:
+        load_scene(path)
+    assert "\n" not in str(error.value)
+    path.write_text("model = 3\n")
+    with pytest.raises(SceneError, match=re.escape("[model]")):
+        load_scene(path)
+
+
+def test_defaults_are_the_paper_values():
+    scene = load_scene({})
+    assert set(scene) == set(SCHEMA) and all(set(scene[s]) == set(SCHEMA[s]) for s in SCHEMA)
+    assert scene["integrator"]["dt"] == 0.01 and scene["model"]["friction"] == 6.0
+    assert scene["model"]["mass"] == 1.0 and scene["model"]["spring_constant"] == 1.0
+    assert scene["pressure"]["value"] == 0.1 and scene["pressure"]["Amax"] == 1100.0
+    assert scene["pressure"]["A0"] is None  # measured at t = 0
+    ex = scene["excitations"]
+    assert (ex["length_factor"], ex["stiffness"], ex["lifetime"]) == (0.5, 10.0, 1.0)
+    assert ex["interval"] == 3.0 and ex["interval_range"] == [0.0, 2.0]
+    assert scene["network"]["kind"] == "fullerene" and scene["model"]["spring_law"] == "cubic"
+    assert load_scene("single-tr3")["excitations"]["lifetime"] == 3.0
+
+
+def test_set_parsing():
+    scene = load_scene("single-tr1", [
+        "run.duration=7", "run.seed = 3", "integrator.dt=1e-3", "excitations.lifetime=2.5",
+        "pressure.feedback=negative", "excitations.mode=\"periodic\"", "output.springs=[1, 2, 3]",
+        "output.triangles=all", "excitations.events=[[0.5, 3], [1, 4]]", "excitations.interval_range=[0, 1.5]",
+        "pressure.value=0.05", "pressure.value=0.2",  # the last one wins
+    ])
+    assert scene["run"]["duration"] == 7.0 and type(scene["run"]["duration"]) is float
+    assert scene["run"]["seed"] == 3 and type(scene["run"]["seed"]) is int
+    assert scene["integrator"]["dt"] == 0.001
+    assert scene["excitations"]["lifetime"] == 2.5
+    assert scene["pressure"]["feedback"] == "negative"  # a bare word is a string
+    assert scene["excitations"]["mode"] == "periodic"
+    assert scene["output"]["springs"] == [1, 2, 3] and scene["output"]["triangles"] == "all"
+    assert scene["excitations"]["events"] == [[0.5, 3], [1, 4]]
+    assert scene["excitations"]["interval_range"] == [0.0, 1.5]
+    assert scene["pressure"]["value"] == 0.2
+    assert scene["output"]["interval"] == 0.01  # from the scene file; untouched keys keep it
+
+
+def test_builtin_scenes_listed_with_descriptions():
+    files = sorted(BUILTIN_DIR.glob("*.toml"))
+    assert len(files) >= 10
+    listed = builtin_scenes()
+    assert sorted(listed) == [f.stem for f in files]
+    for path in files:
+        assert listed[path.stem] == path.read_text().splitlines()[0].lstrip("# ").strip() != ""
+        load_scene(path.stem)  # every built-in is valid
+
+
+def round_trip(tmp_path, scene: dict) -> dict:
+    """``scene`` written by dump_scene and read back by load_scene."""
+    path = tmp_path / "scene.toml"
+    path.write_text(dump_scene(scene))
+    return load_scene(path)
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in BUILTIN_DIR.glob("*.toml")))
+def test_dump_load_round_trip(tmp_path, name):
+    scene = load_scene(name, ["pressure.A0=640.5", "output.springs=[3, 7]", "excitations.events=[[0.25, 4]]",
+                              "excitations.spring=12"])
+    again = round_trip(tmp_path, scene)
+    assert again == scene
+    assert dump_scene(again) == dump_scene(scene)
+    assert round_trip(tmp_path, load_scene(name)) == load_scene(name)  # absent values stay absent
+
+
+def test_builtin_name_found_whatever_the_working_directory(tmp_path, monkeypatch):
+    """A directory named like a built-in scene (e.g. an earlier run's output) does not hide it."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "single-tr1").mkdir()
+    assert load_scene("single-tr1") == load_scene(BUILTIN_DIR / "single-tr1.toml")
