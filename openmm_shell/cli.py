@@ -51,7 +51,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
-    from openmm_shell.run import RunError, ShellRun
+    from openmm_shell.run import RunError, ShellRun, start_run
 
     args = _parser().parse_args(argv)
     try:
@@ -65,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
             overrides = list(args.set) + ([f"integrator.platform={args.platform}"] if args.platform else [])
             scene = load_scene(args.scene, overrides)
             out = Path(args.out) if args.out else Path("runs") / Path(args.scene).stem
-            shell_run = ShellRun.start(scene, out, args.overwrite, progress=not args.quiet)
+            shell_run = start_run(scene, out, args.overwrite, progress=not args.quiet)
         else:
             out = Path(args.dir)
             shell_run = ShellRun.resume(out, progress=not args.quiet)

@@ -343,10 +343,21 @@ def versions() -> dict[str, str]:
             "mdtraj": mdtraj.__version__, "python": sys.version.split()[0], "machine": host.platform()}
 
 
+def start_run(scene: dict[str, dict[str, Any]], out_dir: str | Path, overwrite: bool = False,
+              progress: bool = True):
+    """A started run of a validated scene: a :class:`ShellRun`, or for ``run.replicas`` > 1 an
+    :class:`~openmm_shell.ensemble.EnsembleRun` (R shells in one Context)."""
+    if scene["run"]["replicas"] > 1:
+        from openmm_shell.ensemble import EnsembleRun  # ensemble builds on this module
+
+        return EnsembleRun.start(scene, out_dir, overwrite, progress)
+    return ShellRun.start(scene, out_dir, overwrite, progress)
+
+
 def run_scene(scene: str | Path | dict, out_dir: str | Path, overrides: list[str] | None = None,
               overwrite: bool = False, progress: bool = True) -> dict[str, Any]:
     """Load, validate and run a scene into ``out_dir``; returns the summary dict."""
-    return ShellRun.start(load_scene(scene, overrides), out_dir, overwrite, progress).run()
+    return start_run(load_scene(scene, overrides), out_dir, overwrite, progress).run()
 
 
 def resume_run(out_dir: str | Path, progress: bool = True) -> dict[str, Any]:

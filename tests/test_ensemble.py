@@ -1,0 +1,262 @@
+"""Ensembles of independent shells in one OpenMM Context (openmm_shell.ensemble) against the
+single run and the independent NumPy implementation (ReferenceShell), on the Reference platform."""
+
+import numpy as np
+import pytest
+
+from openmm_shell.analysis import decay_time_with_error
+from openmm_shell.ensemble import (
+    REPLICA_KEY,
+    BatchedReference,
+    Ensemble,
+    EnsembleRun,
+    ExcitationWindows,
+    benchmark_replicas,
+    ensemble_series,
+    equilibrated_shell,
+    pooled_decay_time,
+    replica_onsets,
+    replica_seeds,
+)
+from openmm_shell.excitations import RESTORE, Excitation, ExcitationTimeline
+from openmm_shell.integrator import PressureFeedback
+from openmm_shell.network import fullerene
+from openmm_shell.reference import ReferenceShell
+from openmm_shell.run import RunError, ShellRun, excitation_onsets
+from openmm_shell.scenes import load_scene
+
+NETWORK = fullerene()
+M = NETWORK.n_springs
+DT, LIFETIME = 0.01, 1.0
+EXCITATION = Excitation(0.5, 10.0, LIFETIME)
+A0, AMAX = 651.36, 1100.0
+
+
+def timeline(onsets) -> ExcitationTimeline:
+    return ExcitationTimeline.from_onsets(np.asarray(onsets, dtype=np.float64).reshape(-1, 2), LIFETIME, DT)
+
+
+def per_event_reference(start, timeline_, steps, feedback=None) -> ReferenceShell:
+    """One shell in NumPy with the timeline's actions applied before the force of their step,
+    as ExcitationReporter does in a single run."""
+    shell = ReferenceShell(NETWORK, dt=DT, pressure=0.1, feedback=feedback)
+    shell.positions = np.array(start, dtype=np.float64)
+    k = 0
+    for n in range(steps):
+        while k < len(timeline_) and timeline_.steps[k] <= n:
+            s = int(timeline_.springs[k])
+            if timeline_.actions[k] == RESTORE:
+                shell.set_spring(s, 1.0, NETWORK.rest_lengths[s])
+            else:
+                shell.set_spring(s, EXCITATION.stiffness, EXCITATION.length_factor * NETWORK.rest_lengths[s])
+            k += 1
+        shell.step(1)
+    return shell
+
+
+def relative(a, b) -> float:
+    return float(np.max(np.abs(np.asarray(a) - b)) / np.max(np.abs(b)))
+
+
+# --- one Context of R replicas against R NumPy references -------------------------------------
+def replica_timelines() -> list[ExcitationTimeline]:
+    """Four different schedules: two random non-periodic ones, a spring drawn again while excited
+    (extend) and again soon after its restore (two windows of one bond in a chunk), and none."""
+    scene = load_scene({"excitations": {"mode": "nonperiodic"}, "run": {"duration": 12.0, "replicas": 2, "seed": 7}})
+    random = [ExcitationTimeline.from_onsets(o, LIFETIME, DT) for o in replica_onsets(scene, M)]
+    crafted = timeline([[0.0, 5], [0.3, 5], [1.7, 5], [2.0, 9], [2.004, 100], [3.0, 5], [4.5, 9]])
+    return random + [crafted, timeline(np.empty((0, 2)))]
+
+
+@pytest.mark.parametrize("feedback_mode, slots, chunk_steps, epoch_steps", [
+    ("negative", 1, 50, 2**22), ("positive", 2, 1000, 2**22), ("none", 3, 333, 400), ("negative", 1, 500, 2**22)])
+def test_replicas_match_per_replica_numpy_references(reference_platform, relaxed_fullerene, feedback_mode, slots,
+                                                     chunk_steps, epoch_steps):
+    steps = 1200
+    feedback = None if feedback_mode == "none" else PressureFeedback(feedback_mode, 0.1, A0, AMAX)
+    timelines = replica_timelines()
+    ensemble = Ensemble(NETWORK, len(timelines), reference_platform, feedback=feedback, excitation=EXCITATION,
+                        timelines=timelines, slots=slots, chunk_steps=chunk_steps, epoch_steps=epoch_steps)
+    ensemble.set_state(relaxed_fullerene)
+    ensemble.step(700)
+    ensemble.step(steps - 700)  # a second call continues mid-chunk
+    x, v, p = ensemble.positions(), ensemble.velocities(), ensemble.pressures()
+    areas = ensemble.triangle_areas(x).sum(axis=1)
+    assert np.ptp(areas) > 1.0  # the replicas did follow different schedules
+    for r, t in enumerate(timelines):
+        reference = per_event_reference(relaxed_fullerene, t, steps, feedback)
+        assert relative(x[r], reference.positions) < 1e-10
+        assert np.max(np.abs(v[r] - reference.velocities)) * DT / np.max(np.abs(reference.positions)) < 1e-10
+        assert areas[r] == pytest.approx(reference.area(), rel=1e-10)
+        # the device's feedback law, p(A) of the current area (the next step's pressure)
+        expected = 0.1 if feedback is None else feedback.pressure(reference.area())
+        assert p[r] == pytest.approx(expected, rel=1e-10)
+    if epoch_steps < steps:  # the clock restarted: every held window was rewritten
+        assert ensemble.epoch > 0
+    if chunk_steps == 500:  # spring 5 of the crafted replica needs a new chunk for each of its windows
+        assert ensemble.chunks > -(-steps // chunk_steps)  # more chunks than [0, 500), [500, 1000), [1000, 1200)
+
+
+def test_batched_reference_matches_reference_shells(relaxed_fullerene):
+    timelines = replica_timelines()[1:]
+    feedback = PressureFeedback("negative", 0.1, A0, AMAX)
+    batched = BatchedReference(NETWORK, len(timelines), EXCITATION, timelines, dt=DT, pressure=0.1, feedback=feedback)
+    batched.positions = np.tile(relaxed_fullerene, (len(timelines), 1))
+    batched.advance(400)
+    x = batched.positions.reshape(len(timelines), -1, 3)
+    for r, t in enumerate(timelines):
+        reference = per_event_reference(relaxed_fullerene, t, 400, feedback)
+        assert relative(x[r], reference.positions) < 1e-12
+        assert batched.pressure[r] == pytest.approx(reference.pressure, rel=1e-12)
+
+
+def test_excitation_windows_fill_slots_and_end_chunks():
+    crafted = timeline([[0.0, 5], [0.2, 9], [1.5, 5], [1.6, 5]])  # spring 5: [0, 100) and [150, 260)
+    windows = ExcitationWindows.from_timelines([timeline(np.empty((0, 2))), crafted], M)
+    np.testing.assert_array_equal(windows.bonds, [M + 5, M + 5, M + 9])
+    np.testing.assert_array_equal(windows.on, [0, 150, 20])
+    np.testing.assert_array_equal(windows.off, [100, 260, 120])
+    np.testing.assert_array_equal(windows.ordinal, [0, 1, 0])
+    nothing = np.zeros(2 * M, np.int64)
+    end, bonds, first = windows.plan(0, 1000, 1, nothing, nothing)
+    assert end == 150  # the second window of bond M + 5 cannot share its only slot
+    np.testing.assert_array_equal(bonds, [M + 5, M + 9])
+    np.testing.assert_array_equal(windows.slot_values(bonds, first, 1, origin=0), [[0, 100], [20, 120]])
+    end, bonds, first = windows.plan(0, 1000, 2, nothing, nothing)
+    assert end == 1000
+    np.testing.assert_array_equal(windows.slot_values(bonds, first, 2, origin=0), [[0, 100, 150, 260],
+                                                                                  [20, 120, -1, -1]])
+    held_lo, held_hi = nothing.copy(), nothing.copy()
+    held_hi[[M + 5, M + 9]] = 1  # after the first chunk with one slot
+    end, bonds, first = windows.plan(150, 1000, 1, held_lo, held_hi)
+    np.testing.assert_array_equal(bonds, [M + 5])  # spring 9's window has expired
+    assert end == 1150 and first.tolist() == [1]
+    np.testing.assert_array_equal(windows.slot_values(bonds, first, 1, origin=100), [[50, 160]])
+    held_hi[M + 5] = 2  # with two slots, both windows were loaded at once: nothing to reload
+    end, bonds, first = windows.plan(150, 1000, 2, held_lo, held_hi)
+    assert end == 1150 and len(bonds) == 0
+    counts = windows.n_excited(2, M, np.array([0, 19, 20, 100, 119, 120, 150, 259, 260]))
+    np.testing.assert_array_equal(counts[:, 0], 0)
+    np.testing.assert_array_equal(counts[:, 1], [1, 1, 2, 1, 1, 0, 1, 1, 0])
+
+
+# --- scenes: the single run, seeds, pooled statistics ------------------------------------------
+def small_scene(**sections) -> dict:
+    base = {"run": {"equilibrate": 5.0, "duration": 4.0}, "pressure": {"feedback": "negative"},
+            "output": {"interval": 0.1, "springs": [3, 7], "triangles": [0, 5]}}
+    for name, body in sections.items():
+        base[name] = {**base.get(name, {}), **body}
+    return load_scene(base)
+
+
+def test_identical_event_lists_give_the_single_run(tmp_path):
+    events = {"mode": "explicit", "events": [[0.0, 3], [0.5, 3], [1.2, 100], [1.25, 7], [2.0, 3]]}
+    ShellRun.start(small_scene(excitations=events), tmp_path / "single", progress=False).run()
+    summary = EnsembleRun.start(small_scene(excitations=events, run={"replicas": 3}), tmp_path / "ensemble",
+                                progress=False).run()
+    assert summary["status"] == "completed" and summary["replica_steps"] == 3 * 400
+    single = np.loadtxt(tmp_path / "single" / "area.csv", delimiter=",", skiprows=1)
+    rows = np.loadtxt(tmp_path / "ensemble" / "area.csv", delimiter=",", skiprows=1)
+    header = (tmp_path / "ensemble" / "area.csv").read_text().splitlines()[0]
+    assert header == "time,replica,area,pressure,n_excited,a_0,a_5,l_3,l_7"
+    assert single[:, 3].max() == 3  # three springs excited at once at t = 1.3
+    for r in range(3):
+        mine = np.delete(rows[rows[:, 1] == r], 1, axis=1)
+        assert mine.shape == single.shape
+        np.testing.assert_allclose(mine, single, rtol=1e-10, atol=0)
+    single_events = (tmp_path / "single" / "events.csv").read_text().splitlines()[1:]
+    ensemble_events = [line.split(",") for line in (tmp_path / "ensemble" / "events.csv").read_text().splitlines()[1:]]
+    for r in range(3):
+        assert [f"{t},{s},{a}" for t, rep, s, a in ensemble_events if rep == str(r)] == single_events
+
+
+def test_replica_seeds_are_independent_and_reproducible():
+    scene = load_scene({"excitations": {"mode": "nonperiodic"}, "run": {"duration": 2000.0, "replicas": 5}})
+    onsets = replica_onsets(scene, M)
+    np.testing.assert_array_equal(onsets[0], excitation_onsets(scene, M))  # replica 0 is the single run
+    for again, first in zip(replica_onsets(scene, M), onsets, strict=True):
+        np.testing.assert_array_equal(again, first)
+    more = replica_onsets({**scene, "run": {**scene["run"], "replicas": 8}}, M)
+    for r in range(5):  # adding replicas changes none of the existing ones
+        np.testing.assert_array_equal(more[r], onsets[r])
+    other_seed = replica_onsets({**scene, "run": {**scene["run"], "seed": 2}}, M)
+    assert not np.array_equal(other_seed[1], onsets[1])
+    assert [s.spawn_key for s in replica_seeds(1, 3)] == [(), (REPLICA_KEY, 1), (REPLICA_KEY, 2)]
+    # Independence: equal springs at equal positions of two sequences happen with probability
+    # 1/M, and the gaps between onsets are uncorrelated across replicas.
+    n = min(len(o) for o in onsets)
+    assert n > 1900
+    pairs = [(a, b) for a in range(5) for b in range(a + 1, 5)]
+    matches = sum(int(np.sum(onsets[a][:n, 1] == onsets[b][:n, 1])) for a, b in pairs)
+    expected = len(pairs) * n / M
+    assert abs(matches - expected) < 4 * np.sqrt(expected)
+    gaps = [np.diff(o[:n, 0]) for o in onsets]
+    for a, b in pairs:
+        assert abs(np.corrcoef(gaps[a], gaps[b])[0, 1]) < 4 / np.sqrt(n)
+
+
+def test_pooling_excludes_equilibration(tmp_path):
+    scene = small_scene(run={"equilibrate": 20.0, "duration": 40.0, "replicas": 3},
+                        excitations={"mode": "nonperiodic"}, output={"springs": [], "triangles": []})
+    summary = EnsembleRun.start(scene, tmp_path, progress=False).run()
+    assert summary["replica_steps"] == 3 * 4000  # equilibration steps are not counted
+    times, areas = ensemble_series(tmp_path)
+    np.testing.assert_allclose(times, 0.1 * np.arange(401), atol=1e-12)  # nothing logged before t = 0
+    relaxed, _ = equilibrated_shell(scene, NETWORK)
+    assert NETWORK.total_area(relaxed) > 2.5 * NETWORK.total_area()  # 20 time units at p0: far from the ground state
+    np.testing.assert_allclose(areas[:, 0], NETWORK.total_area(relaxed), rtol=1e-12)
+    assert len({tuple(a) for a in areas[:, 1:].round(9)}) == 3  # different schedules, different series
+    kept_times, kept = ensemble_series(tmp_path, discard=10.0)
+    assert kept_times[0] == pytest.approx(10.0) and kept.shape == (3, 301)
+    np.testing.assert_array_equal(kept, areas[:, 100:])
+    pooled, taus = pooled_decay_time(tmp_path, discard=10.0)
+    expected, expected_taus = decay_time_with_error(list(areas[:, 100:]), 0.1)
+    np.testing.assert_allclose(taus, expected_taus, rtol=1e-12)
+    assert pooled.tau == pytest.approx(expected.tau, rel=1e-12)
+    assert pooled.stderr == pytest.approx(expected.stderr, rel=1e-9)
+    assert 0 < pooled.tau < 40
+    _, pressures = ensemble_series(tmp_path, "pressure", discard=10.0)
+    np.testing.assert_allclose(pressures, PressureFeedback("negative", 0.1, summary["A0"], AMAX).pressure(kept),
+                               rtol=1e-12)
+
+
+def test_benchmark_rows_agree_with_numpy():
+    rows = benchmark_replicas([1, 3], ["Reference", "CUDA"], steps=30)
+    reference_rows = [row for row in rows if row["platform"] == "Reference"]
+    assert [row["replicas"] for row in reference_rows] == [1, 3]
+    for row in reference_rows:
+        assert row["precision"] == "double"
+        assert row["max_relative_deviation"] < 1e-10
+        assert row["replica_steps_per_second"] > 0 and row["numpy_replica_steps_per_second"] > 0
+
+
+# --- bad input -------------------------------------------------------------------------------
+@pytest.mark.parametrize("kwargs, key", [({"replicas": 0}, "replicas"), ({"slots": 0}, "slots"),
+                                         ({"chunk_steps": 0}, "chunk_steps"),
+                                         ({"timelines": [timeline(np.empty((0, 2)))]}, "timelines")])
+def test_bad_ensemble_arguments_name_the_argument(reference_platform, kwargs, key):
+    arguments = {"replicas": 2, **kwargs}
+    with pytest.raises(ValueError, match=key):
+        Ensemble(NETWORK, arguments.pop("replicas"), reference_platform, **arguments)
+
+
+def test_unsupported_scene_keys_and_platforms_are_refused(tmp_path):
+    with pytest.raises(RunError, match="output.trajectory_interval"):
+        EnsembleRun(small_scene(run={"replicas": 2}, output={"trajectory_interval": 1.0}), tmp_path)
+    with pytest.raises(ValueError, match="platforms"):
+        benchmark_replicas([1], ["Cuda"], steps=1)
+
+
+def test_cli_dispatches_replicas_to_the_ensemble(tmp_path):
+    """`openmm-shell run SCENE --set run.replicas=R` runs R shells: R rows per logged time, and
+    replica 0 repeats the single run's excitation sequence."""
+    from openmm_shell.cli import main
+
+    common = ["--set", "run.duration=4.0", "--set", "run.equilibrate=20.0", "--set", "output.interval=1.0",
+              "--quiet"]
+    assert main(["run", "nonperiodic", "--out", str(tmp_path / "ens"), "--set", "run.replicas=3"] + common) == 0
+    assert main(["run", "nonperiodic", "--out", str(tmp_path / "one")] + common) == 0
+    rows = np.genfromtxt(tmp_path / "ens" / "area.csv", delimiter=",", names=True)
+    assert len(rows) == 3 * 5 and sorted(set(rows["replica"].astype(int))) == [0, 1, 2]
+    single = np.genfromtxt(tmp_path / "one" / "area.csv", delimiter=",", names=True)
+    np.testing.assert_allclose(rows["area"][rows["replica"] == 0], single["area"], rtol=1e-12)
