@@ -51,7 +51,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
-    from openmm_shell.run import RunError, ShellRun, start_run
+    from openmm_shell.run import RunError, resumed_run, start_run
 
     args = _parser().parse_args(argv)
     try:
@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
             shell_run = start_run(scene, out, args.overwrite, progress=not args.quiet)
         else:
             out = Path(args.dir)
-            shell_run = ShellRun.resume(out, progress=not args.quiet)
+            shell_run = resumed_run(out, progress=not args.quiet)
         summary = shell_run.run()
     except (SceneError, NetworkError, RunError) as exc:
         print(f"openmm-shell: error: {exc}", file=sys.stderr)

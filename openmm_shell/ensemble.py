@@ -29,6 +29,11 @@ step n uses the windows active at step n, as
 :class:`~openmm_shell.excitations.ExcitationReporter` does. The clock counts from an epoch that
 restarts every :data:`EPOCH_STEPS`, so that it stays an exact integer in single precision.
 
+Checkpoints. OpenMM checkpoints hold no per-bond parameters, so :meth:`Ensemble.save_state`
+adds the window bookkeeping (epoch, chunk end, which windows each bond holds) to the Context
+checkpoint, and :meth:`Ensemble.load_state` re-uploads those windows: a resumed run continues
+bit for bit on the Reference platform.
+
 Seeds. Replica 0 draws its excitations from the scene's seed (the single run's sequence);
 replica r >= 1 from ``numpy.random.SeedSequence(seed, spawn_key=(REPLICA_KEY, r))``, independent
 of the others and of R.
@@ -36,6 +41,7 @@ of the others and of R.
 
 from __future__ import annotations
 
+import base64
 import json
 import time
 from collections.abc import Sequence
@@ -65,7 +71,16 @@ from openmm_shell.integrator import FrictionLeapfrogIntegrator, PressureFeedback
 from openmm_shell.network import ShellNetwork, fullerene, spring_lengths, triangle_areas
 from openmm_shell.reference import ReferenceShell, hydrostatic_forces, spring_forces
 from openmm_shell.reporters import BlowUpError, ProgressReporter, ShellGuard
-from openmm_shell.run import RunError, create_platform, excitation_onsets, steps_of, versions, write_atomic
+from openmm_shell.run import (
+    RunError,
+    create_platform,
+    excitation_onsets,
+    resumable_checkpoint,
+    steps_of,
+    trim_partial_line,
+    versions,
+    write_atomic,
+)
 from openmm_shell.scenes import PLATFORMS, PRECISIONS, dump_scene, load_scene, scene_network
 
 #: Context parameter: steps since the current epoch began (see :class:`Ensemble`).
@@ -87,7 +102,7 @@ PAPER_EXCITATION = Excitation()
 #: Platforms where an ensemble run holds every window from the start (no host work per event).
 GPU_PLATFORMS = ("CUDA", "OpenCL")
 #: Run-directory files of an ensemble run.
-ENSEMBLE_FILES = ("scene.toml", "area.csv", "events.csv", "summary.json")
+ENSEMBLE_FILES = ("scene.toml", "area.csv", "events.csv", "summary.json", "checkpoint.json")
 
 
 # --- seeds and excitation windows ------------------------------------------------------------
@@ -481,16 +496,45 @@ class Ensemble:
         self.chunks += 1
         self._held_lo[bonds] = first
         self._held_hi[bonds] = np.minimum(first + self.slots, self.windows.count(bonds))
-        stale = np.setdiff1d(stale, bonds)  # windows held relative to the old epoch: emptied
+        if self._write_windows(bonds, first, np.setdiff1d(stale, bonds)):  # stale: held for the old epoch
+            self.uploads += 1
+        self.context.setParameter(CLOCK, float(start - self.epoch))
+
+    def _write_windows(self, bonds: np.ndarray, first: np.ndarray, emptied: np.ndarray) -> bool:
+        """Load windows ``first .. first + slots - 1`` into ``bonds`` (relative to the epoch) and
+        the empty window into ``emptied``, then upload them; False if there was nothing to do."""
         values = np.vstack([self.windows.slot_values(bonds, first, self.slots, self.epoch),
-                            np.full((len(stale), 2 * self.slots), -1.0)])
-        for bond, row in zip(np.r_[bonds, stale].tolist(), values.tolist(), strict=True):
+                            np.full((len(emptied), 2 * self.slots), -1.0)])
+        for bond, row in zip(np.r_[bonds, emptied].tolist(), values.tolist(), strict=True):
             a, b = self._pairs[bond]
             self.springs.setBondParameters(bond, a, b, [self._l_eq[bond], *row])
         if len(values):
             self.springs.updateParametersInContext(self.context)
-            self.uploads += 1
-        self.context.setParameter(CLOCK, float(start - self.epoch))
+        return len(values) > 0
+
+    # --- checkpoints -------------------------------------------------------------------------
+    def save_state(self) -> dict[str, Any]:
+        """Everything that continues the run exactly, as JSON-ready values: the Context
+        checkpoint (positions, velocities, the probes' pressures, the clock; base64) and the
+        window bookkeeping (step, epoch, chunk end, held windows), since OpenMM checkpoints hold
+        no per-bond parameters."""
+        held = np.flatnonzero(self._held_hi > self._held_lo)
+        return {"openmm": base64.b64encode(self.context.createCheckpoint()).decode("ascii"),
+                "step": self.step_count, "epoch": self.epoch, "chunk_end": self.chunk_end, "chunks": self.chunks,
+                "uploads": self.uploads, "held_bonds": held.tolist(), "held_lo": self._held_lo[held].tolist(),
+                "held_hi": self._held_hi[held].tolist()}
+
+    def load_state(self, state: dict[str, Any]) -> None:
+        """Continue from :meth:`save_state` of an Ensemble built with the same arguments: load the
+        Context checkpoint and re-upload the windows held at that step."""
+        self.context.loadCheckpoint(base64.b64decode(state["openmm"]))
+        self.step_count, self.epoch, self.chunk_end, self.chunks, self.uploads = (
+            int(state[k]) for k in ("step", "epoch", "chunk_end", "chunks", "uploads"))
+        bonds = np.asarray(state["held_bonds"], np.int64)
+        emptied = np.setdiff1d(np.flatnonzero(self._held_hi > self._held_lo), bonds)
+        self._held_lo[:], self._held_hi[:] = 0, 0
+        self._held_lo[bonds], self._held_hi[bonds] = state["held_lo"], state["held_hi"]
+        self._write_windows(bonds, self._held_lo[bonds], emptied)
 
     def n_excited(self, steps: np.ndarray) -> np.ndarray:
         """Excited springs of each replica at ``steps`` (S,): (S, R) int64."""
@@ -574,15 +618,29 @@ def equilibrated_shell(scene: dict[str, dict[str, Any]], network: ShellNetwork) 
 class EnsembleRun:
     """A scene with ``run.replicas`` = R run as R replicas of one Context into a directory.
 
-    Files: ``scene.toml``; ``area.csv`` with columns ``time,replica,area,pressure,n_excited``
-    (then ``a_<i>``, ``l_<j>`` as asked by [output]), one row per replica and logged time, rows
-    ordered by time then replica; ``events.csv`` (``time,replica,spring,action``) with
-    excitations; ``summary.json``. Times start at t = 0, after the equilibration (which is run
-    once on a single shell and copied to every replica). Checkpoints and trajectories are not
-    written.
+    Build with :meth:`start` (fresh) or :meth:`resume` (from ``checkpoint.json``), then call
+    :meth:`run`. Files: ``scene.toml``; ``area.csv`` with columns
+    ``time,replica,area,pressure,n_excited`` (then ``a_<i>``, ``l_<j>`` as asked by [output]),
+    one row per replica and logged time, rows ordered by time then replica; ``events.csv``
+    (``time,replica,spring,action``) with excitations; ``checkpoint.json`` as for a single run
+    (at t = 0, every [run] checkpoint_interval of simulated time and checkpoint_wall seconds, at
+    the end); ``summary.json``. Times start at t = 0, after the equilibration (which is run once
+    on a single shell and copied to every replica). Trajectories are not written.
+
+    Parameters
+    ----------
+    scene : dict
+        A validated scene with ``run.replicas`` = R.
+    out_dir : path
+    progress : bool
+        Draw a progress line.
+    info : dict, optional
+        ``steady_area`` and ``A0`` of a checkpoint (resume). Without it the shell is equilibrated
+        here and the run starts from it.
     """
 
-    def __init__(self, scene: dict[str, dict[str, Any]], out_dir: str | Path, progress: bool = True) -> None:
+    def __init__(self, scene: dict[str, dict[str, Any]], out_dir: str | Path, progress: bool = True,
+                 info: dict[str, float] | None = None) -> None:
         if scene["output"]["trajectory_interval"] > 0:
             raise RunError("output.trajectory_interval: trajectories are not written for run.replicas > 1")
         self.scene, self.out, self.progress = scene, Path(out_dir), progress
@@ -590,9 +648,12 @@ class EnsembleRun:
         m, p, integ, run, ex = (scene[k] for k in ("model", "pressure", "integrator", "run", "excitations"))
         self.dt, self.replicas = integ["dt"], run["replicas"]
         self.total_steps = steps_of(run["duration"], self.dt)
-        self.positions0, self.velocities0 = equilibrated_shell(scene, self.network)
-        self.steady_area = self.network.total_area(self.positions0)
-        self.A0 = self.steady_area if p["A0"] is None else p["A0"]
+        self.initial: tuple[np.ndarray, np.ndarray] | None = None  # a fresh run's equilibrated shell
+        if info is None:
+            self.initial = equilibrated_shell(scene, self.network)
+            steady = self.network.total_area(self.initial[0])
+            info = {"steady_area": steady, "A0": steady if p["A0"] is None else p["A0"]}
+        self.steady_area, self.A0 = info["steady_area"], info["A0"]
         self.feedback = None
         if p["feedback"] != "none":
             if not p["Amax"] > self.A0:
@@ -606,7 +667,6 @@ class EnsembleRun:
                                  friction=m["friction"], dt=self.dt, pressure=p["value"], feedback=self.feedback,
                                  excitation=excitation, timelines=self.timelines,
                                  slots=None if integ["platform"] in GPU_PLATFORMS else 2)
-        self.ensemble.set_state(self.positions0, self.velocities0)
         ground = self.network.total_area()
         g = scene["guards"]
         self.guards = [ShellGuard(self.network, g["min_area_factor"] * ground, g["max_area_factor"] * ground,
@@ -616,15 +676,18 @@ class EnsembleRun:
         self.pick = {k: np.arange(n) if scene["output"][k] == "all" else np.asarray(scene["output"][k], np.int64)
                      for k, n in (("triangles", self.network.n_triangles), ("springs", self.network.n_springs))}
         self.files: dict[str, IO[str]] = {}
+        self.wall_used = 0.0
 
+    # --- starting ----------------------------------------------------------------------------
     @classmethod
     def start(cls, scene: dict[str, dict[str, Any]], out_dir: str | Path, overwrite: bool = False,
               progress: bool = True) -> EnsembleRun:
         """A fresh ensemble run; refuses a directory that holds a run unless ``overwrite``."""
         out = Path(out_dir)
         if not overwrite and out.exists() and any((out / f).exists() for f in ENSEMBLE_FILES):
-            raise RunError(f"{out} already holds a run: use --overwrite to replace it")
+            raise RunError(f"{out} already holds a run: use --overwrite to replace it, or `openmm-shell resume {out}`")
         self = cls(scene, out, progress)
+        self.ensemble.set_state(*self.initial)
         out.mkdir(parents=True, exist_ok=True)
         for name in ENSEMBLE_FILES:
             (out / name).unlink(missing_ok=True)
@@ -637,30 +700,82 @@ class EnsembleRun:
             self.files["events.csv"] = open(out / "events.csv", "w")
             self.files["events.csv"].write("time,replica,spring,action\n")
         self._log(0)
+        self.checkpoint(0.0)  # the equilibrated state at t = 0
         return self
 
+    @classmethod
+    def resume(cls, out_dir: str | Path, progress: bool = True) -> EnsembleRun:
+        """Continue the ensemble run in ``out_dir`` from its last checkpoint: the scene's seeds
+        rebuild the same schedules, the checkpoint restores the Context, the windows held at
+        its step, the guards and the logs (cut back to their sizes then)."""
+        out = Path(out_dir)
+        checkpoint = resumable_checkpoint(out)
+        self = cls(load_scene(out / "scene.toml"), out, progress, checkpoint["info"])
+        self.ensemble.load_state(checkpoint["ensemble"])
+        self.events_written, self.wall_used = checkpoint["events_written"], checkpoint["wall_used"]
+        for guard, state in zip(self.guards, checkpoint["inverted_since"], strict=True):
+            guard.restore_inverted(state)
+        for name, size in checkpoint["sizes"].items():
+            with open(out / name, "r+b") as handle:  # drop rows written after the checkpoint
+                handle.truncate(size)
+            self.files[name] = open(out / name, "a")
+        return self
+
+    # --- running -----------------------------------------------------------------------------
     def run(self) -> dict[str, Any]:
-        """Integrate every replica to the end of [run] duration; returns the summary. A
-        :class:`~openmm_shell.reporters.BlowUpError` of any replica stops the run (the summary
-        records it, the error is raised again)."""
+        """Integrate every replica to the end of [run] duration, checkpointing on the way;
+        returns the summary. A :class:`~openmm_shell.reporters.BlowUpError` of any replica
+        stops the run (the summary records it, the error is raised again); an OSError (disk
+        full) leaves every complete row and drops a partial one."""
         interval = steps_of(self.scene["output"]["interval"], self.dt)
+        every = steps_of(self.scene["run"]["checkpoint_interval"], self.dt) or self.total_steps
+        wall_every = self.scene["run"]["checkpoint_wall"] or float("inf")
         progress = ProgressReporter(self.total_steps, self.dt, check_every=interval) if self.progress else None
-        started = time.perf_counter()
+        first_step = self.ensemble.step_count
+        started = last_checkpoint = time.perf_counter()
         try:
             while self.ensemble.step_count < self.total_steps:
                 step = self.ensemble.step_count
-                self.ensemble.step(min(interval - step % interval, self.total_steps - step))
+                self.ensemble.step(min(self.total_steps, (step // interval + 1) * interval,
+                                       (step // every + 1) * every, step + 2000) - step)
                 step = self.ensemble.step_count
                 if step % interval == 0:  # rows at multiples of the interval, as in a single run
                     self._log(step)
                 elif "events.csv" in self.files:
                     self._write_events(step)
+                now = time.perf_counter()
+                if step % every == 0 or now - last_checkpoint >= wall_every:
+                    self.checkpoint(now - started)
+                    last_checkpoint = now
                 if progress is not None:
                     progress.report(SimpleNamespace(currentStep=step), None)
         except BlowUpError as exc:
-            self._finish("failed", str(exc), time.perf_counter() - started)
+            self._finish("failed", str(exc), time.perf_counter() - started, first_step)
             raise
-        return self._finish("completed", None, time.perf_counter() - started)
+        except OSError:
+            self._close_files()
+            for name in self.files:
+                trim_partial_line(self.out / name)
+            raise
+        self.checkpoint(time.perf_counter() - started)
+        return self._finish("completed", None, time.perf_counter() - started, first_step)
+
+    def checkpoint(self, wall_this_session: float) -> None:
+        """Write ``checkpoint.json`` atomically: :meth:`Ensemble.save_state` (the Context and the
+        excitation windows held), the events written, A0 and the steady area, the guards'
+        inverted triangles (per replica: triangle, since) and the size of every output file."""
+        for handle in self.files.values():
+            handle.flush()
+        payload = {
+            "step": self.ensemble.step_count,
+            "ensemble": self.ensemble.save_state(),
+            "events_written": self.events_written,
+            "info": {"steady_area": self.steady_area, "A0": self.A0},
+            "inverted_since": [guard.inverted_state() for guard in self.guards],
+            "sizes": {name: handle.tell() for name, handle in self.files.items()},
+            "wall_used": self.wall_used + wall_this_session,
+        }
+        write_atomic(self.out / "checkpoint.json", json.dumps(payload))
 
     def _log(self, step: int) -> None:
         """Check every replica at ``step`` with its guard, then log its row and the events up to ``step``."""
@@ -695,10 +810,17 @@ class EnsembleRun:
         self.files["events.csv"].flush()
         self.events_written = upto
 
-    def _finish(self, status: str, message: str | None, wall: float) -> dict[str, Any]:
+    def _close_files(self) -> None:
         for handle in self.files.values():
-            handle.close()
+            try:
+                handle.close()
+            except OSError:  # a full disk can refuse the final flush; complete rows are on disk
+                pass
+
+    def _finish(self, status: str, message: str | None, wall: float, first_step: int) -> dict[str, Any]:
+        self._close_files()
         integ, steps = self.scene["integrator"], self.ensemble.step_count
+        session = steps - first_step
         summary = {
             "status": status,
             "error": message,
@@ -713,9 +835,9 @@ class EnsembleRun:
             "window_uploads": self.ensemble.uploads,
             "platform": integ["platform"],
             "precision": integ["precision"],
-            "steps_per_second": steps / wall if wall > 0 else None,
-            "replica_steps_per_second": steps * self.replicas / wall if wall > 0 else None,
-            "wall_seconds": wall,
+            "steps_per_second": session / wall if wall > 0 else None,
+            "replica_steps_per_second": session * self.replicas / wall if wall > 0 else None,
+            "wall_seconds": self.wall_used + wall,
             "versions": versions(),
             "scene": self.scene,
         }

@@ -233,6 +233,15 @@ class ShellGuard:
         self.max_inverted_time = max_inverted_time
         self.inverted_since = np.full(network.n_triangles, np.nan)
 
+    def inverted_state(self) -> list[list[float]]:
+        """[[triangle, since], ...] of the triangles inverted now (for a checkpoint)."""
+        return [[int(t), float(self.inverted_since[t])] for t in np.flatnonzero(~np.isnan(self.inverted_since))]
+
+    def restore_inverted(self, state: list[list[float]]) -> None:
+        """Restore :meth:`inverted_state` (on resume)."""
+        for t, since in state:
+            self.inverted_since[int(t)] = since
+
     def __call__(self, step: int, time_: float, positions: np.ndarray, area: float) -> None:
         where = f"step {step} (t = {time_:g})"
         if not np.all(np.isfinite(positions)):

@@ -149,19 +149,12 @@ class ShellRun:
     def resume(cls, out_dir: str | Path, progress: bool = True) -> ShellRun:
         """Continue the run in ``out_dir`` from its last checkpoint."""
         out = Path(out_dir)
-        if not (out / "scene.toml").exists():
-            raise RunError(f"{out} holds no run (no scene.toml)")
-        summary = out / "summary.json"
-        if summary.exists() and json.loads(summary.read_text()).get("status") == "completed":
-            raise RunError(f"{out}: the run has already completed")
-        if not (out / "checkpoint.json").exists():
-            raise RunError(f"{out}: no checkpoint.json, the run died before its first checkpoint; "
-                           "start it again with --overwrite")
+        checkpoint = resumable_checkpoint(out)
         self = cls(load_scene(out / "scene.toml"), out, progress)
-        checkpoint = json.loads((out / "checkpoint.json").read_text())
         self.simulation.context.loadCheckpoint(base64.b64decode(checkpoint["openmm"]))
         self.info = checkpoint["info"]
         self.wall_used = checkpoint["wall_used"]
+        self.guard.restore_inverted(checkpoint["inverted_since"])
         self._set_feedback(self.info["A0"])
         self._open_outputs(resume=checkpoint)
         self.excitations.reapply(self.simulation.context)  # checkpoints hold no per-bond parameters
@@ -265,7 +258,8 @@ class ShellRun:
     def checkpoint(self, wall_this_session: float) -> None:
         """Write ``checkpoint.json`` atomically (temporary file, then rename): the OpenMM state,
         integrator variables and parameters, the next excitation action (the excited springs
-        follow from it), the feedback's A0 and the size of every output file."""
+        follow from it), the feedback's A0, the guard's inverted triangles and the size of every
+        output file."""
         for handle in self.files.values():
             handle.flush()
         payload = {
@@ -275,6 +269,7 @@ class ShellRun:
             "sizes": {name: handle.tell() for name, handle in self.files.items()},
             "dcd_frames": self.dcd.frames if hasattr(self, "dcd") else 0,
             "info": self.info,
+            "inverted_since": self.guard.inverted_state(),
             "wall_used": self.wall_used + wall_this_session,
         }
         write_atomic(self.out / "checkpoint.json", json.dumps(payload))
@@ -309,6 +304,19 @@ class ShellRun:
         }
         write_atomic(self.out / "summary.json", json.dumps(summary, indent=2))
         return summary
+
+
+def resumable_checkpoint(out: Path) -> dict[str, Any]:
+    """The last ``checkpoint.json`` of the unfinished run in ``out``; RunError if there is none to resume."""
+    if not (out / "scene.toml").exists():
+        raise RunError(f"{out} holds no run (no scene.toml)")
+    summary = out / "summary.json"
+    if summary.exists() and json.loads(summary.read_text()).get("status") == "completed":
+        raise RunError(f"{out}: the run has already completed")
+    if not (out / "checkpoint.json").exists():
+        raise RunError(f"{out}: no checkpoint.json, the run died before its first checkpoint; "
+                       "start it again with --overwrite")
+    return json.loads((out / "checkpoint.json").read_text())
 
 
 def trim_partial_line(path: Path) -> None:
@@ -360,7 +368,18 @@ def run_scene(scene: str | Path | dict, out_dir: str | Path, overrides: list[str
     return start_run(load_scene(scene, overrides), out_dir, overwrite, progress).run()
 
 
+def resumed_run(out_dir: str | Path, progress: bool = True):
+    """The run in ``out_dir`` resumed from its last checkpoint: a :class:`ShellRun`, or for
+    ``run.replicas`` > 1 in its scene.toml an :class:`~openmm_shell.ensemble.EnsembleRun`."""
+    scene = Path(out_dir) / "scene.toml"
+    if scene.exists() and load_scene(scene)["run"]["replicas"] > 1:
+        from openmm_shell.ensemble import EnsembleRun  # ensemble builds on this module
+
+        return EnsembleRun.resume(out_dir, progress)
+    return ShellRun.resume(out_dir, progress)
+
+
 def resume_run(out_dir: str | Path, progress: bool = True) -> dict[str, Any]:
     """Continue the run in ``out_dir`` from its last checkpoint; returns the summary dict."""
-    return ShellRun.resume(out_dir, progress).run()
+    return resumed_run(out_dir, progress).run()
 

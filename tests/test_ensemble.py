@@ -1,5 +1,14 @@
 """Ensembles of independent shells in one OpenMM Context (openmm_shell.ensemble) against the
-single run and the independent NumPy implementation (ReferenceShell), on the Reference platform."""
+single run and the independent NumPy implementation (ReferenceShell), and their checkpoints and
+bit-for-bit resume, on the Reference platform."""
+
+import base64
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -260,3 +269,133 @@ def test_cli_dispatches_replicas_to_the_ensemble(tmp_path):
     assert len(rows) == 3 * 5 and sorted(set(rows["replica"].astype(int))) == [0, 1, 2]
     single = np.genfromtxt(tmp_path / "one" / "area.csv", delimiter=",", names=True)
     np.testing.assert_allclose(rows["area"][rows["replica"] == 0], single["area"], rtol=1e-12)
+
+
+# --- checkpoints and resume ------------------------------------------------------------------
+@pytest.mark.parametrize("slots, chunk_steps, epoch_steps", [(1, 333, 400), (2, 1000, 2**22)])
+def test_saved_state_restores_excitation_windows_exactly(reference_platform, relaxed_fullerene, slots, chunk_steps,
+                                                         epoch_steps):
+    """OpenMM checkpoints hold no per-bond parameters: load_state re-uploads the windows held at
+    the checkpoint (taken mid-chunk while springs are excited), and the continuation equals the
+    uninterrupted ensemble bit for bit; the Context checkpoint alone does not."""
+    timelines = replica_timelines()
+    arguments = {"feedback": PressureFeedback("negative", 0.1, A0, AMAX), "excitation": EXCITATION,
+                 "timelines": timelines, "slots": slots, "chunk_steps": chunk_steps, "epoch_steps": epoch_steps}
+
+    def built() -> Ensemble:
+        ensemble = Ensemble(NETWORK, len(timelines), reference_platform, **arguments)
+        ensemble.set_state(relaxed_fullerene)
+        return ensemble
+
+    def windows(ensemble: Ensemble) -> list:
+        return [list(ensemble.springs.getBondParameters(b)[2]) for b in range(ensemble.springs.getNumBonds())]
+
+    whole = built()
+    whole.step(517)
+    assert whole.n_excited(np.array([517])).sum() >= 2 and whole.chunk_end > 517
+    state = json.loads(json.dumps(whole.save_state()))  # what checkpoint.json holds
+    restored = built()
+    restored.load_state(state)
+    assert windows(restored) == windows(whole)
+    assert sum(row[1:] != [-1.0] * (2 * slots) for row in windows(whole)) >= 2  # windows were held
+    context_only = built()
+    context_only.context.loadCheckpoint(base64.b64decode(state["openmm"]))
+    context_only.step_count, context_only.epoch, context_only.chunk_end = 517, whole.epoch, whole.chunk_end
+    for ensemble in (whole, restored, context_only):
+        ensemble.step(683)
+    assert whole.epoch == restored.epoch and (whole.epoch > 0) == (epoch_steps < 1200)
+    np.testing.assert_array_equal(restored.positions(), whole.positions())
+    np.testing.assert_array_equal(restored.velocities(), whole.velocities())
+    np.testing.assert_array_equal(restored.pressures(), whole.pressures())
+    assert (restored.chunks, restored.uploads) == (whole.chunks, whole.uploads)
+    assert relative(context_only.positions(), whole.positions()) > 1e-4  # without the windows it drifts away
+
+
+#: Three replicas, non-periodic excitations, negative feedback; checkpoints every 2.37 time units
+#: fall between logged rows (0.2) and inside chunks (1000 steps).
+KILL_SCENE = ["run.replicas=3", "pressure.feedback=\"negative\"", "run.equilibrate=20.0", "run.duration=100.0",
+              "run.checkpoint_interval=2.37", "run.checkpoint_wall=0.0", "output.interval=0.2",
+              "output.springs=[3, 100]", "output.triangles=[0]", "integrator.platform=\"Reference\""]
+KILL_OUTPUTS = ("area.csv", "events.csv")
+
+
+def cli(*args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "openmm_shell.cli", *args, "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def kill_run_args(out: Path) -> list[str]:
+    return ["run", "nonperiodic", "--out", str(out), "--overwrite"] + [a for s in KILL_SCENE for a in ("--set", s)]
+
+
+def lines_written(path: Path) -> int:
+    try:
+        return path.read_bytes().count(b"\n")
+    except FileNotFoundError:
+        return 0
+
+
+def test_ensemble_sigkill_then_resume_is_byte_identical(tmp_path):
+    """SIGKILL an ensemble run at random progress points (polled on area.csv, so independent of
+    the machine's speed), `openmm-shell resume` each time: area.csv and events.csv equal an
+    uninterrupted run's byte for byte."""
+    whole = tmp_path / "whole"
+    proc = cli(*kill_run_args(whole))
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    total_lines = lines_written(whole / "area.csv")
+    assert total_lines == 1 + 3 * 501
+    assert json.loads((whole / "checkpoint.json").read_text())["step"] == 10000
+    out = tmp_path / "killed"
+    proc = cli(*kill_run_args(out))
+    for target in np.sort(np.random.default_rng(11).uniform(0.1, 0.9, size=2)) * total_lines:
+        while proc.poll() is None and lines_written(out / "area.csv") < target:
+            time.sleep(0.005)
+        assert proc.poll() is None, "the run ended before its kill point"
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        rows = [line.split(",") for line in (out / "area.csv").read_text().splitlines()]
+        assert all(len(row) == len(rows[0]) == 8 for row in rows[:-1])  # every complete row is whole
+        proc = cli("resume", str(out)) if (out / "checkpoint.json").exists() else cli(*kill_run_args(out))
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    for name in KILL_OUTPUTS:
+        assert (out / name).read_bytes() == (whole / name).read_bytes(), name
+    assert json.loads((out / "summary.json").read_text())["window_uploads"] == \
+        json.loads((whole / "summary.json").read_text())["window_uploads"]
+
+
+def test_ensemble_disk_full_trims_rows_and_resumes(tmp_path, capsys, monkeypatch):
+    """An OSError mid-row (disk full) exits 1 with one line and leaves whole rows only; the run
+    then resumes from its checkpoint to the uninterrupted run's bytes, and a completed run is
+    not resumed again."""
+    from openmm_shell.cli import main
+
+    args = ["--set", "run.replicas=3", "--set", "run.equilibrate=5.0", "--set", "run.duration=4.0",
+            "--set", "run.checkpoint_interval=1.0", "--set", "excitations.mode=\"nonperiodic\"",
+            "--set", "output.springs=[3]", "--quiet"]
+    assert main(["run", "feedback-negative", "--out", str(tmp_path / "whole")] + args) == 0
+    log = EnsembleRun._log
+
+    def failing(self, step):
+        if step >= 250:
+            self.files["area.csv"].write("2.5,0,65")  # half a row reaches the disk, then it is full
+            self.files["area.csv"].flush()
+            raise OSError(28, "No space left on device", str(self.out / "area.csv"))
+        log(self, step)
+
+    monkeypatch.setattr(EnsembleRun, "_log", failing)
+    capsys.readouterr()
+    assert main(["run", "feedback-negative", "--out", str(tmp_path / "full")] + args) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "No space left on device" in err[0]
+    text = (tmp_path / "full" / "area.csv").read_text()
+    assert text.endswith("\n") and text.count("\n") == 1 + 3 * 25  # rows up to t = 2.4
+    assert json.loads((tmp_path / "full" / "checkpoint.json").read_text())["step"] == 200
+    monkeypatch.setattr(EnsembleRun, "_log", log)
+    assert main(["resume", str(tmp_path / "full"), "--quiet"]) == 0
+    for name in KILL_OUTPUTS:
+        assert (tmp_path / "full" / name).read_bytes() == (tmp_path / "whole" / name).read_bytes(), name
+    capsys.readouterr()
+    assert main(["resume", str(tmp_path / "full")]) == 2
+    assert "already completed" in capsys.readouterr().err
