@@ -1,0 +1,193 @@
+"""Smoke test of the figure scripts (examples/*.py) and of ``openmm-shell figures``: every script
+runs on tiny runs (``--smoke``, Reference platform as the built-in scenes name it) and writes its
+PNG and CSV files with the expected columns and plausible values; the command then writes a
+report that embeds every figure and gives a verdict per claim."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from openmm_shell import cli
+from openmm_shell.figures import (
+    FIGURES,
+    MODES,
+    FigureContext,
+    RunCache,
+    estimate,
+    excitation_response,
+    load_script,
+    pm,
+)
+from openmm_shell.network import fullerene
+
+#: CSV files per figure script and the columns each must have.
+COLUMNS = {
+    "fig1": {"fig1": ["spring", "vertex_a", "vertex_b", "near"]},
+    "fig2": {"fig2": ["time", "lbar_tr1", "Abar_tr1", "lbar_tr3", "Abar_tr3", "lbar_nn", "lbar_all", "lbar_nnn"]},
+    "fig3": {"fig3a": ["time", "Abar_periodic", "Abar_non-periodic"],
+             "fig3b": ["Abar_periodic", "pdf_periodic", "pdf_se_periodic", "Abar_non-periodic",
+                       "pdf_non-periodic", "pdf_se_non-periodic"],
+             "fig3c": ["tau", "CAA_periodic", "CAA_se_periodic", "CAA_non-periodic", "CAA_se_non-periodic"]},
+    "fig4": {"fig4a": ["time", "Abar_negative", "Abar_positive"],
+             "fig4b": ["Abar_negative", "pdf_negative", "pdf_se_negative", "Abar_positive", "pdf_positive",
+                       "pdf_se_positive"],
+             "fig4c": ["tau", "CAA_negative", "CAA_se_negative", "CAA_positive", "CAA_se_positive"],
+             "fig4_stability": ["pressure", "As_over_A0"]},
+    "fig5": {"fig5": ["time", "abar0_negative", "abar0_positive"]},
+    "fig6": {"fig6": ["time", "lbar"], "fig6_events": ["time", "kind_self0_nn1_nnn2"]},
+    "fig7": {"fig7": ["tau", "C01", "C01_se", "C02", "C02_se", "C03", "C03_se", "C04", "C04_se", "C05", "C05_se"]},
+    "figS1": {"figS1a": ["leq", "count"], "figS1b": ["aeq", "count"]},
+    "figS2": {"figS2": ["time", "area"]},
+    "figS3": {"figS3": ["time", "lbar_0", "Abar_0", "lbar_1", "Abar_1"]},
+    "figS4": {"figS4": ["time", "lbar_0", "Abar_0", "lbar_1", "Abar_1", "lbar_2", "Abar_2", "lbar_3", "Abar_3"]},
+    "figS5": {"figS5": ["n", "probability", "probability_se"]},
+    "figS6": {"figS6": ["abar0", "pdf_none", "pdf_se_none", "pdf_negative", "pdf_se_negative", "pdf_positive",
+                        "pdf_se_positive"]},
+    "figS7": {"figS7": ["abar0", "abar_2", "abar_47"]},
+    "movieM1": {"movieM1": ["time", "Abar", "n_excited"]},
+}
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory) -> dict[str, Path]:
+    """Output and cache directories shared by all tests here (runs are made once)."""
+    root = tmp_path_factory.mktemp("figures")
+    return {"out": root / "docs" / "figures", "cache": root / "cache", "report": root / "REPRODUCTION.md"}
+
+
+def read_csv(path: Path) -> dict[str, np.ndarray]:
+    names = path.read_text().splitlines()[0].split(",")
+    values = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {name: values[:, k] for k, name in enumerate(names)}
+
+
+def integral(x: np.ndarray, density: np.ndarray) -> float:
+    """Sum of a histogram density over its equal-width bins (bin centres ``x``)."""
+    return float(density.sum() * (x[1] - x[0]))
+
+
+@pytest.mark.parametrize("name", FIGURES)
+def test_figure_script(name, smoke):
+    assert load_script(name).main(["--smoke", "--out", str(smoke["out"]), "--cache", str(smoke["cache"])]) == 0
+    png = smoke["out"] / f"{name}.png"
+    assert png.stat().st_size > 5_000 and png.stat().st_size < 250_000  # a picture, small enough to commit
+    tables = {}
+    for csv, columns in COLUMNS[name].items():
+        tables[csv] = table = read_csv(smoke["out"] / f"{csv}.csv")
+        assert list(table) == columns
+        assert all(np.all(np.isfinite(v)) for v in table.values())
+        assert len(next(iter(table.values()))) > 0
+    check_values(name, tables, smoke["out"])
+
+
+def check_values(name: str, t: dict[str, dict[str, np.ndarray]], out: Path) -> None:
+    """Plausible numbers: normalised values start at 1, PDFs integrate to 1, correlations in [-1, 1]."""
+    if name == "fig1":
+        assert len(t["fig1"]["spring"]) == 270 and 0.3 < t["fig1"]["near"].mean() < 0.7
+    elif name == "fig2":
+        f = t["fig2"]
+        assert all(f[k][0] == pytest.approx(1.0, abs=1e-12) for k in f if k != "time")
+        assert f["lbar_tr1"].min() < 0.1  # the excited spring collapses (paper: below 0.05)
+        assert 0.99 < f["Abar_tr1"].min() < 1.0 and f["lbar_nn"].max() > 1.05
+    elif name in ("fig3", "fig4"):
+        a, b, c = (t[f"{name}{k}"] for k in "abc")
+        labels = [k.removeprefix("Abar_") for k in a if k != "time"]
+        for label in labels:
+            assert a[f"Abar_{label}"][0] == pytest.approx(1.0)
+            assert 0.75 < a[f"Abar_{label}"].min() < 1.0 and a[f"Abar_{label}"].max() < 1.01  # contractile
+            assert integral(b[f"Abar_{label}"], b[f"pdf_{label}"]) == pytest.approx(1.0, rel=1e-4)  # CSV rounding
+            assert c[f"CAA_{label}"][0] == pytest.approx(1.0) and np.all(np.abs(c[f"CAA_{label}"]) <= 1.0 + 1e-9)
+        if name == "fig4":
+            s = t["fig4_stability"]
+            assert s["As_over_A0"][np.argmin(np.abs(s["pressure"] - 0.1))] == pytest.approx(1.0, abs=1e-3)
+            assert np.all(np.diff(s["As_over_A0"]) > 0)  # the steady area grows with the pressure
+    elif name == "fig5":
+        assert all(0 < v.min() and v.max() < 2 for k, v in t["fig5"].items() if k != "time")
+    elif name == "fig6":
+        assert abs(np.median(t["fig6"]["lbar"]) - 1) < 0.05
+        assert set(np.unique(t["fig6_events"]["kind_self0_nn1_nnn2"])) <= {0, 1, 2}
+    elif name == "fig7":
+        f = t["fig7"]
+        assert all(np.all(np.abs(f[f"C0{j}"]) <= 1) for j in range(1, 6)) and f["C01"][0] > 0
+    elif name == "figS1":
+        assert t["figS1a"]["count"].sum() == 270 and len(t["figS1a"]["count"]) == 4
+        assert t["figS1b"]["count"].sum() == 180 and len(t["figS1b"]["count"]) == 3
+    elif name == "figS2":
+        area = t["figS2"]["area"]
+        assert area[0] == pytest.approx(fullerene().total_area(), rel=1e-7)  # the ground state at t = 0
+        assert area[-1] == pytest.approx(651.08, abs=0.05)  # relaxed at p0 = 0.1 (paper's A0 = 651.36)
+    elif name in ("figS3", "figS4"):
+        f = t[name]
+        assert all(f[k][0] == pytest.approx(1.0, abs=1e-12) for k in f if k != "time")
+        assert all(0.98 < f[k].min() < 1.0 for k in f if k.startswith("Abar"))
+    elif name == "figS5":
+        f = t["figS5"]
+        assert f["probability"].sum() == pytest.approx(1.0) and np.argmax(f["probability"]) <= 2
+    elif name == "figS6":
+        f = t["figS6"]
+        for key in ("none", "negative", "positive"):
+            assert integral(f["abar0"], f[f"pdf_{key}"]) == pytest.approx(1.0, abs=0.02)
+    elif name == "figS7":
+        assert all(0 < v.min() and v.max() < 2 for v in t["figS7"].values())
+    elif name == "movieM1":
+        (movie,) = [p for p in out.iterdir() if p.stem == "movieM1" and p.suffix in (".gif", ".mp4")]
+        assert movie.stat().st_size > 10_000
+        assert np.all(t["movieM1"]["Abar"] > 0.9) and t["movieM1"]["n_excited"].max() >= 1
+
+
+def test_figures_command_writes_the_report(smoke, capsys):
+    """The command (reusing the runs of the scripts above when they ran first) writes the report."""
+    status = cli.main(["figures", "--smoke", "--out", str(smoke["out"]), "--cache", str(smoke["cache"]),
+                       "--report", str(smoke["report"])])
+    assert status == 0
+    printed = capsys.readouterr().out
+    assert all(f"] {name}: " in printed for name in FIGURES)  # one progress line per figure
+    report = smoke["report"].read_text()
+    images = re.findall(r"!\[[^]]*\]\(([^)]+)\)", report)
+    assert {Path(i).stem for i in images} >= set(FIGURES)
+    assert all((smoke["report"].parent / i).exists() for i in images)  # relative paths that resolve
+    verdict = re.compile(r"\| (holds|\*\*does not hold)")
+    rows = [line for line in report.splitlines() if line.startswith("| ") and verdict.search(line)]
+    total = int(re.search(r"of (\d+) claims hold", report).group(1))
+    assert total > 40 and len(rows) == 2 * total  # each claim: summary table and its figure's table
+    columns = {len(re.findall(r"(?<!\\)\|", line)) for line in rows}
+    assert columns <= {5, 6}  # 4 or 5 cells: no unescaped "|" inside a cell
+
+
+def test_figures_command_rejects_an_unknown_figure(capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["figures", "--only", "fig99"])
+    assert "fig99" in capsys.readouterr().err
+
+
+def test_shared_choices_of_the_figures(smoke):
+    """Fig. 7's triangles, Fig. 6's spring and the single-excitation measurements (smoke runs,
+    reusing the cache): the first spring class responds as measured in the brief (min 0.040 at
+    t = 0.32, 0.50 at t = 1, above 0.9 from t = 2.43)."""
+    ctx = FigureContext(MODES["smoke"], smoke["out"], RunCache(smoke["cache"], log=lambda line: None))
+    net, (j1, j2, j3, j4, j5) = ctx.network, ctx.partners
+    r = net.triangle_centroid_distances(0, ctx.steady_positions)
+    assert j1 in net.triangle_side_neighbors(0) and j2 in net.triangle_vertex_neighbors(0)
+    assert r[j1] < r[j2] < r[j3] < r[j4] < r[j5] == r.max()
+    assert net.total_area(ctx.steady_positions) == pytest.approx(651.08, abs=0.01)  # float32 DCD frame
+    start, stop = ctx.trace_window
+    times, springs = ctx.ensemble("periodic")[0].onsets
+    assert ctx.traced_spring in springs[(times >= start) & (times <= stop)]
+    response = excitation_response(ctx.single("single-tr1")[0])
+    assert response.spring == 3 and net.rest_lengths[3] == pytest.approx(1.2377, abs=1e-4)  # a pentagon spoke
+    assert response.l_min == pytest.approx(0.0405, abs=0.001) and response.t_min == pytest.approx(0.32)
+    assert response.l_shoulder == pytest.approx(0.50, abs=0.01) and response.shoulder
+    assert response.t_90 == pytest.approx(2.43, abs=0.02)
+
+
+def test_estimates_and_their_rounding():
+    assert pm(6.4213, 0.2049) == "6.42 ± 0.20" and pm(0.0123456, 0.00031) == "0.01235 ± 0.00031"
+    assert pm(651.0797, 0.0) == "651.08" and pm(float("nan"), 1.0) == "n/a"
+    e = estimate([1.0, 1.2, 0.9])
+    assert e.mean == pytest.approx(31 / 30) and e.stderr == pytest.approx(np.std([1.0, 1.2, 0.9], ddof=1) / 3**0.5)
+    assert e.clearly(+1) and not e.clearly(-1) and not estimate([1.0, -0.1]).clearly(+1)
+    assert not estimate([0.1, 0.5]).clearly(+1)  # mean 0.3 is only 1.5 standard errors (0.2) from 0
