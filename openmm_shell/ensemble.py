@@ -70,18 +70,22 @@ from openmm_shell.forces import (
 from openmm_shell.integrator import FrictionLeapfrogIntegrator, PressureFeedback
 from openmm_shell.network import ShellNetwork, fullerene, spring_lengths, triangle_areas
 from openmm_shell.reference import ReferenceShell, hydrostatic_forces, spring_forces
-from openmm_shell.reporters import BlowUpError, ProgressReporter, ShellGuard
+from openmm_shell.reporters import BlowUpError, ProgressReporter
 from openmm_shell.run import (
     RunError,
     create_platform,
     excitation_onsets,
+    logged_indices,
+    prepare_directory,
+    refuse_occupied,
     resumable_checkpoint,
+    scene_guard,
     steps_of,
     trim_partial_line,
     versions,
     write_atomic,
 )
-from openmm_shell.scenes import PLATFORMS, PRECISIONS, dump_scene, load_scene, scene_network
+from openmm_shell.scenes import PLATFORMS, PRECISIONS, load_scene, scene_network
 
 #: Context parameter: steps since the current epoch began (see :class:`Ensemble`).
 CLOCK = "ensemble_clock"
@@ -667,14 +671,10 @@ class EnsembleRun:
                                  friction=m["friction"], dt=self.dt, pressure=p["value"], feedback=self.feedback,
                                  excitation=excitation, timelines=self.timelines,
                                  slots=None if integ["platform"] in GPU_PLATFORMS else 2)
-        ground = self.network.total_area()
-        g = scene["guards"]
-        self.guards = [ShellGuard(self.network, g["min_area_factor"] * ground, g["max_area_factor"] * ground,
-                                  g["max_inverted_time"]) for _ in range(self.replicas)]
+        self.guards = [scene_guard(scene, self.network) for _ in range(self.replicas)]
         self.events = _merged_events(self.timelines)
         self.events_written = 0
-        self.pick = {k: np.arange(n) if scene["output"][k] == "all" else np.asarray(scene["output"][k], np.int64)
-                     for k, n in (("triangles", self.network.n_triangles), ("springs", self.network.n_springs))}
+        self.pick = logged_indices(scene, self.network)
         self.files: dict[str, IO[str]] = {}
         self.wall_used = 0.0
 
@@ -684,14 +684,10 @@ class EnsembleRun:
               progress: bool = True) -> EnsembleRun:
         """A fresh ensemble run; refuses a directory that holds a run unless ``overwrite``."""
         out = Path(out_dir)
-        if not overwrite and out.exists() and any((out / f).exists() for f in ENSEMBLE_FILES):
-            raise RunError(f"{out} already holds a run: use --overwrite to replace it, or `openmm-shell resume {out}`")
+        refuse_occupied(out, ENSEMBLE_FILES, overwrite)
         self = cls(scene, out, progress)
         self.ensemble.set_state(*self.initial)
-        out.mkdir(parents=True, exist_ok=True)
-        for name in ENSEMBLE_FILES:
-            (out / name).unlink(missing_ok=True)
-        (out / "scene.toml").write_text(dump_scene(scene))
+        prepare_directory(out, scene, ENSEMBLE_FILES)
         self.files["area.csv"] = open(out / "area.csv", "w")
         columns = ["time", "replica", "area", "pressure", "n_excited"]
         columns += [f"a_{i}" for i in self.pick["triangles"]] + [f"l_{j}" for j in self.pick["springs"]]

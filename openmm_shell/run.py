@@ -85,6 +85,34 @@ def create_platform(scene: dict[str, dict[str, Any]]) -> tuple[mm.Platform, dict
     return platform, properties
 
 
+def scene_guard(scene: dict[str, dict[str, Any]], network: ShellNetwork) -> ShellGuard:
+    """The run-time checks of a scene's [guards] section (area bounds relative to the ground
+    state)."""
+    ground, g = network.total_area(), scene["guards"]
+    return ShellGuard(network, g["min_area_factor"] * ground, g["max_area_factor"] * ground, g["max_inverted_time"])
+
+
+def logged_indices(scene: dict[str, dict[str, Any]], network: ShellNetwork) -> dict[str, np.ndarray]:
+    """The triangles and springs whose areas and lengths [output] asks for, as int64 arrays."""
+    output = scene["output"]
+    return {k: np.arange(n) if output[k] == "all" else np.asarray(output[k], dtype=np.int64)
+            for k, n in (("triangles", network.n_triangles), ("springs", network.n_springs))}
+
+
+def refuse_occupied(out: Path, files: tuple[str, ...], overwrite: bool) -> None:
+    """Raise :class:`RunError` if ``out`` holds a run (any of ``files``) and not ``overwrite``."""
+    if not overwrite and out.exists() and any((out / f).exists() for f in files):
+        raise RunError(f"{out} already holds a run: use --overwrite to replace it, or `openmm-shell resume {out}`")
+
+
+def prepare_directory(out: Path, scene: dict[str, dict[str, Any]], files: tuple[str, ...]) -> None:
+    """Create ``out``, clear ``files`` from it and write the resolved ``scene.toml``."""
+    out.mkdir(parents=True, exist_ok=True)
+    for name in files:
+        (out / name).unlink(missing_ok=True)
+    (out / "scene.toml").write_text(dump_scene(scene))
+
+
 class ShellRun:
     """One scene's run in one directory.
 
@@ -116,10 +144,7 @@ class ShellRun:
         self.excitation = Excitation(ex["length_factor"], ex["stiffness"], ex["lifetime"])
         self.timeline = ExcitationTimeline.from_onsets(excitation_onsets(scene, self.network.n_springs),
                                                        ex["lifetime"], self.dt)
-        ground_area = self.network.total_area()
-        self.guard = ShellGuard(self.network, scene["guards"]["min_area_factor"] * ground_area,
-                                scene["guards"]["max_area_factor"] * ground_area,
-                                scene["guards"]["max_inverted_time"])
+        self.guard = scene_guard(scene, self.network)
         self.files: dict[str, Any] = {}
         self.info: dict[str, Any] = {}
         self.wall_used = 0.0
@@ -130,13 +155,9 @@ class ShellRun:
               progress: bool = True) -> ShellRun:
         """A fresh run: refuses a directory that holds a run unless ``overwrite``."""
         out = Path(out_dir)
-        if not overwrite and out.exists() and any((out / f).exists() for f in RUN_FILES):
-            raise RunError(f"{out} already holds a run: use --overwrite to replace it, or `openmm-shell resume {out}`")
+        refuse_occupied(out, RUN_FILES, overwrite)
         self = cls(scene, out, progress)
-        out.mkdir(parents=True, exist_ok=True)
-        for name in RUN_FILES:
-            (out / name).unlink(missing_ok=True)
-        (out / "scene.toml").write_text(dump_scene(scene))
+        prepare_directory(out, scene, RUN_FILES)
         self._equilibrate()
         self._open_outputs(resume=None)
         self.excitations.apply_due(self.simulation.context, 0)
@@ -203,8 +224,7 @@ class ShellRun:
                                               self.dt, self.files.get("events.csv"),
                                               next_action=(resume or {}).get("next_action", 0))
         output = self.scene["output"]
-        pick = {k: np.arange(n) if output[k] == "all" else output[k]
-                for k, n in (("triangles", self.network.n_triangles), ("springs", self.network.n_springs))}
+        pick = logged_indices(self.scene, self.network)
         p0 = self.scene["pressure"]["value"]
         pressure_of = (lambda area, state: p0) if self.feedback is None else (
             lambda area, state: self.feedback.pressure(area))
