@@ -779,13 +779,13 @@ class EnsembleRun:
         areas = self.ensemble.triangle_areas(x)
         total = areas.sum(axis=1)
         t = step * self.dt
-        for r, guard in enumerate(self.guards):
-            try:
-                guard(step, t, x[r], float(total[r]))
-            except BlowUpError as exc:
-                raise BlowUpError(f"replica {r}: {exc}") from None
         pressure = (np.full(self.replicas, self.scene["pressure"]["value"]) if self.feedback is None
                     else self.feedback.pressure(total))
+        for r, guard in enumerate(self.guards):
+            try:
+                guard(step, t, x[r], float(total[r]), float(pressure[r]))
+            except BlowUpError as exc:
+                raise BlowUpError(f"replica {r}: {exc}") from None
         values = np.column_stack([total, pressure, areas[:, self.pick["triangles"]],
                                   spring_lengths(x, self.network.springs[self.pick["springs"]])]).tolist()
         excited = self.ensemble.n_excited(np.array([step]))[0].tolist()

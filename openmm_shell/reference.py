@@ -29,6 +29,12 @@ def spring_forces(positions: np.ndarray, springs: np.ndarray, stiffness: np.ndar
     Returns
     -------
     (N, 3) float64, force.
+
+    Notes
+    -----
+    A spring of length exactly r = 0 exerts no force here, as in OpenMM's ``CustomBondForce``
+    (which returns zero force at r = 0). The law's magnitude there is finite (K l_eq for the
+    cubic law) but its direction r_hat is undefined; 0/0 would give NaN.
     """
     d = positions[springs[:, 0]] - positions[springs[:, 1]]
     r = np.linalg.norm(d, axis=1)
@@ -38,7 +44,8 @@ def spring_forces(positions: np.ndarray, springs: np.ndarray, stiffness: np.ndar
         magnitude = -stiffness * (r - rest_lengths)  # Eq. (3)
     else:
         raise ValueError(f"unknown spring_law {spring_law!r}")
-    f_kq = (magnitude / r)[:, None] * d
+    per_length = np.divide(magnitude, r, out=np.zeros_like(r), where=r > 0)  # r = 0: no force, as OpenMM
+    f_kq = per_length[:, None] * d
     return _scatter(len(positions), springs[:, 0], f_kq) - _scatter(len(positions), springs[:, 1], f_kq)
 
 

@@ -199,9 +199,10 @@ class AreaReporter:
         time_ = step * self.dt
         areas = triangle_areas(positions, self.network.triangles)
         area = float(areas.sum())
+        pressure = float(self.pressure_of(area, state))
         if self.guard is not None:
-            self.guard(step, time_, positions, area)
-        values = [time_, area, float(self.pressure_of(area, state))]
+            self.guard(step, time_, positions, area, pressure)
+        values = [time_, area, pressure]
         extra = [float(x) for x in areas[self.triangles]]
         extra += [float(x) for x in spring_lengths(positions, self.network.springs[self.springs])]
         self.file.write(",".join(map(repr, values)) + f",{self.n_excited()}"
@@ -242,12 +243,27 @@ class ShellGuard:
         for t, since in state:
             self.inverted_since[int(t)] = since
 
-    def __call__(self, step: int, time_: float, positions: np.ndarray, area: float) -> None:
+    #: A spring stretched this many times the median stretch marks a local divergence (dt too large),
+    #: not a swelling: physical responses stay below 2 (a neighbour of an excited spring: 1.4-1.9).
+    LOCAL_STRETCH = 5.0
+
+    def __call__(self, step: int, time_: float, positions: np.ndarray, area: float,
+                 pressure: float | None = None) -> None:
         where = f"step {step} (t = {time_:g})"
         if not np.all(np.isfinite(positions)):
             raise BlowUpError(f"{where}: positions are NaN/Inf - the integration diverged; "
                               "lower integrator.dt (stiff excited springs need a smaller step)")
+        if pressure is not None and pressure < 0:
+            raise BlowUpError(f"{where}: pressure {pressure:.6g} < 0 at area {area:.6g} - the area feedback drove "
+                              "it negative (positive feedback below A = 2 A0 - Amax, negative above Amax) and the "
+                              "shell collapses; raise pressure.Amax or check pressure.A0")
         if area > self.max_area:
+            stretch = spring_lengths(positions, self.network.springs) / self.network.rest_lengths
+            worst = int(np.argmax(stretch))
+            if stretch[worst] > self.LOCAL_STRETCH * np.median(stretch):
+                raise BlowUpError(f"{where}: area {area:.6g} exceeds {self.max_area:.6g} with spring {worst} "
+                                  f"{stretch[worst] / np.median(stretch):.3g} x the median stretch - the integration "
+                                  "diverged locally; lower integrator.dt (stiff excited springs need a smaller step)")
             raise BlowUpError(f"{where}: area {area:.6g} exceeds {self.max_area:.6g} - runaway swelling "
                               "(Hookean springs or too high a pressure); use model.spring_law = \"cubic\", lower "
                               "pressure.value, or raise guards.max_area_factor")
@@ -256,8 +272,9 @@ class ShellGuard:
                               "(positive feedback drove p toward 0?); raise pressure.Amax, check pressure.A0, "
                               "or lower guards.min_area_factor")
         normals = triangle_area_vectors(positions, self.network.triangles)
-        centroids = positions[self.network.triangles].mean(axis=1)
-        inverted = np.einsum("ij,ij->i", normals, centroids - positions.mean(axis=0)) < 0
+        # n . (centroid - o) = n . (r_a - o): the normal is perpendicular to the triangle's plane
+        corner = positions[self.network.triangles[:, 0]]
+        inverted = np.einsum("ij,ij->i", normals, corner - positions.mean(axis=0)) < 0
         self.inverted_since[~inverted] = np.nan
         self.inverted_since[inverted & np.isnan(self.inverted_since)] = time_
         lasting = time_ - self.inverted_since > self.max_inverted_time

@@ -158,11 +158,19 @@ class ShellRun:
         refuse_occupied(out, RUN_FILES, overwrite)
         self = cls(scene, out, progress)
         prepare_directory(out, scene, RUN_FILES)
-        self._equilibrate()
-        self._open_outputs(resume=None)
-        self.excitations.apply_due(self.simulation.context, 0)
-        state = self.simulation.context.getState(getPositions=True)
-        self.area_reporter.write_row(0, state.getPositions(asNumpy=True)._value)
+        try:
+            self._equilibrate()
+            self._open_outputs(resume=None)
+            self.excitations.apply_due(self.simulation.context, 0)
+            state = self.simulation.context.getState(getPositions=True)
+            self.area_reporter.write_row(0, state.getPositions(asNumpy=True)._value)
+        except BlowUpError as exc:  # stopped before t = 0: record it as run() records later stops
+            for handle in self.files.values():
+                handle.close()
+            write_atomic(out / "summary.json", json.dumps({"status": "failed", "error": str(exc), "final_step": 0,
+                                                           "final_time": 0.0, **self.info, "versions": versions(),
+                                                           "scene": scene}, indent=2))
+            raise
         self.checkpoint(0.0)  # the equilibrated state at t = 0 is already worth keeping
         return self
 
@@ -189,7 +197,11 @@ class ShellRun:
         context.setTime(0.0)
         self.simulation.currentStep = 0
         positions = context.getState(getPositions=True).getPositions(asNumpy=True)._value
-        self.guard(0, 0.0, positions, self.network.total_area(positions))
+        try:
+            self.guard(0, 0.0, positions, self.network.total_area(positions))
+        except BlowUpError as exc:
+            raise BlowUpError(f"{exc} (while equilibrating for run.equilibrate = "
+                              f"{self.scene['run']['equilibrate']:g})") from None
         steady = self.network.total_area(positions)
         given = self.scene["pressure"]["A0"]
         self.info = {"steady_area": steady, "A0": steady if given is None else given}

@@ -1,0 +1,459 @@
+"""``openmm-shell bench``: steps per second of the engine beside the NumPy reference.
+
+Every OpenMM platform present (Reference, CPU, OpenCL, CUDA) and every precision it supports
+(:data:`openmm_shell.scenes.PRECISIONS`) runs the paper's network (fullerene, dt 0.01, friction 6,
+p0 0.1, from the relaxed state) with and without negative feedback (Eq. 12, on device), non-periodic
+excitations and area logging (:class:`~openmm_shell.reporters.AreaReporter` with its
+:class:`~openmm_shell.reporters.ShellGuard`), the way :class:`~openmm_shell.run.ShellRun` drives
+them. The NumPy :class:`~openmm_shell.reference.ReferenceShell` runs each workload in the same
+process; the ratio of the two rates is the figure to quote (absolute rates depend on the machine
+and on whatever else it runs). Each rate is the median of ``--repeats`` timed chunks after a
+warm-up.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import functools
+import importlib
+import os
+import platform as host
+import statistics
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+import openmm as mm
+import openmm.app as app
+
+from openmm_shell.excitations import (
+    RESTORE,
+    Excitation,
+    ExcitationReporter,
+    ExcitationTimeline,
+    nonperiodic_onsets,
+)
+from openmm_shell.forces import shell_system
+from openmm_shell.integrator import FrictionLeapfrogIntegrator, PressureFeedback
+from openmm_shell.network import ShellNetwork, fullerene
+from openmm_shell.reference import ReferenceShell
+from openmm_shell.reporters import AreaReporter, ShellGuard, shell_topology
+from openmm_shell.run import create_platform, scene_guard
+from openmm_shell.scenes import PLATFORMS, PRECISIONS, SCHEMA
+
+HELP = "steps per second on every OpenMM platform and precision present, beside the NumPy reference"
+
+#: The paper's parameters (Methods): step, friction, pressure, feedback area scale.
+DT, FRICTION, P0, AMAX = 0.01, 6.0, 0.1, 1100.0
+#: Relaxation to the steady state at p0: the fixed point F = 0 of Eqs. (5)-(6) does not depend on
+#: dt, mass or friction, so it is reached at dt = 0.02; after 150 time units the area has
+#: converged to round-off (measured: the gap to the plateau falls 6-fold per 10 time units).
+RELAX_DT, RELAX_TIME = 0.02, 150.0
+#: The paper's excitation: l_eq -> 0.5 l_eq and K -> 10 for t_r = 1.
+PAPER_EXCITATION = Excitation()
+
+
+@dataclass(frozen=True)
+class Workload:
+    """What a benchmarked run does besides integrating: on-device feedback (Eq. 12), non-periodic
+    excitations (intervals uniform in [0, 2], t_r = 1) and area logging every ``log_interval`` steps."""
+
+    feedback: bool
+    excitations: bool
+    logging: bool
+
+    @property
+    def label(self) -> str:
+        parts = [name for name, on in (("feedback", self.feedback), ("excitations", self.excitations),
+                                       ("logging", self.logging)) if on]
+        return " + ".join(parts) or "plain"
+
+
+WORKLOADS = [Workload(f, e, g) for f in (False, True) for e in (False, True) for g in (False, True)]
+
+
+def present_platforms(wanted: list[str] | None = None) -> tuple[list[str], list[str]]:
+    """The OpenMM platforms of :data:`~openmm_shell.scenes.PLATFORMS` present here, and those absent.
+
+    ``wanted`` restricts the list (names as in PLATFORMS); order follows PLATFORMS.
+    """
+    here = {mm.Platform.getPlatform(i).getName() for i in range(mm.Platform.getNumPlatforms())}
+    names = [p for p in PLATFORMS if wanted is None or p in wanted]
+    return [p for p in names if p in here], [p for p in names if p not in here]
+
+
+def make_platform(name: str, precision: str) -> tuple[mm.Platform, dict[str, str]]:
+    """The named platform and its properties, through :func:`openmm_shell.run.create_platform`."""
+    return create_platform({"integrator": {"platform": name, "precision": precision}})
+
+
+def cpu_model() -> str:
+    """The CPU's model name from /proc/cpuinfo (or Python's guess elsewhere)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return host.processor() or "unknown CPU"
+
+
+def machine_line() -> str:
+    """One line naming the CPU, its core count, the load average and the versions (for captions)."""
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    return (f"{cpu_model()}, {os.cpu_count()} cores (load average {load:.2f} at start), OpenMM {mm.__version__}, "
+            f"NumPy {np.__version__}")
+
+
+def relaxed_positions(network: ShellNetwork, pressure: float = P0, spring_constant: float = 1.0,
+                      duration: float = RELAX_TIME, dt: float = RELAX_DT) -> np.ndarray:
+    """Steady state of the shell at constant ``pressure`` (no excitations), relaxed from the ground
+    state on the Reference platform (friction 6, m 1).
+
+    Returns (N, 3) float64 positions, length units.
+    """
+    integrator = FrictionLeapfrogIntegrator(dt, FRICTION)
+    context = mm.Context(shell_system(network, spring_constant=spring_constant, pressure=pressure), integrator,
+                         mm.Platform.getPlatformByName("Reference"))
+    context.setPositions(network.positions)
+    integrator.step(int(round(duration / dt)))
+    return np.array(context.getState(getPositions=True).getPositions(asNumpy=True)._value, dtype=np.float64)
+
+
+#: The [guards] section of a scene with every key at its default.
+DEFAULT_GUARDS = {"guards": {key: default for key, (default, *_rest) in SCHEMA["guards"].items()}}
+
+
+def default_guard(network: ShellNetwork) -> ShellGuard:
+    """A :class:`ShellGuard` with the scene defaults of the [guards] section (as a run builds it)."""
+    return scene_guard(DEFAULT_GUARDS, network)
+
+
+def nonperiodic_schedule(network: ShellNetwork, duration: float, seed: int = 1) -> np.ndarray:
+    """The paper's non-periodic onsets (intervals uniform in [0, 2]) from t = 0 to ``duration``:
+    (K, 2) float64 rows of (time, spring), the same in time units whatever the step."""
+    return nonperiodic_onsets(0.0, (0.0, 2.0), duration, network.n_springs, np.random.default_rng(seed))
+
+
+#: The two clocks of every timing: wall time, and the CPU time of this process (all its threads),
+#: which other processes on a shared machine disturb far less.
+CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+
+
+def interleaved_rates(engines: dict[Any, Callable[[int], None]], steps: int, repeats: int,
+                      warmup: int) -> dict[Any, dict[str, list[float]]]:
+    """Steps per second of each ``advance(steps)`` in ``engines``, timed in turn ``repeats`` times
+    after ``advance(warmup)`` each, so that a change in the machine's load hits all of them alike.
+
+    Returns name -> {"wall": ``repeats`` rates in steps per wall second, "cpu": in steps per second
+    of this process's CPU time}.
+    """
+    for advance in engines.values():
+        advance(warmup)
+    rates: dict[Any, dict[str, list[float]]] = {name: {clock: [] for clock in CLOCKS} for name in engines}
+    for _ in range(repeats):
+        for name, advance in engines.items():
+            start = {clock: read() for clock, read in CLOCKS.items()}
+            advance(steps)
+            for clock, read in CLOCKS.items():
+                rates[name][clock].append(steps / max(read() - start[clock], 1e-9))
+    return rates
+
+
+@dataclass
+class BenchSetup:
+    """What every benchmarked engine shares: the network, its steady state, the schedule, the log."""
+
+    network: ShellNetwork
+    start: np.ndarray
+    timeline: ExcitationTimeline
+    log_interval: int
+    log: IO[str]
+    dt: float = DT
+
+    @property
+    def feedback(self) -> PressureFeedback:
+        return PressureFeedback("negative", P0, self.network.total_area(self.start), AMAX)
+
+    def area_reporter(self, pressure_of: Callable, n_excited: Callable[[], int]) -> AreaReporter:
+        return AreaReporter(self.log, self.log_interval, self.network, self.dt, pressure_of, n_excited,
+                            guard=default_guard(self.network), header=False)
+
+
+def openmm_engine(setup: BenchSetup, workload: Workload, platform: str, precision: str) -> Callable[[int], None]:
+    """An OpenMM ``Simulation`` of ``workload``; returns its ``step``."""
+    network = setup.network
+    feedback = setup.feedback if workload.feedback else None
+    system = shell_system(network, pressure=P0, with_area=workload.feedback)
+    integrator = FrictionLeapfrogIntegrator(setup.dt, FRICTION, feedback)
+    simulation = app.Simulation(shell_topology(network), system, integrator, *make_platform(platform, precision))
+    simulation.context.setPositions(setup.start)
+    springs = next(f for f in system.getForces() if f.getName() == "ShellSprings")
+    excitations = ExcitationReporter(springs, setup.timeline, PAPER_EXCITATION, network.rest_lengths, 1.0, setup.dt)
+    if workload.excitations:
+        excitations.apply_due(simulation.context, 0)  # Simulation reports only after a step (as ShellRun.start)
+        simulation.reporters.append(excitations)
+    if workload.logging:
+        pressure_of = (lambda area, state: feedback.pressure(area)) if feedback else (lambda area, state: P0)
+        simulation.reporters.append(setup.area_reporter(pressure_of, lambda: excitations.n_excited))
+    return simulation.step
+
+
+class ReferenceEngine:
+    """The NumPy :class:`ReferenceShell` driven like a run: excitations applied at their steps, the
+    area logged (same :class:`AreaReporter` and guard) every ``log_interval`` steps."""
+
+    def __init__(self, setup: BenchSetup, workload: Workload) -> None:
+        self.setup, self.workload = setup, workload
+        self.shell = ReferenceShell(setup.network, friction=FRICTION, dt=setup.dt, pressure=P0,
+                                    feedback=setup.feedback if workload.feedback else None)
+        self.shell.positions = np.array(setup.start)
+        self.excited: set[int] = set()
+        self.next_action = 0
+        self.reporter = setup.area_reporter(lambda area, state: self.shell.pressure, lambda: len(self.excited))
+
+    def __call__(self, n: int) -> None:
+        """Advance ``n`` steps."""
+        t, shell = self.setup.timeline, self.shell
+        end = shell.step_count + n
+        while shell.step_count < end:
+            stops = [end]
+            if self.workload.excitations:
+                self._apply_due()
+                if self.next_action < len(t):
+                    stops.append(int(t.steps[self.next_action]))
+            if self.workload.logging:
+                stops.append((shell.step_count // self.setup.log_interval + 1) * self.setup.log_interval)
+            shell.step(min(stops) - shell.step_count)
+            if self.workload.logging and shell.step_count % self.setup.log_interval == 0:
+                self.reporter.write_row(shell.step_count, shell.positions)
+
+    def _apply_due(self) -> None:
+        t, rest, ex = self.setup.timeline, self.setup.network.rest_lengths, PAPER_EXCITATION
+        while self.next_action < len(t) and t.steps[self.next_action] <= self.shell.step_count:
+            s, action = int(t.springs[self.next_action]), t.actions[self.next_action]
+            if action == RESTORE:
+                self.shell.set_spring(s, 1.0, rest[s])
+                self.excited.discard(s)
+            else:
+                self.shell.set_spring(s, ex.stiffness, ex.length_factor * rest[s])
+                self.excited.add(s)
+            self.next_action += 1
+
+
+def guard_cost(setup: BenchSetup, rows: int = 2000, repeats: int = 5) -> dict[str, float]:
+    """CPU-time microseconds per logged row of :meth:`AreaReporter.write_row` without and with the
+    :class:`ShellGuard` (the relaxed state, the file in ``setup.log``); medians over ``repeats``."""
+    writers = {}
+    for name, guard in (("row_us", None), ("row_with_guard_us", default_guard(setup.network))):
+        reporter = AreaReporter(setup.log, setup.log_interval, setup.network, setup.dt, lambda a, s: P0,
+                                lambda: 0, guard=guard, header=False)
+        writers[name] = functools.partial(_write_rows, reporter, setup.start)
+    rates = interleaved_rates(writers, rows, repeats, warmup=rows // 10)
+    result = {name: 1e6 / statistics.median(r["cpu"]) for name, r in rates.items()}
+    result["guard_us"] = result["row_with_guard_us"] - result["row_us"]
+    return result
+
+
+def _write_rows(reporter: AreaReporter, positions: np.ndarray, n: int) -> None:
+    for step in range(n):
+        reporter.write_row(step, positions)
+
+
+def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_interval: int,
+              workloads: list[Workload] = WORKLOADS, network: ShellNetwork | None = None,
+              dt: float = DT) -> tuple[list[dict[str, Any]], dict[str, float]]:
+    """Steps per second of every (platform, precision) and of NumPy for each workload.
+
+    The engines of one workload are timed in turn (:func:`interleaved_rates`); a rate is the median
+    over repeats, a ratio the median of the per-repeat ratios to NumPy, by wall and by CPU time.
+
+    Returns
+    -------
+    rows : list of dict
+        One per (engine, workload): engine ("OpenMM" or "NumPy"), platform, precision, workload,
+        feedback, excitations, logging (bools), steps_per_second, numpy_steps_per_second, ratio
+        (wall clock), cpu_steps_per_second, cpu_ratio (per CPU-second of this process).
+    guard : dict
+        :func:`guard_cost` of the same setup.
+    """
+    network = fullerene() if network is None else network
+    start = relaxed_positions(network)
+    total = warmup + repeats * steps
+    rows: list[dict[str, Any]] = []
+    engines = [("NumPy", "numpy", "double")] + [("OpenMM", p, q) for p in platforms for q in PRECISIONS[p]]
+    with tempfile.TemporaryFile("w+") as log:
+        timeline = ExcitationTimeline.from_onsets(nonperiodic_schedule(network, (total + 1) * dt),
+                                                  PAPER_EXCITATION.lifetime, dt)
+        setup = BenchSetup(network, start, timeline, log_interval, log, dt)
+        for workload in workloads:
+            advance = {(engine, name, precision): ReferenceEngine(setup, workload) if engine == "NumPy"
+                       else openmm_engine(setup, workload, name, precision) for engine, name, precision in engines}
+            rates = interleaved_rates(advance, steps, repeats, warmup)
+            numpy_rates = {clock: np.array(r) for clock, r in rates[engines[0]].items()}
+            for key in engines:
+                engine, name, precision = key
+                wall, cpu = np.array(rates[key]["wall"]), np.array(rates[key]["cpu"])
+                rows.append({"engine": engine, "platform": name, "precision": precision, "workload": workload.label,
+                             "feedback": workload.feedback, "excitations": workload.excitations,
+                             "logging": workload.logging, "steps_per_second": float(np.median(wall)),
+                             "numpy_steps_per_second": float(np.median(numpy_rates["wall"])),
+                             "ratio": float(np.median(wall / numpy_rates["wall"])),
+                             "cpu_steps_per_second": float(np.median(cpu)),
+                             "cpu_ratio": float(np.median(cpu / numpy_rates["cpu"]))})
+        guard = guard_cost(setup)
+    return rows, guard
+
+
+def markdown_table(header: list[str], rows: list[list[Any]]) -> str:
+    """A Markdown table; floats get 3 significant digits (thousands separated above 1000)."""
+    def cell(x: Any) -> str:
+        if isinstance(x, bool):
+            return "yes" if x else "no"
+        if isinstance(x, float):
+            return f"{x:,.0f}" if abs(x) >= 1000 else f"{x:.3g}"
+        return str(x)
+
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(" --- " for _ in header) + "|"]
+    lines += ["| " + " | ".join(cell(x) for x in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
+    """Rows of dicts (same keys) as CSV with a header."""
+    with open(path, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def bench_table(rows: list[dict[str, Any]]) -> str:
+    """The engine rows as a Markdown table, NumPy first in each workload."""
+    return markdown_table(
+        ["workload", "engine", "platform", "precision", "steps/s (median)", "x NumPy", "steps per CPU-s",
+         "x NumPy (CPU time)"],
+        [[r["workload"], r["engine"], r["platform"], r["precision"], r["steps_per_second"], r["ratio"],
+          r["cpu_steps_per_second"], r["cpu_ratio"]] for r in rows])
+
+
+def guard_table(guard: dict[str, float], rows: list[dict[str, Any]], log_interval: int) -> str:
+    """The guard's cost per logged row, and as a share of the CPU time of ``log_interval`` steps
+    on each OpenMM platform (plain workload)."""
+    plain = [r for r in rows if r["engine"] == "OpenMM" and r["workload"] == "plain"]
+    table = [[f"{r['platform']} ({r['precision']})", guard["row_us"], guard["row_with_guard_us"], guard["guard_us"],
+              100 * guard["guard_us"] * 1e-6 * r["cpu_steps_per_second"] / log_interval] for r in plain]
+    return markdown_table(["platform", "row without guard (CPU us)", "row with guard (CPU us)", "guard (CPU us/row)",
+                           f"guard, % of the CPU time of {log_interval} steps"], table)
+
+
+def plot(rows: list[dict[str, Any]], path: Path) -> None:
+    """Bars of the speed-up over NumPy per workload and OpenMM engine, by wall and by CPU time (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = list(dict.fromkeys(r["workload"] for r in rows))
+    engines = list(dict.fromkeys((r["platform"], r["precision"]) for r in rows if r["engine"] == "OpenMM"))
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), sharey=True)
+    width = 0.8 / max(1, len(engines))
+    for ax, key, clock in ((axes[0], "ratio", "wall time"), (axes[1], "cpu_ratio", "CPU time of the process")):
+        for k, (name, precision) in enumerate(engines):
+            ratios = [next(r[key] for r in rows if r["workload"] == w and r["platform"] == name
+                           and r["precision"] == precision) for w in labels]
+            ax.bar(np.arange(len(labels)) + k * width, ratios, width, label=f"{name} ({precision})")
+        ax.axhline(1.0, color="k", lw=0.8, ls="--", label="NumPy reference")
+        ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2, labels, rotation=25, ha="right", fontsize=8)
+        ax.set_title(f"steps/s relative to NumPy, by {clock}", fontsize=9)
+        ax.legend(fontsize=8, loc="upper right")
+    fig.suptitle(f"openmm-shell bench: {machine_line()}", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def replica_function() -> Callable | None:
+    """``openmm_shell.ensemble.benchmark_replicas`` if that module defines it, else None."""
+    try:
+        module = importlib.import_module("openmm_shell.ensemble")
+    except ModuleNotFoundError as exc:
+        if exc.name != "openmm_shell.ensemble":
+            raise
+        return None
+    return getattr(module, "benchmark_replicas", None)
+
+
+def replica_table(rows: list[dict[str, Any]]) -> str:
+    """Rows of ``benchmark_replicas`` as Markdown, with the speed-up over NumPy (and the deviation
+    from the NumPy reference where the rows report it)."""
+    deviation = all("max_relative_deviation" in r for r in rows)
+    header = ["platform", "precision", "replicas", "replica-steps/s", "NumPy replica-steps/s", "x NumPy"]
+    table = [[r["platform"], r["precision"], r["replicas"], float(r["replica_steps_per_second"]),
+              float(r["numpy_replica_steps_per_second"]),
+              float(r["replica_steps_per_second"]) / float(r["numpy_replica_steps_per_second"])]
+             + ([float(r["max_relative_deviation"])] if deviation else []) for r in rows]
+    return markdown_table(header + (["max deviation from NumPy"] if deviation else []), table)
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return value
+
+
+def _replica_counts(text: str) -> list[int]:
+    try:
+        counts = [int(x) for x in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--replicas must be comma-separated integers, got {text!r}") from None
+    if not counts or min(counts) < 1:
+        raise argparse.ArgumentTypeError(f"--replicas counts must be >= 1, got {text!r}")
+    return counts
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", default="bench", help="directory for bench.csv, bench.md, bench.png (default bench)")
+    parser.add_argument("--steps", type=_positive_int, default=1500, help="steps per timed chunk (default 1500)")
+    parser.add_argument("--repeats", type=_positive_int, default=5,
+                        help="timed chunks per engine, in turn with the others; the median is reported (default 5)")
+    parser.add_argument("--warmup", type=_positive_int, default=200, help="untimed steps first (default 200)")
+    parser.add_argument("--log-interval", type=_positive_int, default=10,
+                        help="steps between logged rows in the logging workloads (default 10 = 0.1 time units)")
+    parser.add_argument("--platforms", nargs="+", choices=PLATFORMS, help="platforms to try (default: all present)")
+    parser.add_argument("--replicas", type=_replica_counts, metavar="N,N,...",
+                        help="also time N shells in one Context (openmm_shell.ensemble.benchmark_replicas)")
+
+
+def main(args: argparse.Namespace) -> int:
+    replicas = replica_function() if args.replicas else None
+    if args.replicas and replicas is None:
+        print("openmm-shell: error: --replicas is unavailable: openmm_shell.ensemble.benchmark_replicas "
+              "does not exist in this installation", file=sys.stderr)
+        return 2
+    platforms, absent = present_platforms(args.platforms)
+    for name in absent:
+        print(f"{name}: not present here, skipped")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows, guard = benchmark(platforms, args.steps, args.repeats, args.warmup, args.log_interval)
+    caption = (f"{machine_line()}; fullerene (92 vertices), dt {DT}, median of {args.repeats} x {args.steps} steps "
+               f"after {args.warmup}; logging every {args.log_interval} steps")
+    text = [caption, "", bench_table(rows), "", "Guard cost per logged row:", "",
+            guard_table(guard, rows, args.log_interval)]
+    write_csv(out / "bench.csv", rows)
+    plot(rows, out / "bench.png")
+    if replicas is not None:
+        replica_rows = replicas(args.replicas, platforms, args.steps)
+        write_csv(out / "replicas.csv", replica_rows)
+        text += ["", "Replicas in one Context:", "", replica_table(replica_rows)]
+    (out / "bench.md").write_text("\n".join(text) + "\n")
+    print("\n".join(text))
+    print(f"\nwrote {out / 'bench.csv'}, {out / 'bench.md'}, {out / 'bench.png'}")
+    return 0
