@@ -32,15 +32,22 @@ def triangle_area_vectors(positions: np.ndarray, triangles: np.ndarray) -> np.nd
 
     Parameters
     ----------
-    positions : (N, 3) float64 array, length units
+    positions : (..., N, 3) float64 array, length units
     triangles : (T, 3) int array of vertex indices
 
     Returns
     -------
-    (T, 3) float64 array: 0.5 (b - a) x (c - a), area times outward unit normal.
+    (..., T, 3) float64 array: 0.5 (b - a) x (c - a), area times outward unit normal.
     """
-    a, b, c = (positions[triangles[:, i]] for i in range(3))
-    return 0.5 * np.cross(b - a, c - a)
+    a = positions[..., triangles[:, 0], :]
+    u = positions[..., triangles[:, 1], :] - a
+    v = positions[..., triangles[:, 2], :] - a
+    # the cross product by components: np.cross costs several times more on arrays this small
+    cross = np.empty_like(u)
+    cross[..., 0] = u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1]
+    cross[..., 1] = u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2]
+    cross[..., 2] = u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+    return 0.5 * cross
 
 
 def triangle_areas(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:

@@ -18,7 +18,7 @@ import numpy as np
 import openmm.app as app
 from openmm.unit import nanometer
 
-from openmm_shell.network import ShellNetwork, spring_lengths, triangle_area_vectors, triangle_areas
+from openmm_shell.network import ShellNetwork, spring_lengths, triangle_area_vectors
 
 #: Atom names per vertex kind: C60 atoms, pentagon centres, hexagon centres, other meshes.
 ATOM_NAMES = {"C60": "C", "PEN": "CP", "HEX": "CH", "V": "V"}
@@ -197,11 +197,12 @@ class AreaReporter:
     def write_row(self, step: int, positions: np.ndarray, state=None) -> None:
         """Check and log the configuration ``positions`` (N, 3) at ``step``."""
         time_ = step * self.dt
-        areas = triangle_areas(positions, self.network.triangles)
+        vectors = triangle_area_vectors(positions, self.network.triangles)
+        areas = np.sqrt(np.einsum("ij,ij->i", vectors, vectors))
         area = float(areas.sum())
         pressure = float(self.pressure_of(area, state))
         if self.guard is not None:
-            self.guard(step, time_, positions, area, pressure)
+            self.guard(step, time_, positions, area, pressure, vectors)
         values = [time_, area, pressure]
         extra = [float(x) for x in areas[self.triangles]]
         extra += [float(x) for x in spring_lengths(positions, self.network.springs[self.springs])]
@@ -233,7 +234,7 @@ class ShellGuard:
         self.network, self.min_area, self.max_area = network, min_area, max_area
         self.max_inverted_time = max_inverted_time
         self.inverted_since = np.full(network.n_triangles, np.nan)
-
+        self.tracking = False  # some triangle is inverted now
     def inverted_state(self) -> list[list[float]]:
         """[[triangle, since], ...] of the triangles inverted now (for a checkpoint)."""
         return [[int(t), float(self.inverted_since[t])] for t in np.flatnonzero(~np.isnan(self.inverted_since))]
@@ -242,13 +243,16 @@ class ShellGuard:
         """Restore :meth:`inverted_state` (on resume)."""
         for t, since in state:
             self.inverted_since[int(t)] = since
+        self.tracking = bool(state)
 
     #: A spring stretched this many times the median stretch marks a local divergence (dt too large),
     #: not a swelling: physical responses stay below 2 (a neighbour of an excited spring: 1.4-1.9).
     LOCAL_STRETCH = 5.0
 
     def __call__(self, step: int, time_: float, positions: np.ndarray, area: float,
-                 pressure: float | None = None) -> None:
+                 pressure: float | None = None, area_vectors: np.ndarray | None = None) -> None:
+        """Check one configuration: ``positions`` (N, 3), its total ``area``, the ``pressure``
+        acting on it and, when the caller has them, its (T, 3) ``area_vectors``."""
         where = f"step {step} (t = {time_:g})"
         if not np.all(np.isfinite(positions)):
             raise BlowUpError(f"{where}: positions are NaN/Inf - the integration diverged; "
@@ -271,12 +275,15 @@ class ShellGuard:
             raise BlowUpError(f"{where}: area {area:.6g} below {self.min_area:.6g} - the shell collapsed "
                               "(positive feedback drove p toward 0?); raise pressure.Amax, check pressure.A0, "
                               "or lower guards.min_area_factor")
-        normals = triangle_area_vectors(positions, self.network.triangles)
+        normals = triangle_area_vectors(positions, self.network.triangles) if area_vectors is None else area_vectors
         # n . (centroid - o) = n . (r_a - o): the normal is perpendicular to the triangle's plane
         corner = positions[self.network.triangles[:, 0]]
         inverted = np.einsum("ij,ij->i", normals, corner - positions.mean(axis=0)) < 0
+        if not inverted.any() and not self.tracking:
+            return
         self.inverted_since[~inverted] = np.nan
         self.inverted_since[inverted & np.isnan(self.inverted_since)] = time_
+        self.tracking = bool(inverted.any())
         lasting = time_ - self.inverted_since > self.max_inverted_time
         if np.any(lasting):
             t = int(np.flatnonzero(lasting)[0])
