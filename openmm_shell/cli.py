@@ -83,9 +83,11 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         print(f"openmm-shell: cannot write output: {exc.strerror or exc} ({exc.filename or ''})", file=sys.stderr)
         return 1
-    print(f"steady area A_s = {summary['steady_area']!r}; final area at t = {summary['final_time']:g}: "
-          f"see {out / 'area.csv'}; {summary['steps_per_second']:,.0f} steps/s on {summary['platform']} "
-          f"({summary['precision']})")
+    steady = "not measured (no equilibration)" if summary["steady_area"] is None else repr(summary["steady_area"])
+    final = "" if summary.get("final_area") is None else (
+        f"; final area A(t = {summary['final_time']:g}) = {summary['final_area']!r}")
+    print(f"steady area A_s = {steady}{final} ({out / 'area.csv'}); {summary['steps_per_second']:,.0f} steps/s on "
+          f"{summary['platform']} ({summary['precision']})")
     return 0
 
 

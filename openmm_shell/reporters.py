@@ -181,6 +181,7 @@ class AreaReporter:
         self.pressure_of, self.n_excited, self.guard = pressure_of, n_excited, guard
         self.triangles = np.asarray(triangles, dtype=np.int64)
         self.springs = np.asarray(springs, dtype=np.int64)
+        self.last_area: float | None = None  # the area of the last row written
         if header:
             columns = ["time", "area", "pressure", "n_excited"]
             columns += [f"a_{i}" for i in self.triangles] + [f"l_{j}" for j in self.springs]
@@ -209,6 +210,7 @@ class AreaReporter:
         self.file.write(",".join(map(repr, values)) + f",{self.n_excited()}"
                         + "".join("," + repr(x) for x in extra) + "\n")
         self.file.flush()
+        self.last_area = area
 
 
 class ShellGuard:

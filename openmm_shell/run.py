@@ -315,6 +315,15 @@ class ShellRun:
         if hasattr(self, "dcd"):
             self.dcd.close()
 
+    def _steady_area(self) -> float | None:
+        """A_s, the area relaxed at p0 without excitations: the area at t = 0 after an
+        equilibration, or the final area of a run that only relaxes (the pressure step)."""
+        if self.scene["run"]["equilibrate"] > 0:
+            return self.info.get("steady_area")
+        if self.scene["excitations"]["mode"] == "none" and hasattr(self, "area_reporter"):
+            return self.area_reporter.last_area
+        return None
+
     def _finish(self, status: str, message: str | None, wall: float, first_step: int) -> dict[str, Any]:
         self._close_files()
         steps = self.simulation.currentStep - first_step
@@ -322,7 +331,8 @@ class ShellRun:
         summary = {
             "status": status,
             "error": message,
-            "steady_area": self.info.get("steady_area"),
+            "steady_area": self._steady_area(),
+            "final_area": self.area_reporter.last_area if hasattr(self, "area_reporter") else None,
             "A0": self.info.get("A0"),
             "final_step": self.simulation.currentStep,
             "final_time": self.simulation.currentStep * self.dt,

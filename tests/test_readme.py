@@ -38,3 +38,13 @@ def test_ci_runs_the_readme_test_command():
     ci = (ROOT / ".ci" / "run").read_text()
     command = next(line for line in ci.splitlines() if "pytest" in line)
     assert command.strip() in README
+
+
+def test_main_job_prints_the_steady_area(tmp_path, capsys):
+    """README's main job: the pressure step relaxes the shell and prints its steady area."""
+    from openmm_shell.cli import main
+
+    assert main(["run", "pressure-step", "--out", str(tmp_path), "--quiet"]) == 0
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    steady = float(line.split("A_s = ")[1].split(";")[0])
+    assert abs(steady - 651.0797) < 1e-3
