@@ -165,8 +165,7 @@ class ShellRun:
             state = self.simulation.context.getState(getPositions=True)
             self.area_reporter.write_row(0, state.getPositions(asNumpy=True)._value)
         except BlowUpError as exc:  # stopped before t = 0: record it as run() records later stops
-            for handle in self.files.values():
-                handle.close()
+            self._close_files()
             write_atomic(out / "summary.json", json.dumps({"status": "failed", "error": str(exc), "final_step": 0,
                                                            "final_time": 0.0, **self.info, "versions": versions(),
                                                            "scene": scene}, indent=2))
