@@ -73,6 +73,7 @@ from openmm_shell.reference import ReferenceShell, hydrostatic_forces, spring_fo
 from openmm_shell.reporters import BlowUpError, ProgressReporter
 from openmm_shell.run import (
     RunError,
+    area_reference,
     create_platform,
     excitation_onsets,
     logged_indices,
@@ -655,13 +656,10 @@ class EnsembleRun:
         self.initial: tuple[np.ndarray, np.ndarray] | None = None  # a fresh run's equilibrated shell
         if info is None:
             self.initial = equilibrated_shell(scene, self.network)
-            steady = self.network.total_area(self.initial[0])
-            info = {"steady_area": steady, "A0": steady if p["A0"] is None else p["A0"]}
+            info = area_reference(scene, self.network.total_area(self.initial[0]))
         self.steady_area, self.A0 = info["steady_area"], info["A0"]
         self.feedback = None
         if p["feedback"] != "none":
-            if not p["Amax"] > self.A0:
-                raise RunError(f"pressure.Amax = {p['Amax']!r} must exceed A0 = {self.A0!r}")
             self.feedback = PressureFeedback(p["feedback"], p["value"], self.A0, p["Amax"])
         excitation = Excitation(ex["length_factor"], ex["stiffness"], ex["lifetime"])
         self.timelines = [ExcitationTimeline.from_onsets(o, ex["lifetime"], self.dt)

@@ -99,6 +99,16 @@ def logged_indices(scene: dict[str, dict[str, Any]], network: ShellNetwork) -> d
             for k, n in (("triangles", network.n_triangles), ("springs", network.n_springs))}
 
 
+def area_reference(scene: dict[str, dict[str, Any]], steady_area: float) -> dict[str, float]:
+    """``{"steady_area", "A0"}`` from the area measured at t = 0: A0 is pressure.A0 when given,
+    else that area; with feedback, refuses Amax <= A0 (known only after equilibrating)."""
+    p = scene["pressure"]
+    A0 = steady_area if p["A0"] is None else p["A0"]
+    if p["feedback"] != "none" and not p["Amax"] > A0:
+        raise RunError(f"pressure.Amax = {p['Amax']!r} must exceed A0 = {A0!r}")
+    return {"steady_area": steady_area, "A0": A0}
+
+
 def refuse_occupied(out: Path, files: tuple[str, ...], overwrite: bool) -> None:
     """Raise :class:`RunError` if ``out`` holds a run (any of ``files``) and not ``overwrite``."""
     if not overwrite and out.exists() and any((out / f).exists() for f in files):
@@ -196,17 +206,13 @@ class ShellRun:
         context.setTime(0.0)
         self.simulation.currentStep = 0
         positions = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+        steady = self.network.total_area(positions)
         try:
-            self.guard(0, 0.0, positions, self.network.total_area(positions))
+            self.guard(0, 0.0, positions, steady)
         except BlowUpError as exc:
             raise BlowUpError(f"{exc} (while equilibrating for run.equilibrate = "
                               f"{self.scene['run']['equilibrate']:g})") from None
-        steady = self.network.total_area(positions)
-        given = self.scene["pressure"]["A0"]
-        self.info = {"steady_area": steady, "A0": steady if given is None else given}
-        if self.feedback_mode != "none" and not self.scene["pressure"]["Amax"] > self.info["A0"]:
-            raise RunError(f"pressure.Amax = {self.scene['pressure']['Amax']!r} must exceed A0 = "
-                           f"{self.info['A0']!r}")
+        self.info = area_reference(self.scene, steady)
         self._set_feedback(self.info["A0"])
 
     def _set_feedback(self, A0: float) -> None:
