@@ -7,8 +7,8 @@ hexagons), 270 springs and 180 triangles.
 
 import numpy as np
 
-from openmm_shell import plotting
-from openmm_shell.figures import FigureContext, run_script
+from openmm_shell.analysis import plotting
+from openmm_shell.analysis.figures import FigureContext, run_script
 
 ELEV, AZIM = 18.0, 35.0
 

@@ -7,8 +7,9 @@ Curves are seed 1's random spring; the claims are measured on every seed's sprin
 
 import numpy as np
 
-from openmm_shell import analysis, plotting
-from openmm_shell.figures import FigureContext, estimate, excitation_response, run_script
+from openmm_shell import analysis
+from openmm_shell.analysis import plotting
+from openmm_shell.analysis.figures import FigureContext, estimate, excitation_response, run_script
 
 SHOWN_LENGTH, SHOWN_AREA = 8.0, 20.0  # time ranges of panels (a, c) and (b)
 

@@ -6,7 +6,7 @@ PDFs and C_AA are averaged over the seeds (bands: standard error); the time seri
 
 import numpy as np
 
-from openmm_shell.figures import FigureContext, estimate, plot_area_comparison, run_script
+from openmm_shell.analysis.figures import FigureContext, estimate, plot_area_comparison, run_script
 
 
 def make(ctx: FigureContext) -> None:

@@ -9,11 +9,11 @@ excitation-free steady area A_s(p) and the feedback laws p(A).
 import numpy as np
 import openmm as mm
 
-from openmm_shell import plotting
-from openmm_shell.figures import FigureContext, estimate, plot_area_comparison, run_script
-from openmm_shell.forces import shell_system
-from openmm_shell.integrator import PressureFeedback
-from openmm_shell.network import ShellNetwork
+from openmm_shell.analysis import plotting
+from openmm_shell.analysis.figures import FigureContext, estimate, plot_area_comparison, run_script
+from openmm_shell.model.forces import shell_system
+from openmm_shell.model.integrator import PressureFeedback
+from openmm_shell.model.network import ShellNetwork
 
 
 def steady_area(network: ShellNetwork, pressure: float) -> float:

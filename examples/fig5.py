@@ -6,8 +6,8 @@ Ticks mark the excitations of triangle 0's own three springs.
 
 import numpy as np
 
-from openmm_shell import plotting
-from openmm_shell.figures import FigureContext, RunData, estimate, run_script
+from openmm_shell.analysis import plotting
+from openmm_shell.analysis.figures import FigureContext, RunData, estimate, run_script
 
 SHOWN = 200.0  # time units shown, starting after the positive-feedback burn-in
 DIP, AFTER = 0.1, 2.0  # a deep dip: bar-a_0 < 0.1; attributed to an own excitation up to 2 time units earlier

@@ -7,8 +7,8 @@ The claim: most peaks and dips of bar-l follow an nn or nnn excitation.
 
 import numpy as np
 
-from openmm_shell import plotting
-from openmm_shell.figures import FigureContext, RunData, estimate, run_script
+from openmm_shell.analysis import plotting
+from openmm_shell.analysis.figures import FigureContext, RunData, estimate, run_script
 
 EXTREMUM, AFTER = 0.02, 2.0  # a peak or dip: a local extremum with |bar-l - 1| > 0.02; explained up to 2 later
 

@@ -7,8 +7,9 @@ Curves are averaged over the seeds (bands: standard error).
 
 import numpy as np
 
-from openmm_shell import analysis, plotting
-from openmm_shell.figures import FigureContext, estimate, run_script
+from openmm_shell import analysis
+from openmm_shell.analysis import plotting
+from openmm_shell.analysis.figures import FigureContext, estimate, run_script
 
 MAX_LAG, SHORT = 20.0, 2.0  # time units shown; "short delay" for the anti-correlation
 PAPER_R = {1: 0.822, 5: 6.718}

@@ -3,9 +3,9 @@ in the ground state."""
 
 import numpy as np
 
-from openmm_shell import plotting
-from openmm_shell.figures import FigureContext, run_script
-from openmm_shell.network import triangle_areas
+from openmm_shell.analysis import plotting
+from openmm_shell.analysis.figures import FigureContext, run_script
+from openmm_shell.model.network import triangle_areas
 
 
 def make(ctx: FigureContext) -> None:

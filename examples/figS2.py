@@ -3,8 +3,8 @@ state: relaxation to the steady plateau A0."""
 
 import numpy as np
 
-from openmm_shell import plotting
-from openmm_shell.figures import FigureContext, estimate, run_script
+from openmm_shell.analysis import plotting
+from openmm_shell.analysis.figures import FigureContext, estimate, run_script
 
 PAPER_A0 = 651.36
 

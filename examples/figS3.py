@@ -4,7 +4,7 @@ bar-l of the excited spring, (b) normalised total area bar-A.
 Curves: the first spring class; claims compare the two pressures spring class by spring class.
 """
 
-from openmm_shell.figures import FigureContext, compare_single_excitations, run_script
+from openmm_shell.analysis.figures import FigureContext, compare_single_excitations, run_script
 
 
 def make(ctx: FigureContext) -> None:

@@ -6,7 +6,7 @@ rate zeta/m. The paper does not say which it kept, so m = 2 is also run with zet
 rate 6, blue).
 """
 
-from openmm_shell.figures import FigureContext, compare_single_excitations, run_script
+from openmm_shell.analysis.figures import FigureContext, compare_single_excitations, run_script
 
 VARIANTS = {"$K = 1, m = 1$": ("single-tr1",), "$K = 1, m = 2$": ("single-m2",), "$K = 2, m = 1$": ("single-K2",),
             r"$m = 2, \zeta = 12$": ("single-m2", "model.friction=12.0")}

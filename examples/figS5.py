@@ -7,8 +7,9 @@ burn-in.
 
 import numpy as np
 
-from openmm_shell import analysis, plotting
-from openmm_shell.figures import FigureContext, estimate, run_script
+from openmm_shell import analysis
+from openmm_shell.analysis import plotting
+from openmm_shell.analysis.figures import FigureContext, estimate, run_script
 
 
 def make(ctx: FigureContext) -> None:

@@ -6,8 +6,9 @@ Averaged over the seeds (bands: standard error).
 
 import numpy as np
 
-from openmm_shell import analysis, plotting
-from openmm_shell.figures import FigureContext, estimate, run_script, skewness
+from openmm_shell import analysis
+from openmm_shell.analysis import plotting
+from openmm_shell.analysis.figures import FigureContext, estimate, run_script, skewness
 
 SCENES = {"none": "nonperiodic", "negative": "feedback-negative", "positive": "feedback-positive"}
 BINS = np.linspace(0.0, 1.5, 76)

@@ -5,8 +5,8 @@ excitations, no feedback, seed 1.
 
 import numpy as np
 
-from openmm_shell import plotting
-from openmm_shell.figures import FigureContext, estimate, run_script
+from openmm_shell.analysis import plotting
+from openmm_shell.analysis.figures import FigureContext, estimate, run_script
 
 POINTS = 5000  # at most about this many points drawn (and written)
 EXTREME = 0.5  # the rare events: an area below half its steady value

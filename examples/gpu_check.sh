@@ -17,10 +17,10 @@ import time
 import numpy as np
 import openmm as mm
 from openmm_shell.ensemble import Ensemble, benchmark_replicas, equilibrated_shell, replica_onsets
-from openmm_shell.excitations import ExcitationTimeline
-from openmm_shell.integrator import PressureFeedback
-from openmm_shell.network import fullerene
-from openmm_shell.scenes import load_scene
+from openmm_shell.model.excitations import ExcitationTimeline
+from openmm_shell.model.integrator import PressureFeedback
+from openmm_shell.model.network import fullerene
+from openmm_shell.run.scenes import load_scene
 
 names = [mm.Platform.getPlatform(i).getName() for i in range(mm.Platform.getNumPlatforms())]
 print("OpenMM", mm.__version__, "platforms:", ", ".join(names))

@@ -7,8 +7,8 @@ the most excited springs.
 
 import numpy as np
 
-from openmm_shell import plotting
-from openmm_shell.figures import FigureContext, RunData, run_script
+from openmm_shell.analysis import plotting
+from openmm_shell.analysis.figures import FigureContext, RunData, run_script
 
 FRAME, FPS, DPI = 0.2, 10, 50  # time units between frames, frames per second, movie resolution
 

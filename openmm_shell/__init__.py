@@ -4,7 +4,7 @@ pressure, on OpenMM.
 Reduced units map one to one onto OpenMM's: length 1 nm, time 1 ps, mass 1 amu, energy 1 kJ/mol.
 """
 
-from openmm_shell.forces import (
+from openmm_shell.model.forces import (
     AREA_GROUP,
     DYNAMICS_GROUP,
     PRESSURE,
@@ -13,9 +13,9 @@ from openmm_shell.forces import (
     shell_system,
     spring_force,
 )
-from openmm_shell.integrator import FrictionLeapfrogIntegrator, PressureFeedback
-from openmm_shell.network import NetworkError, ShellNetwork, fullerene, icosphere
-from openmm_shell.reporters import shell_topology
+from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
+from openmm_shell.model.network import NetworkError, ShellNetwork, fullerene, icosphere
+from openmm_shell.model.topology import shell_topology
 
 __version__ = "0.1.0"
 

@@ -11,13 +11,14 @@ import importlib
 import sys
 from pathlib import Path
 
-from openmm_shell.network import NetworkError
-from openmm_shell.reporters import BlowUpError
-from openmm_shell.scenes import SceneError, builtin_scenes, load_scene
+from openmm_shell.model.network import NetworkError
+from openmm_shell.run.guards import BlowUpError
+from openmm_shell.run.scenes import SceneError, builtin_scenes, load_scene
 
 #: Subcommands that live in their own module: each defines HELP, add_arguments(parser) and
 #: main(args) -> int.
-TOOLS = {"bench": "openmm_shell.bench", "tradeoff": "openmm_shell.tradeoff", "figures": "openmm_shell.figures"}
+TOOLS = {"bench": "openmm_shell.tools.bench", "tradeoff": "openmm_shell.tools.tradeoff",
+         "figures": "openmm_shell.analysis.figures"}
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -51,7 +52,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
-    from openmm_shell.run import RunError, resumed_run, start_run
+    from openmm_shell.run.runner import RunError, resumed_run, start_run
 
     args = _parser().parse_args(argv)
     try:

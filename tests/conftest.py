@@ -5,9 +5,9 @@ import openmm as mm
 import pytest
 from openmm import unit
 
-from openmm_shell.forces import shell_system
-from openmm_shell.integrator import FrictionLeapfrogIntegrator
-from openmm_shell.network import fullerene
+from openmm_shell.model.forces import shell_system
+from openmm_shell.model.integrator import FrictionLeapfrogIntegrator
+from openmm_shell.model.network import fullerene
 
 #: Relaxation protocol of Fig. S2: p0 = 0.1, dt = 0.01, friction 6, m = 1, cubic springs, K = 1.
 RELAX_PRESSURE, RELAX_DT, RELAX_FRICTION, RELAX_STEPS = 0.1, 0.01, 6.0, 10_000

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from openmm_shell.analysis import (
+from openmm_shell.analysis.statistics import (
     DecayFit,
     autocorrelation,
     count_distribution,

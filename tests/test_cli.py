@@ -11,7 +11,7 @@ import pytest
 from test_scenes import REFUSED
 
 from openmm_shell.cli import main
-from openmm_shell.scenes import BUILTIN_DIR, dump_scene, load_scene
+from openmm_shell.run.scenes import BUILTIN_DIR, dump_scene, load_scene
 
 #: A run of a tenth of a time unit from the ground state: the cheapest complete run.
 TINY = ["--set", "run.equilibrate=0.0", "--set", "run.duration=0.1", "--set", "integrator.platform=Reference",

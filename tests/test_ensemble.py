@@ -13,26 +13,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from openmm_shell.analysis import decay_time_with_error
-from openmm_shell.ensemble import (
-    REPLICA_KEY,
-    BatchedReference,
-    Ensemble,
-    EnsembleRun,
-    ExcitationWindows,
-    benchmark_replicas,
-    ensemble_series,
-    equilibrated_shell,
-    pooled_decay_time,
-    replica_onsets,
-    replica_seeds,
-)
-from openmm_shell.excitations import RESTORE, Excitation, ExcitationTimeline
-from openmm_shell.integrator import PressureFeedback
-from openmm_shell.network import fullerene
-from openmm_shell.reference import ReferenceShell
-from openmm_shell.run import RunError, ShellRun, excitation_onsets
-from openmm_shell.scenes import load_scene
+from openmm_shell.analysis.ensembles import ensemble_series, pooled_decay_time
+from openmm_shell.analysis.statistics import decay_time_with_error
+from openmm_shell.engines.windowed import Ensemble
+from openmm_shell.model.excitations import RESTORE, Excitation, ExcitationTimeline
+from openmm_shell.model.integrator import PressureFeedback
+from openmm_shell.model.network import fullerene
+from openmm_shell.model.reference import BatchedReference, ReferenceShell
+from openmm_shell.model.windows import ExcitationWindows
+from openmm_shell.run.ensemble_run import EnsembleRun, equilibrated_shell
+from openmm_shell.run.runner import RunError, ShellRun
+from openmm_shell.run.scenes import load_scene
+from openmm_shell.run.schedules import REPLICA_KEY, excitation_onsets, replica_onsets, replica_seeds
+from openmm_shell.tools.bench_replicas import benchmark_replicas
 
 NETWORK = fullerene()
 M = NETWORK.n_springs

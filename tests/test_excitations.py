@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from openmm_shell.excitations import (
+from openmm_shell.model.excitations import (
     EXCITE,
     EXTEND,
     RESTORE,
@@ -22,11 +22,12 @@ from openmm_shell.excitations import (
     periodic_onsets,
     single_onsets,
 )
-from openmm_shell.integrator import PressureFeedback
-from openmm_shell.network import fullerene, spring_lengths
-from openmm_shell.reference import ReferenceShell
-from openmm_shell.run import ShellRun, excitation_onsets, steps_of
-from openmm_shell.scenes import load_scene, scene_network
+from openmm_shell.model.integrator import PressureFeedback
+from openmm_shell.model.network import fullerene, spring_lengths
+from openmm_shell.model.reference import ReferenceShell
+from openmm_shell.run.runner import ShellRun, steps_of
+from openmm_shell.run.scenes import load_scene, scene_network
+from openmm_shell.run.schedules import excitation_onsets
 
 N_SPRINGS = fullerene().n_springs
 REFERENCE = "integrator.platform=\"Reference\""

@@ -11,15 +11,15 @@ import openmm as mm
 import pytest
 from openmm import unit
 
-from openmm_shell.excitations import Excitation
-from openmm_shell.forces import AREA_GROUP, PRESSURE, REST_LENGTH, SPRING_ENERGIES, STIFFNESS, shell_system
-from openmm_shell.integrator import FrictionLeapfrogIntegrator, PressureFeedback
-from openmm_shell.network import enclosed_volume, fullerene, spring_lengths, triangle_area_vectors
-from openmm_shell.reference import ReferenceShell, spring_forces
-from openmm_shell.reporters import BlowUpError, ShellGuard
-from openmm_shell.run import ShellRun
-from openmm_shell.scenes import load_scene
-from openmm_shell.tradeoff import (
+from openmm_shell.model.excitations import Excitation
+from openmm_shell.model.forces import AREA_GROUP, PRESSURE, REST_LENGTH, SPRING_ENERGIES, STIFFNESS, shell_system
+from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
+from openmm_shell.model.network import enclosed_volume, fullerene, spring_lengths, triangle_area_vectors
+from openmm_shell.model.reference import ReferenceShell, spring_forces
+from openmm_shell.run.guards import BlowUpError, ShellGuard
+from openmm_shell.run.runner import ShellRun
+from openmm_shell.run.scenes import load_scene
+from openmm_shell.tools.tradeoff import (
     Engine,
     Physics,
     analytic_dt,

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from openmm_shell import cli
-from openmm_shell.figures import (
+from openmm_shell.analysis.figures import (
     FIGURES,
     MODES,
     FigureContext,
@@ -22,7 +22,7 @@ from openmm_shell.figures import (
     load_script,
     pm,
 )
-from openmm_shell.network import fullerene
+from openmm_shell.model.network import fullerene
 
 #: CSV files per figure script and the columns each must have.
 COLUMNS = {

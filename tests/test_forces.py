@@ -1,5 +1,5 @@
 """The model's OpenMM forces: gradients of their energies, agreement with the paper's direct
-force formulas (Eqs. 1, 3, 8 in :mod:`openmm_shell.reference`), the area read-out and the
+force formulas (Eqs. 1, 3, 8 in :mod:`openmm_shell.model.reference`), the area read-out and the
 -3 p V energy of the hydrostatic term."""
 
 import numpy as np
@@ -7,7 +7,7 @@ import openmm as mm
 import pytest
 from openmm import unit
 
-from openmm_shell.forces import (
+from openmm_shell.model.forces import (
     AREA_GROUP,
     DYNAMICS_GROUP,
     PRESSURE,
@@ -16,8 +16,8 @@ from openmm_shell.forces import (
     shell_system,
     spring_force,
 )
-from openmm_shell.network import enclosed_volume, fullerene
-from openmm_shell.reference import hydrostatic_forces, spring_forces
+from openmm_shell.model.network import enclosed_volume, fullerene
+from openmm_shell.model.reference import hydrostatic_forces, spring_forces
 
 NETWORK = fullerene()
 PRESSURE_VALUE = 0.1

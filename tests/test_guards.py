@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from openmm_shell.cli import main
-from openmm_shell.scenes import load_scene
+from openmm_shell.run.scenes import load_scene
 
 #: The stiffest spring of the fullerene at p0 = 0.1 (largest steady stretch; see test_extremes).
 STIFFEST = 9

@@ -8,9 +8,9 @@ import openmm as mm
 import pytest
 from openmm import unit
 
-from openmm_shell.forces import AREA_GROUP, PRESSURE, shell_system
-from openmm_shell.integrator import FrictionLeapfrogIntegrator, PressureFeedback
-from openmm_shell.network import fullerene
+from openmm_shell.model.forces import AREA_GROUP, PRESSURE, shell_system
+from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
+from openmm_shell.model.network import fullerene
 
 # Two independent particles, each tied to its own anchor by a linear (Hookean) force
 # F = -k (x - anchor): a damped harmonic oscillator per coordinate.

@@ -6,7 +6,7 @@ import itertools
 import numpy as np
 import pytest
 
-from openmm_shell.network import (
+from openmm_shell.model.network import (
     BOND_5_6,
     BOND_6_6,
     NetworkError,

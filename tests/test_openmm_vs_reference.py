@@ -1,15 +1,15 @@
 """OpenMM (Reference platform) against the independent NumPy implementation
-(:class:`openmm_shell.reference.ReferenceShell`) over 10^4 steps of the full model."""
+(:class:`openmm_shell.model.reference.ReferenceShell`) over 10^4 steps of the full model."""
 
 import numpy as np
 import openmm as mm
 import pytest
 from openmm import unit
 
-from openmm_shell.forces import PRESSURE, shell_system
-from openmm_shell.integrator import FrictionLeapfrogIntegrator, PressureFeedback
-from openmm_shell.network import fullerene
-from openmm_shell.reference import ReferenceShell
+from openmm_shell.model.forces import PRESSURE, shell_system
+from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
+from openmm_shell.model.network import fullerene
+from openmm_shell.model.reference import ReferenceShell
 
 NETWORK = fullerene()
 DT, FRICTION, MASS, P0 = 0.01, 6.0, 1.0, 0.1

@@ -6,9 +6,9 @@ import openmm as mm
 import pytest
 from openmm import unit
 
-from openmm_shell.forces import AREA_GROUP, shell_system
-from openmm_shell.integrator import FrictionLeapfrogIntegrator
-from openmm_shell.network import fullerene
+from openmm_shell.model.forces import AREA_GROUP, shell_system
+from openmm_shell.model.integrator import FrictionLeapfrogIntegrator
+from openmm_shell.model.network import fullerene
 
 NETWORK = fullerene()
 P0, DT, FRICTION = 0.1, 0.01, 6.0

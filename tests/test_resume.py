@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from openmm_shell.cli import main
-from openmm_shell.reporters import DCDWriter
+from openmm_shell.run.trajectory import DCDWriter
 
 #: Non-periodic excitations + negative feedback + trajectory: every kind of state a resume needs.
 SCENE = ["excitations.mode=\"nonperiodic\"", "pressure.feedback=\"negative\"", "run.equilibrate=20.0",
@@ -185,7 +185,7 @@ def test_disk_full_clear_error_nothing_lost(tiny_disk, capsys):
 
 def test_disk_full_simulated(tmp_path, capsys, monkeypatch):
     """ENOSPC raised from a write after 300 rows: one line, exit 1, complete rows kept."""
-    from openmm_shell import reporters
+    from openmm_shell.engines import reporters
 
     original = reporters.AreaReporter.write_row
     count = {"rows": 0}

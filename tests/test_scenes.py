@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from openmm_shell.scenes import BUILTIN_DIR, SCHEMA, SceneError, builtin_scenes, dump_scene, load_scene
+from openmm_shell.run.scenes import BUILTIN_DIR, SCHEMA, SceneError, builtin_scenes, dump_scene, load_scene
 
 #: (overrides on the built-in scene single-tr1, the key the one-line error must name); checked
 #: here through load_scene and in test_cli.py through the command line.

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from openmm_shell.analysis import decay_time_with_error
-from openmm_shell.run import run_scene
+from openmm_shell.analysis.statistics import decay_time_with_error
+from openmm_shell.run.runner import run_scene
 
 pytestmark = pytest.mark.slow
 DURATION = 10_000.0

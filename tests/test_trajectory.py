@@ -10,10 +10,10 @@ import mdtraj
 import numpy as np
 import pytest
 
-from openmm_shell.network import fullerene, spring_lengths, triangle_areas
-from openmm_shell.reporters import DCDWriter, write_topology_pdb
-from openmm_shell.run import ShellRun
-from openmm_shell.scenes import load_scene
+from openmm_shell.model.network import fullerene, spring_lengths, triangle_areas
+from openmm_shell.run.runner import ShellRun
+from openmm_shell.run.scenes import load_scene
+from openmm_shell.run.trajectory import DCDWriter, write_topology_pdb
 
 NETWORK = fullerene()
 #: 5 time units with a frame and a row every 0.5: 10 frames (none at t = 0), 11 rows.

@@ -3,15 +3,19 @@
 Written from the paper's force formulas, not from the OpenMM energy expressions: the spring
 force is Eq. (8) (or Eq. 3), the hydrostatic force Eq. (1) summed over the triangles at each
 vertex, the update Eqs. (5)-(6), the feedback Eqs. (12)-(13). It shares nothing with
-:mod:`openmm_shell.forces` or :mod:`openmm_shell.integrator` but the network's arrays.
+:mod:`openmm_shell.model.forces` or :mod:`openmm_shell.model.integrator` but the network's arrays.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from types import SimpleNamespace
+
 import numpy as np
 
-from openmm_shell.integrator import PressureFeedback
-from openmm_shell.network import ShellNetwork
+from openmm_shell.model.excitations import PAPER_EXCITATION, RESTORE, Excitation, ExcitationTimeline, merged_events
+from openmm_shell.model.integrator import PressureFeedback
+from openmm_shell.model.network import ShellNetwork, stack_indices, triangle_areas
 
 
 def spring_forces(positions: np.ndarray, springs: np.ndarray, stiffness: np.ndarray,
@@ -138,3 +142,63 @@ class ReferenceShell:
             self.velocities = decay * self.velocities + weight * self.forces()
             self.positions = self.positions + self.dt * self.velocities
             self.step_count += 1
+
+
+class BatchedReference(ReferenceShell):
+    """:class:`~openmm_shell.model.reference.ReferenceShell` over R replicas at once: its NumPy
+    formulas on the R shells stacked as one (R*N, 3) array, with per-replica feedback and
+    per-event excitations (applied at their exact steps, independently of the device windows).
+
+    Parameters
+    ----------
+    network : ShellNetwork
+    replicas : int
+    excitation : Excitation
+    timelines : sequence of R ExcitationTimeline, optional
+    **model
+        ``spring_law``, ``spring_constant``, ``mass``, ``friction``, ``dt``, ``pressure``,
+        ``feedback`` as for ReferenceShell.
+
+    Attributes
+    ----------
+    positions, velocities : (R*N, 3) float64 arrays
+    pressure : float, or (R,) float64 array with feedback
+    """
+
+    def __init__(self, network: ShellNetwork, replicas: int, excitation: Excitation = PAPER_EXCITATION,
+                 timelines: Sequence[ExcitationTimeline] = (), **model) -> None:
+        n, m = network.n_vertices, network.n_springs
+        stacked = SimpleNamespace(  # the arrays of ShellNetwork that ReferenceShell reads
+            positions=np.tile(network.positions, (replicas, 1)), n_springs=replicas * m,
+            springs=stack_indices(network.springs, replicas, n),
+            triangles=stack_indices(network.triangles, replicas, n),
+            rest_lengths=np.tile(network.rest_lengths, replicas))
+        super().__init__(stacked, **model)
+        self.replicas, self.excitation = replicas, excitation
+        self.unexcited = (self.stiffness.copy(), self.rest_lengths.copy())
+        steps, replica, springs, actions = merged_events(timelines)
+        self.actions = (steps, replica * m + springs, actions != RESTORE)
+
+    def replica_areas(self) -> np.ndarray:
+        """Total area of each replica, (R,) float64."""
+        return triangle_areas(self.positions, self.triangles).reshape(self.replicas, -1).sum(axis=1)
+
+    def forces(self) -> np.ndarray:
+        if self.feedback is None:
+            return super().forces()
+        self.pressure = self.feedback.pressure(self.replica_areas())
+        per_vertex = np.repeat(self.pressure, len(self.positions) // self.replicas)[:, None]
+        return (spring_forces(self.positions, self.springs, self.stiffness, self.rest_lengths, self.spring_law)
+                + hydrostatic_forces(self.positions, self.triangles, per_vertex))
+
+    def advance(self, n_steps: int) -> None:
+        """``n_steps`` steps, each after applying the excitation actions due at it."""
+        steps, bonds, excited = self.actions
+        for _ in range(n_steps):
+            lo, hi = np.searchsorted(steps, [self.step_count, self.step_count + 1])
+            b, on = bonds[lo:hi], excited[lo:hi]
+            self.stiffness[b] = np.where(on, self.excitation.stiffness, self.unexcited[0][b])
+            self.rest_lengths[b] = np.where(on, self.excitation.length_factor, 1.0) * self.unexcited[1][b]
+            self.step(1)
+
+

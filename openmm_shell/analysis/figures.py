@@ -7,7 +7,7 @@ value, this package's value with its uncertainty over independent seeds, and a v
 from the numbers.
 
 The scripts share what lives here: run modes (:data:`MODES`), a run cache in which a scene with
-its overrides is run once through :class:`~openmm_shell.run.ShellRun` and reused by every figure
+its overrides is run once through :class:`~openmm_shell.run.runner.ShellRun` and reused by every figure
 (:class:`RunCache`), the logs of a run (:class:`RunData`), the canonical runs of the figures
 (:class:`FigureContext`), estimates over seeds and claims (:class:`Estimate`, :class:`Claim`),
 and the single-excitation measurements used by Figs. 2, S3 and S4 (:func:`excitation_response`).
@@ -31,11 +31,13 @@ from types import ModuleType
 
 import numpy as np
 
-from openmm_shell import analysis, plotting
-from openmm_shell.network import ShellNetwork
-from openmm_shell.reporters import BlowUpError
-from openmm_shell.run import excitation_onsets, resumed_run, start_run, versions
-from openmm_shell.scenes import dump_scene, load_scene, scene_network
+from openmm_shell import analysis
+from openmm_shell.analysis import plotting
+from openmm_shell.model.network import ShellNetwork
+from openmm_shell.run.guards import BlowUpError
+from openmm_shell.run.runner import resumed_run, start_run, versions
+from openmm_shell.run.scenes import dump_scene, load_scene, scene_network
+from openmm_shell.run.schedules import excitation_onsets
 
 HELP = "regenerate every figure of the paper and REPRODUCTION.md (runs are cached and reused)"
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -187,7 +189,7 @@ class RunCache:
     defaults or a changed engine run again), resumed from its checkpoint if it was interrupted,
     and read back from there afterwards.
 
-    A run stopped by a guard (:class:`~openmm_shell.reporters.BlowUpError`) is a result too:
+    A run stopped by a guard (:class:`~openmm_shell.run.guards.BlowUpError`) is a result too:
     its logs up to the stop are returned with ``failed`` set and the error in its summary.
     """
 

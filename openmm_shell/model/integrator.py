@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import openmm as mm
 
-from openmm_shell.forces import AREA_GROUP, DYNAMICS_GROUP, PRESSURE
+from openmm_shell.model.forces import AREA_GROUP, DYNAMICS_GROUP, PRESSURE
 
 #: Feedback gain g in p = p0 (1 + g (A - A0) / (Amax - A0)): Eq. (12) negative, Eq. (13) positive.
 #: "none" holds p = p0 (used while equilibrating before the feedback starts at t = 0).
@@ -63,9 +63,9 @@ class FrictionLeapfrogIntegrator(mm.CustomIntegrator):
         x <- x + dt v                                               (Eq. 6)
 
     OpenMM's ``v`` is the half-step velocity v((n - 1/2) dt). F is the force of group
-    :data:`~openmm_shell.forces.DYNAMICS_GROUP` (``f0``). With ``feedback``, each step first
+    :data:`~openmm_shell.model.forces.DYNAMICS_GROUP` (``f0``). With ``feedback``, each step first
     sets the pressure parameter from the current area read-out (``energy1``, the force of
-    :func:`~openmm_shell.forces.area_force`), so the force at x(n dt) uses p(A(n dt)).
+    :func:`~openmm_shell.model.forces.area_force`), so the force at x(n dt) uses p(A(n dt)).
 
     Parameters
     ----------

@@ -21,28 +21,17 @@ import numpy as np
 import openmm as mm
 import openmm.app as app
 
-from openmm_shell.excitations import (
-    Excitation,
-    ExcitationReporter,
-    ExcitationTimeline,
-    nonperiodic_onsets,
-    periodic_onsets,
-    single_onsets,
-)
-from openmm_shell.forces import shell_system
-from openmm_shell.integrator import FrictionLeapfrogIntegrator, PressureFeedback
-from openmm_shell.network import ShellNetwork
-from openmm_shell.reporters import (
-    AreaReporter,
-    BlowUpError,
-    DCDWriter,
-    ProgressReporter,
-    ShellGuard,
-    TrajectoryReporter,
-    shell_topology,
-    write_topology_pdb,
-)
-from openmm_shell.scenes import dump_scene, load_scene, scene_network
+from openmm_shell.engines.reporters import AreaReporter, ExcitationReporter, TrajectoryReporter
+from openmm_shell.model.excitations import Excitation, ExcitationTimeline
+from openmm_shell.model.forces import shell_system
+from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
+from openmm_shell.model.network import ShellNetwork
+from openmm_shell.model.topology import shell_topology
+from openmm_shell.run.guards import BlowUpError, ShellGuard
+from openmm_shell.run.progress import ProgressReporter
+from openmm_shell.run.scenes import dump_scene, load_scene, scene_network
+from openmm_shell.run.schedules import excitation_onsets
+from openmm_shell.run.trajectory import DCDWriter, write_topology_pdb
 
 RUN_FILES = ("scene.toml", "area.csv", "events.csv", "summary.json", "checkpoint.json", "topology.pdb",
              "trajectory.dcd")
@@ -55,21 +44,6 @@ class RunError(RuntimeError):
 def steps_of(time_: float, dt: float) -> int:
     """Number of steps in ``time_`` at step ``dt`` (rounded to the nearest step)."""
     return int(round(time_ / dt))
-
-
-def excitation_onsets(scene: dict[str, dict[str, Any]], n_springs: int) -> np.ndarray:
-    """The scene's excitation onsets, (K, 2) float64 rows of (time, spring), from its seed."""
-    ex, duration = scene["excitations"], scene["run"]["duration"]
-    rng = np.random.default_rng(scene["run"]["seed"])
-    if ex["mode"] == "single":
-        return single_onsets(ex["start"], ex["spring"], n_springs, rng)
-    if ex["mode"] == "periodic":
-        return periodic_onsets(ex["start"], ex["interval"], duration, n_springs, rng)
-    if ex["mode"] == "nonperiodic":
-        return nonperiodic_onsets(ex["start"], tuple(ex["interval_range"]), duration, n_springs, rng)
-    if ex["mode"] == "explicit":
-        return np.array(sorted(map(tuple, ex["events"])), dtype=np.float64).reshape(-1, 2)
-    return np.empty((0, 2))
 
 
 def create_platform(scene: dict[str, dict[str, Any]]) -> tuple[mm.Platform, dict[str, str]]:
@@ -264,7 +238,7 @@ class ShellRun:
     def run(self) -> dict[str, Any]:
         """Integrate to the end of [run] duration, checkpointing on the way; returns the summary.
 
-        A :class:`~openmm_shell.reporters.BlowUpError` stops the run: the files written so far
+        A :class:`~openmm_shell.run.guards.BlowUpError` stops the run: the files written so far
         stay valid, ``summary.json`` records the failure and the error is raised again.
         """
         run = self.scene["run"]
@@ -403,7 +377,7 @@ def start_run(scene: dict[str, dict[str, Any]], out_dir: str | Path, overwrite: 
     """A started run of a validated scene: a :class:`ShellRun`, or for ``run.replicas`` > 1 an
     :class:`~openmm_shell.ensemble.EnsembleRun` (R shells in one Context)."""
     if scene["run"]["replicas"] > 1:
-        from openmm_shell.ensemble import EnsembleRun  # ensemble builds on this module
+        from openmm_shell.run.ensemble_run import EnsembleRun  # ensemble builds on this module
 
         return EnsembleRun.start(scene, out_dir, overwrite, progress)
     return ShellRun.start(scene, out_dir, overwrite, progress)
@@ -420,7 +394,7 @@ def resumed_run(out_dir: str | Path, progress: bool = True):
     ``run.replicas`` > 1 in its scene.toml an :class:`~openmm_shell.ensemble.EnsembleRun`."""
     scene = Path(out_dir) / "scene.toml"
     if scene.exists() and load_scene(scene)["run"]["replicas"] > 1:
-        from openmm_shell.ensemble import EnsembleRun  # ensemble builds on this module
+        from openmm_shell.run.ensemble_run import EnsembleRun  # ensemble builds on this module
 
         return EnsembleRun.resume(out_dir, progress)
     return ShellRun.resume(out_dir, progress)

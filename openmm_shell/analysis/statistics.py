@@ -19,6 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from openmm_shell.model.windows import simultaneous_excitations
+
+__all__ = ["simultaneous_excitations"]  # counted from schedules by the windows; re-exported for analysis
+
 
 @dataclass(frozen=True)
 class DecayFit:
@@ -287,28 +291,6 @@ def neighbor_average(lengths: np.ndarray, springs_subset: np.ndarray) -> np.ndar
     if subset.size == 0:
         raise ValueError("empty set of springs")
     return np.asarray(lengths, dtype=np.float64)[..., subset].mean(axis=-1)
-
-
-def simultaneous_excitations(onsets: np.ndarray, lifetime: float | np.ndarray, times: np.ndarray) -> np.ndarray:
-    """Number of excitations active at each time; an excitation is active on [onset, onset + lifetime).
-
-    Parameters
-    ----------
-    onsets : (K,) array
-        Onset times of the excitations, time units, in any order.
-    lifetime : float or (K,) array
-        Excitation lifetime t_r (the paper's t_r = 1), time units.
-    times : (...,) array
-        Sample times, time units.
-
-    Returns
-    -------
-    (...,) int64 array, shape of ``times``: number of active excitations at each time.
-    """
-    onsets = np.asarray(onsets, dtype=np.float64)
-    starts, ends = np.sort(onsets), np.sort(onsets + lifetime)
-    times = np.asarray(times, dtype=np.float64)
-    return np.searchsorted(starts, times, side="right") - np.searchsorted(ends, times, side="right")
 
 
 def count_distribution(counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -1,11 +1,11 @@
 """``openmm-shell bench``: steps per second of the engine beside the NumPy reference.
 
 Every OpenMM platform present (Reference, CPU, OpenCL, CUDA) and every precision it supports
-(:data:`openmm_shell.scenes.PRECISIONS`) runs the paper's network (fullerene, dt 0.01, friction 6,
+(:data:`openmm_shell.run.scenes.PRECISIONS`) runs the paper's network (fullerene, dt 0.01, friction 6,
 p0 0.1, from the relaxed state) with and without negative feedback (Eq. 12, on device), non-periodic
 excitations and area logging (:class:`~openmm_shell.reporters.AreaReporter` with its
-:class:`~openmm_shell.reporters.ShellGuard`), the way :class:`~openmm_shell.run.ShellRun` drives
-them. The NumPy :class:`~openmm_shell.reference.ReferenceShell` runs each workload in the same
+:class:`~openmm_shell.reporters.ShellGuard`), the way :class:`~openmm_shell.run.runner.ShellRun` drives
+them. The NumPy :class:`~openmm_shell.model.reference.ReferenceShell` runs each workload in the same
 process; the ratio of the two rates is the figure to quote (absolute rates depend on the machine
 and on whatever else it runs). Each rate is the median of ``--repeats`` timed chunks after a
 warm-up.
@@ -32,20 +32,21 @@ import numpy as np
 import openmm as mm
 import openmm.app as app
 
-from openmm_shell.excitations import (
+from openmm_shell.engines.reporters import AreaReporter, ExcitationReporter
+from openmm_shell.model.excitations import (
     RESTORE,
     Excitation,
-    ExcitationReporter,
     ExcitationTimeline,
     nonperiodic_onsets,
 )
-from openmm_shell.forces import shell_system
-from openmm_shell.integrator import FrictionLeapfrogIntegrator, PressureFeedback
-from openmm_shell.network import ShellNetwork, fullerene
-from openmm_shell.reference import ReferenceShell
-from openmm_shell.reporters import AreaReporter, ShellGuard, shell_topology
-from openmm_shell.run import create_platform, scene_guard
-from openmm_shell.scenes import PLATFORMS, PRECISIONS, SCHEMA
+from openmm_shell.model.forces import shell_system
+from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
+from openmm_shell.model.network import ShellNetwork, fullerene
+from openmm_shell.model.reference import ReferenceShell
+from openmm_shell.model.topology import shell_topology
+from openmm_shell.run.guards import ShellGuard
+from openmm_shell.run.runner import create_platform, scene_guard
+from openmm_shell.run.scenes import PLATFORMS, PRECISIONS, SCHEMA
 
 HELP = "steps per second on every OpenMM platform and precision present, beside the NumPy reference"
 
@@ -79,7 +80,7 @@ WORKLOADS = [Workload(f, e, g) for f in (False, True) for e in (False, True) for
 
 
 def present_platforms(wanted: list[str] | None = None) -> tuple[list[str], list[str]]:
-    """The OpenMM platforms of :data:`~openmm_shell.scenes.PLATFORMS` present here, and those absent.
+    """The OpenMM platforms of :data:`~openmm_shell.run.scenes.PLATFORMS` present here, and those absent.
 
     ``wanted`` restricts the list (names as in PLATFORMS); order follows PLATFORMS.
     """
@@ -89,7 +90,7 @@ def present_platforms(wanted: list[str] | None = None) -> tuple[list[str], list[
 
 
 def make_platform(name: str, precision: str) -> tuple[mm.Platform, dict[str, str]]:
-    """The named platform and its properties, through :func:`openmm_shell.run.create_platform`."""
+    """The named platform and its properties, through :func:`openmm_shell.run.runner.create_platform`."""
     return create_platform({"integrator": {"platform": name, "precision": precision}})
 
 
@@ -381,9 +382,9 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
 def replica_function() -> Callable | None:
     """``openmm_shell.ensemble.benchmark_replicas`` if that module defines it, else None."""
     try:
-        module = importlib.import_module("openmm_shell.ensemble")
+        module = importlib.import_module("openmm_shell.tools.bench_replicas")
     except ModuleNotFoundError as exc:
-        if exc.name != "openmm_shell.ensemble":
+        if exc.name != "openmm_shell.tools.bench_replicas":
             raise
         return None
     return getattr(module, "benchmark_replicas", None)

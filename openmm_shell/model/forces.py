@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import openmm as mm
 
-from openmm_shell.network import ShellNetwork
+from openmm_shell.model.network import ShellNetwork
 
 #: Force group of the springs and the hydrostatic term (the integrator integrates ``f0``).
 DYNAMICS_GROUP = 0

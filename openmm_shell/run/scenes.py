@@ -12,7 +12,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from openmm_shell.network import ShellNetwork, fullerene, icosphere
+from openmm_shell.model.network import ShellNetwork, fullerene, icosphere
 
 BUILTIN_DIR = Path(__file__).parent / "scenes"
 PLATFORMS = ("Reference", "CPU", "OpenCL", "CUDA")

@@ -66,6 +66,13 @@ def enclosed_volume(positions: np.ndarray, triangles: np.ndarray) -> float:
     return float(np.einsum("ij,ij->", a, np.cross(b, c)) / 6.0)
 
 
+def stack_indices(index: np.ndarray, replicas: int, n_vertices: int) -> np.ndarray:
+    """Vertex indices (K, c) of one shell repeated for R replicas: (R*K, c) int64, replica r's
+    rows offset by r * n_vertices (springs (M, 2), triangles (T, 3))."""
+    index = np.asarray(index, dtype=np.int64)
+    return (index[None] + n_vertices * np.arange(replicas)[:, None, None]).reshape(-1, index.shape[1])
+
+
 @dataclass(frozen=True, eq=False)
 class ShellNetwork:
     """A closed, consistently and outward oriented triangulated shell in its ground state.

@@ -12,10 +12,10 @@ seed gives the same sequence whatever the feedback or the platform (Fig. 5).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import openmm as mm
 
 EXCITE, EXTEND, RESTORE = "excite", "extend", "restore"
 
@@ -37,6 +37,10 @@ class Excitation:
     length_factor: float = 0.5
     stiffness: float = 10.0
     lifetime: float = 1.0
+
+
+#: The paper's excitation: l_eq -> 0.5 l_eq, K -> 10, t_r = 1.
+PAPER_EXCITATION = Excitation()
 
 
 def single_onsets(time: float, spring: int | None, n_springs: int, rng: np.random.Generator) -> np.ndarray:
@@ -123,99 +127,10 @@ class ExcitationTimeline:
         return len(self.steps)
 
 
-class ExcitationReporter:
-    """An OpenMM reporter that applies a timeline's parameter changes at their exact steps.
-
-    At each due step it calls ``setBondParameters`` on the spring force for every action then
-    ``updateParametersInContext`` once, before the integrator computes the force at that step,
-    and appends ``time,spring,action`` rows to the event log.
-
-    Parameters
-    ----------
-    spring_force : openmm.CustomBondForce
-        The System's spring force (:func:`~openmm_shell.forces.spring_force`).
-    timeline : ExcitationTimeline
-    excitation : Excitation
-    rest_lengths : (M,) float64 array
-        Unexcited l_eq of each spring.
-    spring_constant : float
-        Unexcited K.
-    dt : float
-        Step size, for the logged times.
-    event_log : text file, optional
-        Receives CSV rows; flushed after each due step.
-    next_action : int
-        Index of the first action still to apply (resume).
-
-    Notes
-    -----
-    OpenMM's ``Simulation`` only calls a reporter after at least one step, so an action due at
-    the current step (an excitation at t = 0) must be applied with :meth:`apply_due` before
-    the first ``simulation.step``.
-    """
-
-    def __init__(self, spring_force: mm.CustomBondForce, timeline: ExcitationTimeline, excitation: Excitation,
-                 rest_lengths: np.ndarray, spring_constant: float, dt: float, event_log=None,
-                 next_action: int = 0) -> None:
-        self.spring_force = spring_force
-        self.timeline = timeline
-        self.excitation = excitation
-        self.rest_lengths = np.asarray(rest_lengths, dtype=np.float64)
-        self.spring_constant = float(spring_constant)
-        self.dt = dt
-        self.event_log = event_log
-        self.next_action = next_action
-        self.excited: set[int] = set()
-        self.events_applied = 0
-        if next_action:  # resuming: rebuild the set of springs excited at that point
-            for s, a in zip(timeline.springs[:next_action], timeline.actions[:next_action], strict=True):
-                (self.excited.discard if a == RESTORE else self.excited.add)(int(s))
-
-    @property
-    def n_excited(self) -> int:
-        """Number of springs excited now."""
-        return len(self.excited)
-
-    def describeNextReport(self, simulation) -> dict:
-        # "positions" although unused: OpenMM's Simulation calls reporters that want positions
-        # before those that do not, and the parameter change must precede a row logged at the
-        # same step (reporters asking for the same things are called in list order).
-        steps = 0 if self.next_action >= len(self.timeline) else int(
-            self.timeline.steps[self.next_action] - simulation.currentStep)
-        return {"steps": steps, "periodic": False, "include": ["positions"]}
-
-    def report(self, simulation, state=None) -> None:
-        self.apply_due(simulation.context, simulation.currentStep)
-
-    def reapply(self, context: mm.Context) -> None:
-        """Push the current parameters of every excited spring into ``context`` (after loading
-        a checkpoint, which does not hold per-bond parameters)."""
-        for s in self.excited:
-            self._set(s, True)
-        self.spring_force.updateParametersInContext(context)
-
-    def apply_due(self, context: mm.Context, step: int) -> None:
-        """Apply every action scheduled at or before ``step`` that has not been applied."""
-        t = self.timeline
-        start = self.next_action
-        while self.next_action < len(t) and t.steps[self.next_action] <= step:
-            s, action = int(t.springs[self.next_action]), t.actions[self.next_action]
-            self._set(s, action != RESTORE)
-            (self.excited.discard if action == RESTORE else self.excited.add)(s)
-            if self.event_log is not None:
-                self.event_log.write(f"{float(t.steps[self.next_action] * self.dt)!r},{s},{action}\n")
-            self.next_action += 1
-        if self.next_action > start:
-            self.spring_force.updateParametersInContext(context)
-            self.events_applied += self.next_action - start
-            if self.event_log is not None:
-                self.event_log.flush()
-
-    def _set(self, spring: int, excited: bool) -> None:
-        a, b, _ = self.spring_force.getBondParameters(spring)
-        if excited:
-            params = [self.excitation.stiffness, self.excitation.length_factor * self.rest_lengths[spring]]
-        else:
-            params = [self.spring_constant, self.rest_lengths[spring]]
-        self.spring_force.setBondParameters(spring, a, b, params)
-
+def merged_events(timelines: Sequence[ExcitationTimeline]) -> tuple[np.ndarray, ...]:
+    """All replicas' actions in time order (then replica): steps, replicas, springs, actions."""
+    parts = [(t.steps, np.full(len(t), r), t.springs, t.actions) for r, t in enumerate(timelines)]
+    steps, replicas, springs, actions = (np.concatenate([p[k] for p in parts] + [np.empty(0, d)])
+                                         for k, d in enumerate((np.int64, np.int64, np.int64, str)))
+    order = np.argsort(steps, kind="stable")
+    return steps[order], replicas[order], springs[order], actions[order]

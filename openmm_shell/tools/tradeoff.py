@@ -16,10 +16,10 @@ time unit:
 The same measures compare the hydrostatic force computed from Python (NumPy Eq. 1 pushed into a
 ``CustomExternalForce`` every k steps) with the on-device -3pV form, the feedback pressure set from
 Python every k steps (``context.setParameter``) with the on-device update every step, and the cost
-of the area log's interval (through :class:`~openmm_shell.run.ShellRun`, as a user runs it).
+of the area log's interval (through :class:`~openmm_shell.run.runner.ShellRun`, as a user runs it).
 
 Stability. Bisection on dt of a short single-excitation run of the stiffest spring from the steady
-state (stable: no :class:`~openmm_shell.reporters.BlowUpError`, no NaN, no spring stretched beyond
+state (stable: no :class:`~openmm_shell.run.guards.BlowUpError`, no NaN, no spring stretched beyond
 ``STRETCH_BOUND`` times its steady length), beside the linear estimate of the stiffest mode (see
 :func:`analytic_dt`); and the same spring excited while a neighbour's excitation has stretched it
 most, the overlap that sets the limit of long non-periodic runs.
@@ -38,8 +38,17 @@ from typing import Any
 import numpy as np
 import openmm as mm
 
-from openmm_shell.analysis import autocorrelation, fit_decay_time, pdf
-from openmm_shell.bench import (
+from openmm_shell.analysis.statistics import autocorrelation, fit_decay_time, pdf
+from openmm_shell.engines.reporters import ExcitationReporter
+from openmm_shell.model.excitations import Excitation, ExcitationTimeline
+from openmm_shell.model.forces import PRESSURE, shell_system
+from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
+from openmm_shell.model.network import ShellNetwork, fullerene, spring_lengths
+from openmm_shell.model.reference import hydrostatic_forces
+from openmm_shell.run.guards import BlowUpError
+from openmm_shell.run.runner import ShellRun, steps_of
+from openmm_shell.run.scenes import PLATFORMS, PRECISIONS, load_scene
+from openmm_shell.tools.bench import (
     CLOCKS,
     PAPER_EXCITATION,
     default_guard,
@@ -51,14 +60,6 @@ from openmm_shell.bench import (
     relaxed_positions,
     write_csv,
 )
-from openmm_shell.excitations import Excitation, ExcitationReporter, ExcitationTimeline
-from openmm_shell.forces import PRESSURE, shell_system
-from openmm_shell.integrator import FrictionLeapfrogIntegrator, PressureFeedback
-from openmm_shell.network import ShellNetwork, fullerene, spring_lengths
-from openmm_shell.reference import hydrostatic_forces
-from openmm_shell.reporters import BlowUpError
-from openmm_shell.run import ShellRun, steps_of
-from openmm_shell.scenes import PLATFORMS, PRECISIONS, load_scene
 
 HELP = "error against cost of dt, precision, pressure placement and logging; --stability: largest stable dt"
 

@@ -1,0 +1,104 @@
+"""Trajectory files: the PDB topology with every spring as a CONECT record, and a DCD writer
+that stays valid after a kill (each frame on disk before the header counts it)."""
+
+from __future__ import annotations
+
+import os
+import struct
+from pathlib import Path
+
+import numpy as np
+import openmm.app as app
+from openmm.unit import nanometer
+
+from openmm_shell.model.network import ShellNetwork
+from openmm_shell.model.topology import shell_topology
+
+
+def write_topology_pdb(network: ShellNetwork, positions: np.ndarray, path: str | Path) -> None:
+    """Write the shell at ``positions`` (N, 3) length units (nm) as PDB with CONECT records for
+    every spring.
+
+    The CONECT records are written here: OpenMM 8.6's ``PDBFile.writeFooter`` drops one bond of
+    each atom that has more than four (as every vertex of this network has).
+    """
+    topology = shell_topology(network)
+    bonded: list[list[int]] = [[] for _ in range(network.n_vertices)]
+    for a, b in network.springs:
+        bonded[a].append(int(b) + 1)
+        bonded[b].append(int(a) + 1)
+    with open(path, "w") as handle:
+        app.PDBFile.writeHeader(topology, handle)
+        app.PDBFile.writeModel(topology, np.asarray(positions, dtype=np.float64) * nanometer, handle, keepIds=True)
+        for i, partners in enumerate(bonded):
+            for k in range(0, len(partners), 4):
+                handle.write(f"CONECT{i + 1:5d}" + "".join(f"{j:5d}" for j in sorted(partners)[k:k + 4]) + "\n")
+        handle.write("END\n")
+
+
+class DCDWriter:
+    """A CHARMM/OpenMM-style DCD file (float32 Angstrom, as OpenMM writes it) that stays valid
+    after a kill: each frame is written and flushed before the header's frame count is raised,
+    so the count never exceeds the frames on disk.
+
+    Parameters
+    ----------
+    path : str or Path
+    n_atoms : int
+    dt : float
+        Integrator step (ps), stored in the header in AKMA units as OpenMM does.
+    interval : int
+        Steps between frames.
+    resume_frames : int, optional
+        Reopen an existing file keeping only its first ``resume_frames`` frames.
+    """
+
+    _HEADER = 4 + 84 + 4 + 4 + 164 + 4 + 4 + 4 + 4
+
+    def __init__(self, path: str | Path, n_atoms: int, dt: float, interval: int,
+                 resume_frames: int | None = None) -> None:
+        self.n_atoms, self.interval = n_atoms, interval
+        self.frame_bytes = 3 * (4 + 4 * n_atoms + 4)
+        if resume_frames is None:
+            self.frames = 0
+            self._file = open(path, "w+b")
+            header = struct.pack("<i4c9if", 84, b"C", b"O", b"R", b"D", 0, interval, interval, 0, 0, 0, 0, 0, 0,
+                                 dt / 0.04888821)
+            header += struct.pack("<13i", 0, 0, 0, 0, 0, 0, 0, 0, 0, 24, 84, 164, 2)
+            header += struct.pack("<80s", b"Created by openmm-shell")
+            header += struct.pack("<80s", b"Maji-Rabin shell network; coordinates in Angstrom")
+            header += struct.pack("<4i", 164, 4, n_atoms, 4)
+            self._file.write(header)
+        else:
+            self.frames = resume_frames
+            self._file = open(path, "r+b")
+            self._file.truncate(self._HEADER + resume_frames * self.frame_bytes)
+            self._write_count()
+        self._file.flush()
+
+    def write(self, positions: np.ndarray) -> None:
+        """Append one frame of (N, 3) positions in nm (stored as Angstrom float32)."""
+        self._file.seek(0, os.SEEK_END)
+        length = struct.pack("<i", 4 * self.n_atoms)
+        xyz = (10.0 * np.asarray(positions, dtype=np.float64)).astype("<f4")
+        for k in range(3):
+            self._file.write(length + xyz[:, k].tobytes() + length)
+        self._file.flush()
+        self.frames += 1
+        self._write_count()
+
+    def _write_count(self) -> None:
+        self._file.seek(8)
+        self._file.write(struct.pack("<i", self.frames))
+        self._file.seek(20)
+        self._file.write(struct.pack("<i", self.frames * self.interval))
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self) -> DCDWriter:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
