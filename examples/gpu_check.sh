@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
-# One-off GPU check of openmm_shell.ensemble (docs/ensembles.md, "GPU check"): run once on a
-# machine with an NVIDIA GPU and OpenMM's CUDA platform, from the repository root:
+# One-off GPU check of the windowed engine, openmm_shell.engines.windowed.WindowedEngine
+# (docs/ensembles.md, "GPU check"): run once on a machine with an NVIDIA GPU and OpenMM's CUDA
+# platform, from the repository root:
 #
 #     bash examples/gpu_check.sh            # about 5-10 minutes on one H100 (mostly building Systems)
 #
 # 1. correctness: 16 replicas with different excitations and negative feedback, 2000 steps on
-#    CUDA (double, mixed, single) against the same ensemble on Reference (max |dx| / max |x|);
+#    CUDA (double, mixed, single) against the same engine on Reference (max |dx| / max |x|);
 # 2. speed: replica-steps per second for R = 10^3 ... 3x10^4 on CUDA (mixed, double), 2 window
 #    slots per bond or all windows loaded at once (slots None), with the deviation of the first
-#    4 replicas from the NumPy reference (benchmark_replicas).
+#    4 replicas from the NumPy reference (openmm_shell.tools.bench_replicas.benchmark_replicas).
 # Target (docs/ensembles.md): >= 10^7 replica-steps/s with R >= 10^4 on one GPU.
 set -euo pipefail
 python -c "import openmm_shell" 2>/dev/null || python -m pip install -q --no-deps -e .
@@ -16,11 +17,14 @@ python - <<'PY'
 import time
 import numpy as np
 import openmm as mm
-from openmm_shell.ensemble import Ensemble, benchmark_replicas, equilibrated_shell, replica_onsets
+from openmm_shell.engines.windowed import WindowedEngine
 from openmm_shell.model.excitations import ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
+from openmm_shell.run.build import equilibrate
 from openmm_shell.run.scenes import load_scene
+from openmm_shell.run.schedules import replica_onsets
+from openmm_shell.tools.bench_replicas import benchmark_replicas
 
 names = [mm.Platform.getPlatform(i).getName() for i in range(mm.Platform.getNumPlatforms())]
 print("OpenMM", mm.__version__, "platforms:", ", ".join(names))
@@ -30,16 +34,16 @@ if "CUDA" not in names:
 network = fullerene()
 scene = load_scene({"pressure": {"feedback": "negative"}, "excitations": {"mode": "nonperiodic"},
                     "run": {"replicas": 16, "duration": 25.0}})
-start, _ = equilibrated_shell(scene, network)
+start, _ = equilibrate(scene, network)
 feedback = PressureFeedback("negative", 0.1, network.total_area(start), 1100.0)
 timelines = [ExcitationTimeline.from_onsets(o, 1.0, 0.01) for o in replica_onsets(scene, network.n_springs)]
 
 def final_positions(platform, properties):
-    ensemble = Ensemble(network, 16, mm.Platform.getPlatformByName(platform), properties, feedback=feedback,
-                        timelines=timelines, chunk_steps=300)
-    ensemble.set_state(start)
-    ensemble.step(2000)
-    return ensemble.positions(), ensemble.pressures()
+    engine = WindowedEngine(network, 16, mm.Platform.getPlatformByName(platform), properties, feedback=feedback,
+                            timelines=timelines, chunk_steps=300)
+    engine.set_state(start)
+    engine.step(2000)
+    return engine.positions(), engine.pressures()
 
 x_ref, p_ref = final_positions("Reference", {})
 for precision in ("double", "mixed", "single"):

@@ -1,7 +1,9 @@
 """The ``openmm-shell`` command line: run, resume, scenes (and the benchmark tools).
 
-Errors on bad input or a failed run print one line and exit non-zero: 2 for bad input, 3 for a
-run stopped by a guard, 1 for an I/O failure (disk full, unwritable directory).
+Errors on bad input or a failed run print one line and exit non-zero: 2 for bad input (a scene
+refused by :func:`~openmm_shell.run.scenes.load_scene`, a run that cannot start), 3 for a run
+stopped by a guard, 1 for an I/O failure (disk full, unwritable directory) or for running out of
+memory.
 """
 
 from __future__ import annotations
@@ -72,10 +74,10 @@ def main(argv: list[str] | None = None) -> int:
             shell_run = resumed_run(out, progress=not args.quiet)
         summary = shell_run.run()
     except (SceneError, NetworkError, RunError) as exc:
-        print(f"openmm-shell: error: {exc}", file=sys.stderr)
+        print(f"openmm-shell: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except BlowUpError as exc:
-        print(f"openmm-shell: run stopped: {exc}", file=sys.stderr)
+        print(f"openmm-shell: run stopped: {_one_line(exc)}", file=sys.stderr)
         return 3
     except KeyboardInterrupt:
         print("openmm-shell: interrupted; files are valid up to the last row, continue with "
@@ -84,12 +86,20 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         print(f"openmm-shell: cannot write output: {exc.strerror or exc} ({exc.filename or ''})", file=sys.stderr)
         return 1
+    except MemoryError:  # the estimate of load_scene let through a run that did not fit after all
+        print("openmm-shell: error: out of memory (lower run.replicas or the network's size)", file=sys.stderr)
+        return 1
     steady = "not measured (no equilibration)" if summary["steady_area"] is None else repr(summary["steady_area"])
-    final = "" if summary.get("final_area") is None else (
+    final = "" if not isinstance(summary.get("final_area"), float) else (  # one shell; an ensemble lists them
         f"; final area A(t = {summary['final_time']:g}) = {summary['final_area']!r}")
     print(f"steady area A_s = {steady}{final} ({out / 'area.csv'}); {summary['steps_per_second']:,.0f} steps/s on "
           f"{summary['platform']} ({summary['precision']})")
     return 0
+
+
+def _one_line(exc: BaseException) -> str:
+    """An error's message on one line (a quoted path or library message may hold line breaks)."""
+    return " ".join(str(exc).splitlines())
 
 
 if __name__ == "__main__":

@@ -101,6 +101,24 @@ def test_run_writes_the_resolved_scene(tmp_path, capsys):
     assert (out / "area.csv").read_text().splitlines()[0] == "time,area,pressure,n_excited,l_5"
 
 
+def test_errors_are_one_line_whatever_they_quote(tmp_path, capsys, monkeypatch):
+    """A library's multi-line message, or running out of memory after all, is still one line."""
+    import openmm_shell.run.runner as runner
+
+    def failing(error: BaseException):
+        def start_run(*args, **kwargs):
+            raise error
+        return start_run
+
+    argv = ["run", "single-tr1", "--out", str(tmp_path / "out"), "--quiet"]
+    monkeypatch.setattr(runner, "start_run", failing(runner.RunError("first line\nsecond line")))
+    refused_with_one_line(capsys, argv, "first line second line")
+    monkeypatch.setattr(runner, "start_run", failing(MemoryError()))
+    assert main(argv) == 1
+    lines = capsys.readouterr().err.splitlines()
+    assert lines == ["openmm-shell: error: out of memory (lower run.replicas or the network's size)"]
+
+
 def test_scenes_lists_every_builtin(capsys):
     assert main(["scenes"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()

@@ -15,15 +15,16 @@ import pytest
 
 from openmm_shell.analysis.ensembles import ensemble_series, pooled_decay_time
 from openmm_shell.analysis.statistics import decay_time_with_error
-from openmm_shell.engines.windowed import Ensemble
+from openmm_shell.engines.windowed import WindowedEngine
 from openmm_shell.model.excitations import RESTORE, Excitation, ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
 from openmm_shell.model.reference import BatchedReference, ReferenceShell
 from openmm_shell.model.windows import ExcitationWindows
-from openmm_shell.run.ensemble_run import EnsembleRun, equilibrated_shell
-from openmm_shell.run.runner import RunError, ShellRun
-from openmm_shell.run.scenes import load_scene
+from openmm_shell.run.build import equilibrate
+from openmm_shell.run.log import RunLog
+from openmm_shell.run.runner import Run
+from openmm_shell.run.scenes import SceneError, load_scene
 from openmm_shell.run.schedules import REPLICA_KEY, excitation_onsets, replica_onsets, replica_seeds
 from openmm_shell.tools.bench_replicas import benchmark_replicas
 
@@ -77,13 +78,13 @@ def test_replicas_match_per_replica_numpy_references(reference_platform, relaxed
     steps = 1200
     feedback = None if feedback_mode == "none" else PressureFeedback(feedback_mode, 0.1, A0, AMAX)
     timelines = replica_timelines()
-    ensemble = Ensemble(NETWORK, len(timelines), reference_platform, feedback=feedback, excitation=EXCITATION,
+    ensemble = WindowedEngine(NETWORK, len(timelines), reference_platform, feedback=feedback, excitation=EXCITATION,
                         timelines=timelines, slots=slots, chunk_steps=chunk_steps, epoch_steps=epoch_steps)
     ensemble.set_state(relaxed_fullerene)
     ensemble.step(700)
     ensemble.step(steps - 700)  # a second call continues mid-chunk
     x, v, p = ensemble.positions(), ensemble.velocities(), ensemble.pressures()
-    areas = ensemble.triangle_areas(x).sum(axis=1)
+    areas = ensemble.areas()
     assert np.ptp(areas) > 1.0  # the replicas did follow different schedules
     for r, t in enumerate(timelines):
         reference = per_event_reference(relaxed_fullerene, t, steps, feedback)
@@ -153,8 +154,8 @@ def small_scene(**sections) -> dict:
 
 def test_identical_event_lists_give_the_single_run(tmp_path):
     events = {"mode": "explicit", "events": [[0.0, 3], [0.5, 3], [1.2, 100], [1.25, 7], [2.0, 3]]}
-    ShellRun.start(small_scene(excitations=events), tmp_path / "single", progress=False).run()
-    summary = EnsembleRun.start(small_scene(excitations=events, run={"replicas": 3}), tmp_path / "ensemble",
+    Run.start(small_scene(excitations=events), tmp_path / "single", progress=False).run()
+    summary = Run.start(small_scene(excitations=events, run={"replicas": 3}), tmp_path / "ensemble",
                                 progress=False).run()
     assert summary["status"] == "completed" and summary["replica_steps"] == 3 * 400
     single = np.loadtxt(tmp_path / "single" / "area.csv", delimiter=",", skiprows=1)
@@ -200,11 +201,11 @@ def test_replica_seeds_are_independent_and_reproducible():
 def test_pooling_excludes_equilibration(tmp_path):
     scene = small_scene(run={"equilibrate": 20.0, "duration": 40.0, "replicas": 3},
                         excitations={"mode": "nonperiodic"}, output={"springs": [], "triangles": []})
-    summary = EnsembleRun.start(scene, tmp_path, progress=False).run()
+    summary = Run.start(scene, tmp_path, progress=False).run()
     assert summary["replica_steps"] == 3 * 4000  # equilibration steps are not counted
     times, areas = ensemble_series(tmp_path)
     np.testing.assert_allclose(times, 0.1 * np.arange(401), atol=1e-12)  # nothing logged before t = 0
-    relaxed, _ = equilibrated_shell(scene, NETWORK)
+    relaxed, _ = equilibrate(scene, NETWORK)
     assert NETWORK.total_area(relaxed) > 2.5 * NETWORK.total_area()  # 20 time units at p0: far from the ground state
     np.testing.assert_allclose(areas[:, 0], NETWORK.total_area(relaxed), rtol=1e-12)
     assert len({tuple(a) for a in areas[:, 1:].round(9)}) == 3  # different schedules, different series
@@ -239,12 +240,12 @@ def test_benchmark_rows_agree_with_numpy():
 def test_bad_ensemble_arguments_name_the_argument(reference_platform, kwargs, key):
     arguments = {"replicas": 2, **kwargs}
     with pytest.raises(ValueError, match=key):
-        Ensemble(NETWORK, arguments.pop("replicas"), reference_platform, **arguments)
+        WindowedEngine(NETWORK, arguments.pop("replicas"), reference_platform, **arguments)
 
 
 def test_unsupported_scene_keys_and_platforms_are_refused(tmp_path):
-    with pytest.raises(RunError, match="output.trajectory_interval"):
-        EnsembleRun(small_scene(run={"replicas": 2}, output={"trajectory_interval": 1.0}), tmp_path)
+    with pytest.raises(SceneError, match="output.trajectory_interval"):
+        small_scene(run={"replicas": 2}, output={"trajectory_interval": 1.0})
     with pytest.raises(ValueError, match="platforms"):
         benchmark_replicas([1], ["Cuda"], steps=1)
 
@@ -275,12 +276,12 @@ def test_saved_state_restores_excitation_windows_exactly(reference_platform, rel
     arguments = {"feedback": PressureFeedback("negative", 0.1, A0, AMAX), "excitation": EXCITATION,
                  "timelines": timelines, "slots": slots, "chunk_steps": chunk_steps, "epoch_steps": epoch_steps}
 
-    def built() -> Ensemble:
-        ensemble = Ensemble(NETWORK, len(timelines), reference_platform, **arguments)
+    def built() -> WindowedEngine:
+        ensemble = WindowedEngine(NETWORK, len(timelines), reference_platform, **arguments)
         ensemble.set_state(relaxed_fullerene)
         return ensemble
 
-    def windows(ensemble: Ensemble) -> list:
+    def windows(ensemble: WindowedEngine) -> list:
         return [list(ensemble.springs.getBondParameters(b)[2]) for b in range(ensemble.springs.getNumBonds())]
 
     whole = built()
@@ -368,16 +369,16 @@ def test_ensemble_disk_full_trims_rows_and_resumes(tmp_path, capsys, monkeypatch
             "--set", "run.checkpoint_interval=1.0", "--set", "excitations.mode=\"nonperiodic\"",
             "--set", "output.springs=[3]", "--quiet"]
     assert main(["run", "feedback-negative", "--out", str(tmp_path / "whole")] + args) == 0
-    log = EnsembleRun._log
+    row = RunLog.row
 
-    def failing(self, step):
+    def failing(self, step, *args):
         if step >= 250:
             self.files["area.csv"].write("2.5,0,65")  # half a row reaches the disk, then it is full
             self.files["area.csv"].flush()
-            raise OSError(28, "No space left on device", str(self.out / "area.csv"))
-        log(self, step)
+            raise OSError(28, "No space left on device", self.files["area.csv"].name)
+        row(self, step, *args)
 
-    monkeypatch.setattr(EnsembleRun, "_log", failing)
+    monkeypatch.setattr(RunLog, "row", failing)
     capsys.readouterr()
     assert main(["run", "feedback-negative", "--out", str(tmp_path / "full")] + args) == 1
     err = capsys.readouterr().err.strip().splitlines()
@@ -385,7 +386,7 @@ def test_ensemble_disk_full_trims_rows_and_resumes(tmp_path, capsys, monkeypatch
     text = (tmp_path / "full" / "area.csv").read_text()
     assert text.endswith("\n") and text.count("\n") == 1 + 3 * 25  # rows up to t = 2.4
     assert json.loads((tmp_path / "full" / "checkpoint.json").read_text())["step"] == 200
-    monkeypatch.setattr(EnsembleRun, "_log", log)
+    monkeypatch.setattr(RunLog, "row", row)
     assert main(["resume", str(tmp_path / "full"), "--quiet"]) == 0
     for name in KILL_OUTPUTS:
         assert (tmp_path / "full" / name).read_bytes() == (tmp_path / "whole" / name).read_bytes(), name

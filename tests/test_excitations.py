@@ -25,7 +25,8 @@ from openmm_shell.model.excitations import (
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene, spring_lengths
 from openmm_shell.model.reference import ReferenceShell
-from openmm_shell.run.runner import ShellRun, steps_of
+from openmm_shell.run.build import steps_of
+from openmm_shell.run.runner import Run
 from openmm_shell.run.scenes import load_scene, scene_network
 from openmm_shell.run.schedules import excitation_onsets
 
@@ -35,7 +36,7 @@ REFERENCE = "integrator.platform=\"Reference\""
 
 def run_scene_in(out: Path, scene: str, *overrides: str) -> Path:
     """Run a built-in scene with ``overrides`` on the Reference platform into ``out``."""
-    ShellRun.start(load_scene(scene, [REFERENCE, *overrides]), out, progress=False).run()
+    Run.start(load_scene(scene, [REFERENCE, *overrides]), out, progress=False).run()
     return out
 
 
@@ -265,7 +266,7 @@ def feedback_runs(tmp_path_factory) -> dict:
     for mode in ("negative", "positive"):
         scene = load_scene(f"feedback-{mode}", [REFERENCE, *FEEDBACK_SCENE])
         out = tmp_path_factory.mktemp(mode)
-        summary = ShellRun.start(scene, out, progress=False).run()
+        summary = Run.start(scene, out, progress=False).run()
         runs[mode] = scene, out, summary
     return runs
 
@@ -279,7 +280,7 @@ def test_same_seed_same_events_for_both_feedbacks(feedback_runs):
 
 
 def reference_run(scene: dict, events: list[tuple[float, int, str]]) -> tuple[float, np.ndarray, np.ndarray]:
-    """What ShellRun does, in NumPy: ground state, equilibrate at constant p0, then feedback with
+    """What the run does, in NumPy: ground state, equilibrate at constant p0, then feedback with
     A0 = the area at t = 0, each event applied before the force evaluation of its step.
 
     Returns A0, the areas (R,) and spring lengths (R, M) at the output rows."""

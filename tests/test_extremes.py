@@ -17,17 +17,11 @@ from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFe
 from openmm_shell.model.network import enclosed_volume, fullerene, spring_lengths, triangle_area_vectors
 from openmm_shell.model.reference import ReferenceShell, spring_forces
 from openmm_shell.run.guards import BlowUpError, ShellGuard
-from openmm_shell.run.runner import ShellRun
+from openmm_shell.run.runner import Run
 from openmm_shell.run.scenes import load_scene
-from openmm_shell.tools.tradeoff import (
-    Engine,
-    Physics,
-    analytic_dt,
-    excitation_trace,
-    largest_stable_dt,
-    nonperiodic_run,
-    stiffest_spring,
-)
+from openmm_shell.tools.simulate import Engine, Physics, excitation_trace, stiffest_spring
+from openmm_shell.tools.stability import analytic_dt, largest_stable_dt
+from openmm_shell.tools.tradeoff_measure import nonperiodic_run
 
 NETWORK = fullerene()
 P0, DT = 0.1, 0.01
@@ -72,11 +66,11 @@ def energy_series(context: mm.Context, integrator: mm.Integrator, n: int) -> tup
 
 
 def run_scene(scene_name: str, overrides: list[str]) -> tuple[dict | None, str | None, np.ndarray]:
-    """ShellRun of a built-in scene with overrides: (summary or None, guard message or None, the
+    """The run of a built-in scene with overrides: (summary or None, guard message or None, the
     area.csv rows written, (rows, columns) float64 - none if it stopped before t = 0)."""
     with tempfile.TemporaryDirectory() as out:
         try:
-            summary, message = ShellRun.start(load_scene(scene_name, overrides), out, progress=False).run(), None
+            summary, message = Run.start(load_scene(scene_name, overrides), out, progress=False).run(), None
         except BlowUpError as exc:
             summary, message = None, str(exc)
         log = Path(out) / "area.csv"

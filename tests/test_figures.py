@@ -1,11 +1,13 @@
 """Smoke test of the figure scripts (examples/*.py) and of ``openmm-shell figures``: every script
 runs on tiny runs (``--smoke``, Reference platform as the built-in scenes name it) and writes its
 PNG and CSV files with the expected columns and plausible values; the command then writes a
-report that embeds every figure and gives a verdict per claim."""
+report that embeds every figure and gives a verdict per claim, in its output directory or where
+``--report`` says, and nowhere else."""
 
 from __future__ import annotations
 
 import re
+import urllib.parse
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +19,9 @@ from openmm_shell.analysis.figures import (
     MODES,
     FigureContext,
     RunCache,
+    code_digest,
+    code_files,
+    command,
     estimate,
     excitation_response,
     load_script,
@@ -191,3 +196,55 @@ def test_estimates_and_their_rounding():
     assert e.mean == pytest.approx(31 / 30) and e.stderr == pytest.approx(np.std([1.0, 1.2, 0.9], ddof=1) / 3**0.5)
     assert e.clearly(+1) and not e.clearly(-1) and not estimate([1.0, -0.1]).clearly(+1)
     assert not estimate([0.1, 0.5]).clearly(+1)  # mean 0.3 is only 1.5 standard errors (0.2) from 0
+
+
+def report_links(report: Path) -> list[str]:
+    """Targets of the Markdown links and images in ``report``, URL-unquoted."""
+    return [urllib.parse.unquote(t) for t in re.findall(r"\]\(([^)\s]+)\)", report.read_text())]
+
+
+@pytest.fixture
+def two_figures(monkeypatch):
+    """The command restricted to Figs. 1 and S1, which need no runs (a few seconds)."""
+    monkeypatch.setattr(command, "FIGURES", ("fig1", "figS1"))
+
+
+def test_report_goes_into_out_and_nothing_into_the_working_directory(tmp_path, monkeypatch, capsys, two_figures):
+    """Run inside a clone with --out elsewhere: the clone's REPRODUCTION.md is left byte for byte,
+    nothing else appears there, and the report and the run cache go into --out."""
+    clone, out = tmp_path / "clone", tmp_path / "elsewhere" / "figures"
+    clone.mkdir()
+    sentinel = clone / "REPRODUCTION.md"
+    sentinel.write_bytes(b"# The clone's committed report\n\n![fig1](docs/figures/fig1.png)\n")
+    before = sentinel.read_bytes()
+    monkeypatch.chdir(clone)
+    assert cli.main(["figures", "--smoke", "--out", str(out)]) == 0
+    assert sentinel.read_bytes() == before
+    assert [p.name for p in clone.iterdir()] == ["REPRODUCTION.md"]
+    report = out / "REPRODUCTION.md"
+    assert "## Fig. 1" in report.read_text() and "## Fig. S1" in report.read_text()
+    assert {Path(t).as_posix() for t in report_links(report)} >= {"fig1.png", "fig1.csv", "figS1.png"}
+    printed = capsys.readouterr().out
+    assert f"runs cached in {out / 'runs'}" in printed and f"wrote {report}" in printed
+
+
+def test_report_elsewhere_links_relative_to_itself(tmp_path, monkeypatch, two_figures):
+    """--report in another folder (given relative to the working directory): the report lands
+    there, none in --out, and every link and image resolves from the report's folder."""
+    work, out = tmp_path / "work", tmp_path / "out" / "figures"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    assert cli.main(["figures", "--smoke", "--out", str(out), "--report", "../docs/report/REPORT.md"]) == 0
+    report = tmp_path / "docs" / "report" / "REPORT.md"
+    assert report.is_file() and not (out / "REPRODUCTION.md").exists() and not any(work.iterdir())
+    links = report_links(report)
+    assert {Path(t).name for t in links} == {"fig1.png", "fig1.csv", "figS1.png", "figS1a.csv", "figS1b.csv"}
+    assert all(not Path(t).is_absolute() and (report.parent / t).is_file() for t in links)
+    assert (report.parent / links[0]).resolve().parent == out.resolve()
+
+
+def test_run_cache_key_covers_model_engines_and_run():
+    files = [relative for relative, _ in code_files()]
+    assert {f.split("/")[0] for f in files} == {"model", "engines", "run"}
+    assert {"model/network.py", "engines/__init__.py", "run/runner.py", "run/scenes/nonperiodic.toml"} <= set(files)
+    assert files == sorted(files) and code_digest() == code_digest()

@@ -29,20 +29,24 @@ def cli(*args: str) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def run_args(out: Path) -> list[str]:
-    return ["run", "pressure-step", "--out", str(out), "--overwrite"] + [a for s in SCENE for a in ("--set", s)]
+def run_args(out: Path, engine: str = "per-event") -> list[str]:
+    scene = [*SCENE, f"integrator.engine=\"{engine}\""]
+    return ["run", "pressure-step", "--out", str(out), "--overwrite"] + [a for s in scene for a in ("--set", s)]
 
 
-@pytest.fixture(scope="module")
-def uninterrupted(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("whole")
-    proc = cli(*run_args(out))
+@pytest.fixture(scope="module", params=["per-event", "windowed"])
+def uninterrupted(request, tmp_path_factory) -> tuple[str, Path]:
+    """(engine, directory) of the uninterrupted run on each engine."""
+    out = tmp_path_factory.mktemp(f"whole-{request.param}")
+    proc = cli(*run_args(out, request.param))
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 0, err
-    return out
+    return request.param, out
 
 
 def test_uninterrupted_run_checkpointed(uninterrupted):
+    engine, uninterrupted = uninterrupted
+    assert json.loads((uninterrupted / "summary.json").read_text())["engine"] == engine
     checkpoint = json.loads((uninterrupted / "checkpoint.json").read_text())
     assert checkpoint["step"] == 40000
     assert json.loads((uninterrupted / "summary.json").read_text())["status"] == "completed"
@@ -52,12 +56,13 @@ def test_uninterrupted_run_checkpointed(uninterrupted):
 def test_sigkill_then_resume_is_bit_for_bit(uninterrupted, tmp_path):
     """Kill the run with SIGKILL at several random moments (random progress points, polled, so
     the test does not depend on the machine's speed), resume each time: the output files equal
-    the uninterrupted run's byte for byte."""
+    the uninterrupted run's byte for byte, on either engine."""
+    engine, uninterrupted = uninterrupted
     rng = np.random.default_rng(7)
     total_rows = 801
     targets = np.sort(rng.uniform(0.05, 0.95, size=4)) * total_rows
     out = tmp_path / "killed"
-    proc = cli(*run_args(out))
+    proc = cli(*run_args(out, engine))
     for target in targets:
         while proc.poll() is None and rows_written(out / "area.csv") < target:
             time.sleep(0.005)
@@ -66,7 +71,7 @@ def test_sigkill_then_resume_is_bit_for_bit(uninterrupted, tmp_path):
         proc.wait()
         for name in OUTPUTS:  # whatever the kill left, every file must parse up to its last record
             assert_valid(out / name)
-        proc = cli("resume", str(out)) if (out / "checkpoint.json").exists() else cli(*run_args(out))
+        proc = cli("resume", str(out)) if (out / "checkpoint.json").exists() else cli(*run_args(out, engine))
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 0, err
     for name in OUTPUTS:
@@ -97,8 +102,9 @@ def assert_valid(path: Path) -> None:
 
 def test_resume_truncates_partial_records(uninterrupted, tmp_path):
     """A half-written CSV row and a half-written DCD frame after the checkpoint are dropped."""
+    engine, uninterrupted = uninterrupted
     out = tmp_path / "partial"
-    proc = cli(*run_args(out), "--set", "run.duration=60.0")
+    proc = cli(*run_args(out, engine), "--set", "run.duration=60.0")
     proc.communicate(timeout=300)
     # Pretend the run died mid-write after its checkpoint at t = 56: continue it to 400.
     scene = (out / "scene.toml").read_text().replace("duration = 60.0", "duration = 400.0")
@@ -185,20 +191,20 @@ def test_disk_full_clear_error_nothing_lost(tiny_disk, capsys):
 
 def test_disk_full_simulated(tmp_path, capsys, monkeypatch):
     """ENOSPC raised from a write after 300 rows: one line, exit 1, complete rows kept."""
-    from openmm_shell.engines import reporters
+    from openmm_shell.run.log import RunLog
 
-    original = reporters.AreaReporter.write_row
+    original = RunLog.row
     count = {"rows": 0}
 
-    def failing(self, step, positions, state=None):
+    def failing(self, step, *args):
         count["rows"] += 1
         if count["rows"] > 300:
-            self.file.write("12.5,65")  # half a row reaches the disk, then the disk is full
-            self.file.flush()
+            self.files["area.csv"].write("12.5,65")  # half a row reaches the disk, then the disk is full
+            self.files["area.csv"].flush()
             raise OSError(28, "No space left on device", str(tmp_path / "area.csv"))
-        original(self, step, positions, state)
+        original(self, step, *args)
 
-    monkeypatch.setattr(reporters.AreaReporter, "write_row", failing)
+    monkeypatch.setattr(RunLog, "row", failing)
     code = main(["run", "pressure-step", "--out", str(tmp_path), "--set", "run.duration=100.0", "--quiet"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 1 and len(err) == 1 and "No space left on device" in err[0]

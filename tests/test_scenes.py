@@ -4,10 +4,13 @@ the key), and the dump/load round trip."""
 from __future__ import annotations
 
 import re
+import tomllib
 
 import pytest
 
-from openmm_shell.run.scenes import BUILTIN_DIR, SCHEMA, SceneError, builtin_scenes, dump_scene, load_scene
+from openmm_shell.model.network import icosphere
+from openmm_shell.run import resources, scenes
+from openmm_shell.run.scenes import BUILTIN_DIR, ENGINES, SCHEMA, SceneError, builtin_scenes, dump_scene, load_scene
 
 #: (overrides on the built-in scene single-tr1, the key the one-line error must name); checked
 #: here through load_scene and in test_cli.py through the command line.
@@ -44,6 +47,35 @@ REFUSED = [
     (["run.seed=1.5"], "run.seed"),
     (["output.interval=0.001"], "output.interval"),
     (["run.duration"], "run.duration"),
+    (["integrator.engine=\"no-such-engine\""], "integrator.engine"),
+    (["run.replicas=3", "integrator.engine=\"per-event\""], "integrator.engine"),
+    (["run.replicas=3", "output.trajectory_interval=0.5"], "output.trajectory_interval"),
+    (["run.replicas=10000000"], "run.replicas"),
+    (["network.kind=icosphere", "network.subdivisions=12"], "network.subdivisions"),
+    (["excitations.mode=periodic", "excitations.interval=1e-12", "run.duration=1e4"], "excitations.interval"),
+    (["run.duration=1e300"], "run.duration"),
+    (["run.duration=1e400"], "run.duration"),
+    (["integrator.dt=5e-324"], "integrator.dt"),
+    (["excitations.start=1e300"], "excitations.start"),
+    (["output.interval=1e300"], "output.interval"),
+    (["model.mass=nan"], "model.mass"),
+    (["model.mass=" + "9" * 400], "model.mass"),
+    (["run.seed=9223372036854775808"], "run.seed"),
+    (["excitations.interval_range=[0.0, inf]"], "excitations.interval_range"),
+    (["excitations.interval_range=[nan, 1.0]"], "excitations.interval_range"),
+    (["excitations.events=[[true, 3]]"], "excitations.events"),
+    (["excitations.events=[[nan, 3]]"], "excitations.events"),
+    (["excitations.events=[[1e300, 3]]"], "excitations.events"),
+    (["excitations.events=[3]"], "excitations.events"),
+    (["excitations.events=[[]]"], "excitations.events"),
+    (["a.b.c=1"], "[a]"),
+    (["run.seed.x=1"], "seed.x"),
+    (["run.seed"], "--set"),
+    (["network.bond_5_6=1e308"], "network.bond_5_6"),
+    (["network.kind=icosphere", "network.radius=1e300"], "network.radius"),
+    (["network.kind=file", f"network.path=\"{BUILTIN_DIR / 'periodic.toml'}\""], "network.path"),
+    (["network.kind=file", f"network.path=\"{BUILTIN_DIR}\""], "network.path"),
+    (["network.path=\udcff"], "network.path"),  # a surrogate-escaped byte of the command line
 ]
 
 
@@ -53,6 +85,60 @@ def test_refused_inputs_name_the_key(overrides, key):
         load_scene("single-tr1", overrides)
     message = str(error.value)
     assert key in message and "\n" not in message
+
+
+def test_one_line_naming_both_keys():
+    """Errors about two keys name both; an error is one line whatever it quotes."""
+    for overrides, keys in [
+        (["run.replicas=3", "integrator.engine=\"per-event\""], ("integrator.engine", "run.replicas")),
+        (["run.replicas=3", "output.trajectory_interval=0.5"], ("output.trajectory_interval", "run.replicas")),
+        (["run.duration=1e300"], ("run.duration", "integrator.dt")),
+    ]:
+        with pytest.raises(SceneError) as error:
+            load_scene("single-tr1", overrides)
+        assert all(key in str(error.value) for key in keys), str(error.value)
+    with pytest.raises(SceneError) as error:
+        load_scene({"run": {"a\nb\u2028c": 1}})
+    assert len(str(error.value).splitlines()) == 1 and "run.'a\\nb\\u2028c'" in str(error.value)
+    assert str(SceneError("a\nb\r\nc")) == "a b c"
+
+
+def test_engine_follows_the_replicas():
+    assert {"per-event", "windowed"} <= set(ENGINES)
+    assert load_scene({})["integrator"]["engine"] == "per-event"
+    assert load_scene({"run": {"replicas": 3}})["integrator"]["engine"] == "windowed"
+    assert load_scene({"integrator": {"engine": "windowed"}})["integrator"]["engine"] == "windowed"  # R = 1
+
+
+def test_memory_refused_before_anything_is_built(monkeypatch):
+    """The estimate admits R = 10^4 on a 24 GiB machine and refuses what cannot fit, naming the
+    key, the estimate and the memory available; an absurd icosphere is never built."""
+    monkeypatch.setattr(resources, "available_bytes", lambda: 24 * 2**30)
+    scene = load_scene({"run": {"replicas": 10**4}, "pressure": {"feedback": "negative"},
+                        "excitations": {"mode": "nonperiodic"}, "output": {"springs": "all", "triangles": "all"}})
+    assert resources.run_bytes(scene, resources.network_size(scene["network"])) < 8 * 2**30
+    with pytest.raises(SceneError, match=r"^run\.replicas = 10000000: the run needs about [0-9.e+]+ GiB .*, "
+                                         r"this machine has 24 GiB available$"):
+        load_scene({"run": {"replicas": 10**7}})
+    monkeypatch.setattr(scenes, "icosphere", lambda *args: pytest.fail("the icosphere was built"))
+    with pytest.raises(SceneError, match=r"^network\.subdivisions = 12: a network of 1\.68e\+08 vertices"):
+        load_scene({"network": {"kind": "icosphere", "subdivisions": 12}})
+    with pytest.raises(SceneError, match="network.subdivisions = 9223372036854775807"):
+        load_scene({"network": {"kind": "icosphere", "subdivisions": 2**63 - 1}})
+
+
+def test_memory_estimate_of_a_network_file(tmp_path, monkeypatch):
+    """A file network's size is read from the .npz headers; a file that is not a network is
+    refused naming network.path."""
+    monkeypatch.setattr(resources, "available_bytes", lambda: 24 * 2**30)
+    path = tmp_path / "ico.npz"
+    icosphere(1).save(path)
+    assert resources.network_size({"kind": "file", "path": str(path)}) == resources.NetworkSize(42, 120, 80)
+    assert load_scene({"network": {"kind": "file", "path": str(path)}})["network"]["path"] == str(path)
+    for content in (b"", b"not a zip", (BUILTIN_DIR / "periodic.toml").read_bytes()):
+        path.write_bytes(content)
+        with pytest.raises(SceneError, match=re.escape("network.path")):
+            load_scene({"network": {"kind": "file", "path": str(path)}})
 
 
 def test_refused_unknown_builtin():
@@ -134,6 +220,14 @@ def test_dump_load_round_trip(tmp_path, name):
     assert again == scene
     assert dump_scene(again) == dump_scene(scene)
     assert round_trip(tmp_path, load_scene(name)) == load_scene(name)  # absent values stay absent
+
+
+def test_dump_writes_any_string_as_toml(tmp_path):
+    """Strings with quotes, backslashes, control characters and unicode survive the round trip
+    (the hand-written writer escaped only quotes and backslashes)."""
+    scene = load_scene({"network": {"path": "a\"b\\c\nd\te\x00f\u2028g é ✓"}, "pressure": {"A0": 1e-300}})
+    assert round_trip(tmp_path, scene) == scene
+    assert tomllib.loads(dump_scene(scene))["network"]["path"] == scene["network"]["path"]
 
 
 def test_builtin_name_found_whatever_the_working_directory(tmp_path, monkeypatch):

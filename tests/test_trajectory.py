@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from openmm_shell.model.network import fullerene, spring_lengths, triangle_areas
-from openmm_shell.run.runner import ShellRun
+from openmm_shell.run.runner import Run
 from openmm_shell.run.scenes import load_scene
 from openmm_shell.run.trajectory import DCDWriter, write_topology_pdb
 
@@ -25,9 +25,9 @@ SCENE = ["integrator.platform=\"Reference\"", "run.equilibrate=10.0", "run.durat
 def run(tmp_path_factory):
     """(run directory, final positions (92, 3) nm from the Context, area.csv) of single-tr1."""
     out = tmp_path_factory.mktemp("trajectory")
-    shell_run = ShellRun.start(load_scene("single-tr1", SCENE), out, progress=False)
+    shell_run = Run.start(load_scene("single-tr1", SCENE), out, progress=False)
     shell_run.run()
-    state = shell_run.simulation.context.getState(getPositions=True)
+    state = shell_run.engine.context.getState(getPositions=True)
     final = np.array(state.getPositions(asNumpy=True)._value)
     return out, final, np.genfromtxt(out / "area.csv", delimiter=",", names=True)
 

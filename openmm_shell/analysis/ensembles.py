@@ -16,7 +16,7 @@ def ensemble_series(run_dir: str | Path, column: str = "area", discard: float = 
     Parameters
     ----------
     run_dir : path
-        Directory of an :class:`EnsembleRun`.
+        Directory of a run with replicas (:class:`~openmm_shell.run.runner.Run`).
     column : str
         ``area``, ``pressure``, ``n_excited``, ``a_<i>`` or ``l_<j>``.
     discard : float

@@ -1,1 +1,21 @@
-"""Engines: each owns one OpenMM Context holding R >= 1 shells of one network with a scene's physics."""
+"""Engines: each owns one OpenMM Context holding R >= 1 shells of one network with a scene's
+physics, and applies its excitation timelines itself.
+
+=============  ===========================================================================
+name           what it is
+=============  ===========================================================================
+``per-event``  :class:`PerEventEngine`: a plain ``Simulation`` of one shell; a reporter sets
+               spring parameters at the exact step of each event (the default for R = 1)
+``windowed``   :class:`WindowedEngine`: R shells in one Context; feedback per replica and
+               excitation windows on the device (the default for R > 1)
+=============  ===========================================================================
+"""
+
+from openmm_shell.engines.base import Engine, equilibrated_shell
+from openmm_shell.engines.per_event import PerEventEngine
+from openmm_shell.engines.windowed import WindowedEngine
+
+#: Engine classes by their name in scenes (``integrator.engine``) and summaries.
+ENGINES: dict[str, type[Engine]] = {cls.name: cls for cls in (PerEventEngine, WindowedEngine)}
+
+__all__ = ["ENGINES", "Engine", "PerEventEngine", "WindowedEngine", "equilibrated_shell"]

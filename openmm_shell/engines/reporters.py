@@ -17,6 +17,11 @@ from openmm_shell.model.excitations import RESTORE, Excitation, ExcitationTimeli
 from openmm_shell.model.network import ShellNetwork, spring_lengths, triangle_area_vectors
 
 
+def triangle_area_magnitudes(area_vectors: np.ndarray) -> np.ndarray:
+    """Triangle areas |a_i n_i| of (T, 3) area vectors: (T,) float64, length^2."""
+    return np.sqrt(np.einsum("ij,ij->i", area_vectors, area_vectors))
+
+
 class TrajectoryReporter:
     """Writes a DCD frame every ``interval`` steps through a :class:`~openmm_shell.run.trajectory.DCDWriter`."""
 
@@ -84,7 +89,7 @@ class AreaReporter:
         """Check and log the configuration ``positions`` (N, 3) at ``step``."""
         time_ = step * self.dt
         vectors = triangle_area_vectors(positions, self.network.triangles)
-        areas = np.sqrt(np.einsum("ij,ij->i", vectors, vectors))
+        areas = triangle_area_magnitudes(vectors)
         area = float(areas.sum())
         pressure = float(self.pressure_of(area, state))
         if self.guard is not None:

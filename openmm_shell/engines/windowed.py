@@ -1,21 +1,21 @@
 """The windowed multi-replica engine's Context: R shells, device-side feedback and excitation
 windows uploaded chunk by chunk.
 
-Checkpoints. OpenMM checkpoints hold no per-bond parameters, so :meth:`Ensemble.save_state`
+Checkpoints. OpenMM checkpoints hold no per-bond parameters, so :meth:`WindowedEngine.save_state`
 adds the window bookkeeping (epoch, chunk end, which windows each bond holds) to the Context
-checkpoint, and :meth:`Ensemble.load_state` re-uploads those windows: a resumed run continues
+checkpoint, and :meth:`WindowedEngine.load_state` re-uploads those windows: a resumed run continues
 bit for bit on the Reference platform.
 """
 
 from __future__ import annotations
 
 import base64
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 import openmm as mm
 
+from openmm_shell.engines.base import Engine
 from openmm_shell.engines.windowed_forces import (
     CLOCK,
     EnsembleIntegrator,
@@ -23,37 +23,22 @@ from openmm_shell.engines.windowed_forces import (
     ensemble_hydrostatic,
     ensemble_springs,
 )
-from openmm_shell.model.excitations import PAPER_EXCITATION, Excitation, ExcitationTimeline
-from openmm_shell.model.integrator import PressureFeedback
-from openmm_shell.model.network import ShellNetwork, stack_indices, triangle_areas
-from openmm_shell.model.windows import ExcitationWindows
+from openmm_shell.model.network import ShellNetwork, stack_indices
 
 #: Default epoch: the clock and the windows' steps stay below 2^22 + a chunk + the lookahead of
 #: the held windows, integers that float32 (24-bit mantissa) holds exactly.
 EPOCH_STEPS = 2**22
 
 
-class Ensemble:
-    """R independent copies of a shell in one OpenMM Context.
+class WindowedEngine(Engine):
+    """R independent copies of a shell in one OpenMM Context, with per-replica feedback and
+    excitation windows on the device.
 
     Parameters
     ----------
-    network : ShellNetwork
-    replicas : int
-        R >= 1.
-    platform : openmm.Platform
-    properties : dict, optional
-        Platform properties (e.g. ``{"Precision": "mixed"}``).
-    mass, spring_law, spring_constant, friction, dt
-        The model, as for a single shell.
-    pressure : float
-        p of every replica without feedback (and the initial p with it).
-    feedback : PressureFeedback, optional
-        Per-replica feedback p_r = p(A_r).
-    excitation : Excitation
-        K_ex, length factor (the lifetime is in the timelines).
-    timelines : sequence of R ExcitationTimeline, optional
-        Each replica's excitations (steps counted from 0). Default: none.
+    network, replicas, platform, properties, **physics
+        As for :class:`~openmm_shell.engines.base.Engine` (``pressure`` is also the initial p
+        with feedback).
     slots : int or None
         Excitation windows each bond holds (>= 1). None: as many as the busiest bond has, so
         that the whole schedule is loaded in the first chunk and never again (costs one pair
@@ -65,80 +50,61 @@ class Ensemble:
         windows are then rewritten), so that it stays an exact integer in single precision.
     """
 
+    name = "windowed"
+
     def __init__(self, network: ShellNetwork, replicas: int, platform: mm.Platform,
-                 properties: dict[str, str] | None = None, *, mass: float = 1.0, spring_law: str = "cubic",
-                 spring_constant: float = 1.0, friction: float = 6.0, dt: float = 0.01, pressure: float = 0.1,
-                 feedback: PressureFeedback | None = None, excitation: Excitation = PAPER_EXCITATION,
-                 timelines: Sequence[ExcitationTimeline] = (), slots: int | None = 2, chunk_steps: int = 1000,
-                 epoch_steps: int = EPOCH_STEPS) -> None:
-        if not (isinstance(replicas, int) and replicas >= 1):
-            raise ValueError(f"replicas must be an integer >= 1, got {replicas!r}")
+                 properties: dict[str, str] | None = None, *, slots: int | None = 2, chunk_steps: int = 1000,
+                 epoch_steps: int = EPOCH_STEPS, **physics: Any) -> None:
+        super().__init__(network, replicas, platform, properties, **physics)
         if not (isinstance(chunk_steps, int) and 1 <= chunk_steps <= epoch_steps):
             raise ValueError(f"chunk_steps must be an integer in [1, epoch_steps = {epoch_steps}], got {chunk_steps!r}")
-        if timelines and len(timelines) != replicas:
-            raise ValueError(f"timelines: need one per replica ({replicas}), got {len(timelines)}")
-        if not mass > 0:
-            raise ValueError(f"mass must be positive, got {mass!r}")
         n, m = network.n_vertices, network.n_springs
-        self.windows = ExcitationWindows.from_timelines(timelines, m)
-        slots = max(1, self.windows.most_per_bond) if slots is None else slots
-        self.network, self.replicas, self.slots, self.chunk_steps = network, replicas, slots, chunk_steps
-        self.pressure, self.feedback = float(pressure), feedback
+        self.slots = max(1, self.windows.most_per_bond) if slots is None else slots
+        self.chunk_steps = chunk_steps
         system = mm.System()
         for _ in range(replicas * (n + 1)):
-            system.addParticle(float(mass))  # probes too: OpenMM leaves massless particles' x unchanged
-        self.springs = ensemble_springs(network, replicas, spring_law, spring_constant, excitation, slots)
+            system.addParticle(self.mass)  # probes too: OpenMM leaves massless particles' x unchanged
+        self.springs = ensemble_springs(network, replicas, self.spring_law, self.spring_constant, self.excitation,
+                                        self.slots)
         system.addForce(self.springs)
         system.addForce(ensemble_hydrostatic(network, replicas))
-        if feedback is not None:
+        if self.feedback is not None:
             system.addForce(ensemble_area(network, replicas))
-        self.integrator = EnsembleIntegrator(dt, friction, feedback)
+        self.integrator = EnsembleIntegrator(self.dt, self.friction, self.feedback)
         self.context = mm.Context(system, self.integrator, platform, properties or {})
         self.integrator.mark_probes(n, replicas)
         self._pairs = stack_indices(network.springs, replicas, n).tolist()
-        self._triangles = stack_indices(network.triangles, replicas, n)
         self._l_eq = np.tile(network.rest_lengths, replicas).tolist()
         self._held_lo = np.zeros(replicas * m, np.int64)  # bond b holds its windows lo <= k < hi
         self._held_hi = np.zeros(replicas * m, np.int64)
         self.epoch_steps, self.epoch = epoch_steps, 0
-        self.step_count, self.chunk_end, self.chunks, self.uploads = 0, 0, 0, 0
+        self.chunk_end, self.chunks, self.uploads = 0, 0, 0
         self.set_state(network.positions)
 
     # --- state -------------------------------------------------------------------------------
     def set_state(self, positions: np.ndarray, velocities: np.ndarray | None = None) -> None:
         """Positions (N, 3) or (R, N, 3) and velocities v(-dt/2) (default 0) of the shells, nm
         and nm/ps; each probe gets the pressure acting on them (p, or p(A_r) with feedback)."""
-        r, n = self.replicas, self.network.n_vertices
-        x = np.zeros((r * (n + 1), 3))
-        x[: r * n] = np.broadcast_to(positions, (r, n, 3)).reshape(-1, 3)
-        shells = x[: r * n].reshape(r, n, 3)
-        x[r * n:, 0] = self.pressure if self.feedback is None else self.feedback.pressure(
-            self.triangle_areas(shells).sum(axis=1))
+        shells = self._particles(positions)
+        x = np.zeros((len(shells) + self.replicas, 3))
+        x[: len(shells)] = shells
+        x[len(shells):, 0] = self.pressure if self.feedback is None else self.feedback.pressure(
+            self.triangle_areas(self.area_vectors(shells)).sum(axis=1))
         v = np.zeros_like(x)  # a probe at rest stays at rest: it feels no force
         if velocities is not None:
-            v[: r * n] = np.broadcast_to(velocities, (r, n, 3)).reshape(-1, 3)
+            v[: len(shells)] = self._particles(velocities)
         self.context.setPositions(x)
         self.context.setVelocities(v)
 
-    def positions(self) -> np.ndarray:
-        """Shell positions x(n dt), (R, N, 3) float64, nm."""
-        x = self.context.getState(getPositions=True).getPositions(asNumpy=True)._value
-        return np.asarray(x[: self.replicas * self.network.n_vertices]).reshape(self.replicas, -1, 3)
-
-    def velocities(self) -> np.ndarray:
-        """Shell velocities v((n - 1/2) dt), (R, N, 3) float64, nm/ps."""
-        v = self.context.getState(getVelocities=True).getVelocities(asNumpy=True)._value
-        return np.asarray(v[: self.replicas * self.network.n_vertices]).reshape(self.replicas, -1, 3)
-
-    def triangle_areas(self, positions: np.ndarray) -> np.ndarray:
-        """Triangle areas a_i of each replica for positions (R, N, 3): (R, T) float64."""
-        return triangle_areas(positions.reshape(-1, 3), self._triangles).reshape(self.replicas, -1)
-
     def pressures(self) -> np.ndarray:
         """The pressure of each replica at the current positions, the one the next step's force
-        uses (p, or p(A_r(x(n dt))) with feedback): (R,) float64."""
+        uses (p, or p(A_r(x(n dt))) with feedback, written by the integrator into the probes):
+        (R,) float64."""
         x = self.context.getState(getPositions=True).getPositions(asNumpy=True)._value
         return np.asarray(x[self.replicas * self.network.n_vertices:, 0])
+
+    def counters(self) -> dict[str, Any]:
+        return {"excitation_windows": len(self.windows.on), "chunks": self.chunks, "window_uploads": self.uploads}
 
     # --- stepping ----------------------------------------------------------------------------
     def step(self, n_steps: int) -> None:
@@ -194,7 +160,7 @@ class Ensemble:
                 "held_hi": self._held_hi[held].tolist()}
 
     def load_state(self, state: dict[str, Any]) -> None:
-        """Continue from :meth:`save_state` of an Ensemble built with the same arguments: load the
+        """Continue from :meth:`save_state` of a WindowedEngine built with the same arguments: load the
         Context checkpoint and re-upload the windows held at that step."""
         self.context.loadCheckpoint(base64.b64decode(state["openmm"]))
         self.step_count, self.epoch, self.chunk_end, self.chunks, self.uploads = (
@@ -204,9 +170,3 @@ class Ensemble:
         self._held_lo[:], self._held_hi[:] = 0, 0
         self._held_lo[bonds], self._held_hi[bonds] = state["held_lo"], state["held_hi"]
         self._write_windows(bonds, self._held_lo[bonds], emptied)
-
-    def n_excited(self, steps: np.ndarray) -> np.ndarray:
-        """Excited springs of each replica at ``steps`` (S,): (S, R) int64."""
-        return self.windows.n_excited(self.replicas, self.network.n_springs, steps)
-
-

@@ -37,7 +37,7 @@ from openmm_shell.model.forces import (
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
 from openmm_shell.model.network import ShellNetwork, stack_indices
 
-#: Context parameter: steps since the current epoch began (see :class:`Ensemble`).
+#: Context parameter: steps since the current epoch began (see :class:`~openmm_shell.engines.windowed.WindowedEngine`).
 CLOCK = "ensemble_clock"
 #: Global parameters of the ensemble springs: unexcited K, excited K_ex and l_eq factor.
 SPRING_CONSTANT, EXCITED_STIFFNESS, LENGTH_FACTOR = "ensemble_k", "ensemble_k_excited", "ensemble_length_factor"
@@ -121,7 +121,7 @@ class EnsembleIntegrator(FrictionLeapfrogIntegrator):
     Each step: v <- exp(-gamma dt) v + exp(-gamma dt / 2) dt f0 / m and x <- x + dt v (the
     probes feel no force and rest, so they stay put); with feedback, probe x <- p(A_r) of the new
     positions from the area read-out ``f1`` (the pressure of the next step's force; the
-    first one is written by :meth:`Ensemble.set_state`); clock <- clock + 1. Call
+    first one is written by :meth:`~openmm_shell.engines.windowed.WindowedEngine.set_state`); clock <- clock + 1. Call
     :meth:`mark_probes` once the Context exists.
 
     Parameters

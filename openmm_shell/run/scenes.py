@@ -1,18 +1,26 @@
 """Scenes: one TOML file describes one run; defaults are the paper's values.
 
 :func:`load_scene` reads a path or a built-in name, applies ``--set`` overrides, fills the
-defaults and refuses unknown keys, wrong types and out-of-range values with one line naming the
-key, before anything runs. :func:`dump_scene` writes the resolved scene back as TOML.
+defaults and refuses unknown keys, wrong types, out-of-range values and runs that would not fit
+in this machine's memory with one line naming the key, before anything runs. :func:`dump_scene`
+writes the resolved scene back as TOML.
 """
 
 from __future__ import annotations
 
+import copy
 import math
+import re
 import tomllib
+import zipfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+import tomli_w
+
 from openmm_shell.model.network import ShellNetwork, fullerene, icosphere
+from openmm_shell.run import resources
 
 BUILTIN_DIR = Path(__file__).parent / "scenes"
 PLATFORMS = ("Reference", "CPU", "OpenCL", "CUDA")
@@ -20,12 +28,26 @@ PLATFORMS = ("Reference", "CPU", "OpenCL", "CUDA")
 #: Precision property (it computes forces in single precision and integrates in double).
 PRECISIONS = {"Reference": ("double",), "CPU": ("mixed",), "OpenCL": ("mixed", "single", "double"),
               "CUDA": ("mixed", "single", "double")}  # the first is the default
+#: Engines that run a scene (``integrator.engine``): "per-event", a plain OpenMM Simulation whose
+#: spring parameters change at each event (run.replicas = 1 only), and "windowed", R replicas in
+#: one Context with excitation windows. Default: per-event for run.replicas = 1, else windowed.
+ENGINES = ("per-event", "windowed")
+#: The most steps a time may span: float64 holds every step count exactly up to 2^53.
+MAX_STEPS = 2**53
+#: TOML integers are 64-bit signed.
+INT64 = (-(2**63), 2**63 - 1)
 INDEX_LIST = "list of indices or \"all\""
 NUMBER = (int, float)
+#: Errors that building a network from a scene's [network] section can raise.
+NETWORK_ERRORS = (ValueError, ArithmeticError, LookupError, OSError, EOFError, zipfile.BadZipFile)
 
 
 class SceneError(ValueError):
-    """A scene that cannot run; the message names the offending key."""
+    """A scene that cannot run; the message names the offending key. It is always one line: a
+    line break in what it quotes (a path, an error of a library) becomes a space."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(" ".join(str(message).splitlines()))
 
 
 def _positive(x: float) -> bool:
@@ -37,7 +59,7 @@ def _non_negative(x: float) -> bool:
 
 
 #: section -> key -> (default, type(s), check or None, description). A default of None means
-#: "absent": random spring, measured A0, no network file.
+#: "absent": random spring, measured A0, no network file, the engine that run.replicas implies.
 SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
     "network": {
         "kind": ("fullerene", str, ("fullerene", "icosphere", "file"), "fullerene | icosphere | file"),
@@ -63,6 +85,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
         "dt": (0.01, NUMBER, _positive, "time step"),
         "platform": ("Reference", str, PLATFORMS, "OpenMM platform"),
         "precision": (None, str, ("single", "mixed", "double"), "OpenMM precision; default: the platform's"),
+        "engine": (None, str, ENGINES, "default: per-event for run.replicas = 1, else windowed"),
     },
     "run": {
         "equilibrate": (100.0, NUMBER, _non_negative, "time at p0 before t = 0"),
@@ -95,6 +118,27 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
         "max_inverted_time": (5.0, NUMBER, _positive, "stop when a triangle stays inverted this long"),
     },
 }
+#: Times that are counted in steps of integrator.dt.
+STEP_TIMES = (("run", "equilibrate"), ("run", "duration"), ("run", "checkpoint_interval"), ("output", "interval"),
+              ("output", "trajectory_interval"), ("excitations", "lifetime"), ("excitations", "start"))
+#: The keys a network that cannot be built (or does not fit) is blamed on, by network.kind.
+NETWORK_KEYS = {"fullerene": "network.bond_5_6, network.bond_6_6", "icosphere": "network.radius",
+                "file": "network.path"}
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def show(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` for a message, cut to ``limit`` characters (and safe for any value)."""
+    try:
+        text = repr(value)
+    except (ValueError, RecursionError):  # an int beyond sys.get_int_max_str_digits(), deep nesting
+        text = f"<a {type(value).__name__} too large to show>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def key_name(*parts: Any) -> str:
+    """A dotted key as a message shows it: bare parts as they are, others quoted (``run.'a b'``)."""
+    return ".".join(p if isinstance(p, str) and _BARE_KEY.fullmatch(p) else show(p, 40) for p in parts)
 
 
 def builtin_scenes() -> dict[str, str]:
@@ -124,52 +168,74 @@ def load_scene(scene: str | Path | dict, overrides: list[str] | None = None) -> 
     Raises
     ------
     SceneError
-        One line naming the offending key.
+        One line naming the offending key (or the file, for a file that is not TOML).
     """
     if isinstance(scene, dict):
         data = {k: dict(v) if isinstance(v, dict) else v for k, v in scene.items()}
     else:
-        path = Path(scene)
-        if not path.is_file() and (BUILTIN_DIR / f"{scene}.toml").is_file():
-            path = BUILTIN_DIR / f"{scene}.toml"
-        if not path.is_file():
-            raise SceneError(f"scene {str(scene)!r}: no such file or built-in scene (see `openmm-shell scenes`)")
-        try:
-            data = tomllib.loads(path.read_text())
-        except tomllib.TOMLDecodeError as exc:
-            raise SceneError(f"{path}: invalid TOML: {exc}") from None
+        data = _read_toml(scene)
     for item in overrides or []:
         _apply_override(data, item)
     return validate(data)
 
 
+def _read_toml(scene: str | Path) -> dict:
+    path = Path(scene)
+    if not _is_file(path) and _is_file(BUILTIN_DIR / f"{scene}.toml"):
+        path = BUILTIN_DIR / f"{scene}.toml"
+    if not _is_file(path):
+        raise SceneError(f"scene {show(str(scene))}: no such file or built-in scene (see `openmm-shell scenes`)")
+    try:
+        return tomllib.loads(path.read_bytes().decode("utf-8-sig"))
+    except OSError as exc:
+        raise SceneError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise SceneError(f"{path}: invalid TOML: not UTF-8 text (byte {exc.start})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{path}: invalid TOML: {exc}") from None
+    except (ValueError, RecursionError):  # tomllib lets these through
+        raise SceneError(f"{path}: invalid TOML: an integer of too many digits or arrays nested too deeply") from None
+
+
+def _is_file(path: Path) -> bool:
+    """``path.is_file()``, False for a path the system refuses (name too long, no permission)."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
+
+
 def _apply_override(data: dict, item: str) -> None:
     key, sep, text = item.partition("=")
-    section, dot, name = key.strip().partition(".")
-    if not sep or not dot:
-        raise SceneError(f"--set {item!r}: expected section.key=value")
+    section, dot, name = key.partition(".")
+    section, name = section.strip(), name.strip()
+    if not sep or not dot or not section or not name:
+        raise SceneError(f"--set {show(item)}: expected section.key=value")
     try:
         value = tomllib.loads(f"v = {text.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
+    except (tomllib.TOMLDecodeError, ValueError, RecursionError):
         value = text.strip()
-    data.setdefault(section, {})[name] = value
+    body = data.setdefault(section, {})
+    if not isinstance(body, dict):
+        raise SceneError(f"[{key_name(section)}] must be a table, got {show(body)} (--set {show(item)})")
+    body[name] = value
 
 
 def validate(data: dict) -> dict[str, dict[str, Any]]:
     """Default-fill and check a scene dict (see :func:`load_scene`)."""
     for section, body in data.items():
         if section not in SCHEMA:
-            raise SceneError(f"unknown section [{section}] (known: {', '.join(SCHEMA)})")
+            raise SceneError(f"unknown section [{key_name(section)}] (known: {', '.join(SCHEMA)})")
         if not isinstance(body, dict):
-            raise SceneError(f"[{section}] must be a table")
+            raise SceneError(f"[{section}] must be a table, got {show(body)}")
         for key in body:
             if key not in SCHEMA[section]:
-                raise SceneError(f"unknown key {section}.{key} (known: {', '.join(SCHEMA[section])})")
+                raise SceneError(f"unknown key {key_name(section, key)} (known: {', '.join(SCHEMA[section])})")
     resolved: dict[str, dict[str, Any]] = {}
     for section, keys in SCHEMA.items():
         resolved[section] = {}
         for key, (default, types, check, what) in keys.items():
-            value = data.get(section, {}).get(key, default)
+            value = copy.deepcopy(data.get(section, {}).get(key, default))
             if value is not None:
                 value = _check_value(f"{section}.{key}", value, types, check, what)
             resolved[section][key] = value
@@ -180,70 +246,171 @@ def validate(data: dict) -> dict[str, dict[str, Any]]:
 def _check_value(name: str, value: Any, types: Any, check: Any, what: str) -> Any:
     if isinstance(value, bool) or not isinstance(value, types):
         expected = types.__name__ if isinstance(types, type) else " or ".join(t.__name__ for t in types)
-        raise SceneError(f"{name} must be {expected} ({what}), got {value!r}")
-    if isinstance(value, float) and not math.isfinite(value):
-        raise SceneError(f"{name} must be finite, got {value!r}")
+        raise SceneError(f"{name} must be {expected} ({what}), got {show(value)}")
+    if types is int and not INT64[0] <= value <= INT64[1]:
+        raise SceneError(f"{name} must be a 64-bit integer, got {show(value)}")
+    if types is NUMBER:
+        value = _finite(name, value)
+    if isinstance(value, str) and not _encodable(value):
+        raise SceneError(f"{name} must be Unicode text (no lone surrogates), got {show(value)}")
     if isinstance(check, tuple) and value not in check:
-        raise SceneError(f"{name} must be one of {', '.join(check)}, got {value!r}")
+        raise SceneError(f"{name} must be one of {', '.join(check)}, got {show(value)}")
     if callable(check) and not check(value):
-        raise SceneError(f"{name} out of range ({what}): {value!r}")
-    return float(value) if types is NUMBER else value
+        raise SceneError(f"{name} out of range ({what}): {show(value)}")
+    return value
 
 
-def _index_list(name: str, value: Any, count: int) -> list[int] | str:
+def _finite(name: str, value: int | float) -> float:
+    """``value`` as a finite float; SceneError naming ``name`` for NaN, inf or an int beyond float."""
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf
+    if not math.isfinite(number):
+        raise SceneError(f"{name} must be finite, got {show(value)}")
+    return number
+
+
+def _encodable(text: str) -> bool:
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
+def _is_int(x: Any) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool)
+
+
+def _is_number(x: Any) -> bool:
+    return isinstance(x, NUMBER) and not isinstance(x, bool)
+
+
+def _index_list(name: str, value: Any, count: int | None = None) -> list[int] | str:
+    """Check an [output] index list (a list of ints or "all"); with ``count``, also its range."""
     if value == "all":
         return value
-    if isinstance(value, str) or not all(isinstance(i, int) and not isinstance(i, bool) for i in value):
-        raise SceneError(f"{name} must be a {INDEX_LIST}, got {value!r}")
-    bad = [i for i in value if not 0 <= i < count]
+    if isinstance(value, str) or not all(_is_int(i) for i in value):
+        raise SceneError(f"{name} must be a {INDEX_LIST}, got {show(value)}")
+    bad = [] if count is None else [i for i in value if not 0 <= i < count]
     if bad:
-        raise SceneError(f"{name}: index {bad[0]} out of range 0..{count - 1}")
+        raise SceneError(f"{name}: index {show(bad[0])} out of range 0..{count - 1}")
     return value
 
 
 def _check_relations(s: dict[str, dict[str, Any]]) -> None:
-    """Checks between keys, and those that need the network's size."""
+    """Checks between keys, those of list elements, memory, and those that need the network."""
     net, integ, p, ex, out = s["network"], s["integrator"], s["pressure"], s["excitations"], s["output"]
+    replicas = s["run"]["replicas"]
     if net["kind"] == "file" and not net["path"]:
         raise SceneError("network.path is required when network.kind = \"file\"")
-    if net["kind"] == "file" and not Path(net["path"]).exists():
-        raise SceneError(f"network.path: no such file {net['path']!r}")
+    if net["kind"] == "file" and not _is_file(Path(net["path"])):
+        raise SceneError(f"network.path: no such file (or not a file) {show(net['path'])}")
     if integ["precision"] is None:
         integ["precision"] = PRECISIONS[integ["platform"]][0]
     if integ["precision"] not in PRECISIONS[integ["platform"]]:
         raise SceneError(f"integrator.precision {integ['precision']!r} not available on {integ['platform']} "
                          f"(choose {', '.join(PRECISIONS[integ['platform']])})")
+    if integ["engine"] is None:
+        integ["engine"] = "per-event" if replicas == 1 else "windowed"
+    if integ["engine"] == "per-event" and replicas > 1:
+        raise SceneError(f"integrator.engine = \"per-event\" runs one shell: it needs run.replicas = 1, got "
+                         f"run.replicas = {replicas} (choose \"windowed\" or leave integrator.engine out)")
+    if out["trajectory_interval"] > 0 and replicas > 1:
+        raise SceneError(f"output.trajectory_interval: trajectories are written for run.replicas = 1 only, got "
+                         f"run.replicas = {replicas} (set output.trajectory_interval = 0)")
     if p["feedback"] != "none" and p["A0"] is not None and not p["Amax"] > p["A0"]:
         raise SceneError(f"pressure.Amax must be > pressure.A0 (got Amax={p['Amax']!r}, A0={p['A0']!r})")
     rng = ex["interval_range"]
-    if len(rng) != 2 or not all(isinstance(x, NUMBER) and not isinstance(x, bool) for x in rng):
-        raise SceneError(f"excitations.interval_range must be [a, b], got {rng!r}")
+    if len(rng) != 2 or not all(_is_number(x) for x in rng):
+        raise SceneError(f"excitations.interval_range must be [a, b], got {show(rng)}")
+    rng = ex["interval_range"] = [_finite("excitations.interval_range", x) for x in rng]
     if not 0 <= rng[0] <= rng[1] or rng[1] <= 0:
         raise SceneError(f"excitations.interval_range needs 0 <= a <= b and b > 0, got {rng!r}")
-    ex["interval_range"] = [float(x) for x in rng]
     if s["guards"]["min_area_factor"] >= s["guards"]["max_area_factor"]:
         raise SceneError("guards.min_area_factor must be < guards.max_area_factor")
     if out["interval"] < integ["dt"]:
         raise SceneError(f"output.interval must be >= integrator.dt ({integ['dt']!r}), got {out['interval']!r}")
     if 0 < out["trajectory_interval"] < integ["dt"]:
         raise SceneError(f"output.trajectory_interval must be 0 or >= integrator.dt, got {out['trajectory_interval']}")
-    try:
-        network = scene_network(s)
-    except ValueError as exc:
-        raise SceneError(f"[network]: {exc}") from None
+    for section, key in STEP_TIMES:
+        _check_steps(f"{section}.{key}", s[section][key], integ["dt"])
+    ex["events"] = [_event(event, integ["dt"]) for event in ex["events"]]
+    if ex["mode"] == "explicit" and not ex["events"]:
+        raise SceneError("excitations.events must list [[time, spring], ...] when excitations.mode = \"explicit\"")
+    for key in ("triangles", "springs"):
+        _index_list(f"output.{key}", out[key])
+    _check_memory(s)
+    network = _network(s)
     out["triangles"] = _index_list("output.triangles", out["triangles"], network.n_triangles)
     out["springs"] = _index_list("output.springs", out["springs"], network.n_springs)
     if ex["spring"] is not None and ex["spring"] >= network.n_springs:
         raise SceneError(f"excitations.spring {ex['spring']} out of range 0..{network.n_springs - 1}")
-    events = ex["events"]
-    for event in events:
-        if (not isinstance(event, list) or len(event) != 2 or not isinstance(event[0], NUMBER)
-                or isinstance(event[1], bool) or not isinstance(event[1], int)):
-            raise SceneError(f"excitations.events must be [[time, spring], ...], got {event!r}")
-        if event[0] < 0 or not 0 <= event[1] < network.n_springs:
-            raise SceneError(f"excitations.events: {event!r} has a negative time or a spring out of range")
-    if ex["mode"] == "explicit" and not events:
-        raise SceneError("excitations.events must list [[time, spring], ...] when mode = \"explicit\"")
+    for event in ex["events"]:
+        if not event[1] < network.n_springs:
+            raise SceneError(f"excitations.events: {event!r} has a spring out of range 0..{network.n_springs - 1}")
+
+
+def _network(s: dict[str, dict[str, Any]]) -> ShellNetwork:
+    """The scene's network, built; SceneError naming the [network] keys if it cannot be, or if
+    its positions or area are not finite."""
+    keys = NETWORK_KEYS[s["network"]["kind"]]
+    with np.errstate(all="ignore"):  # overflowing sizes are refused below, not warned about
+        try:
+            network = scene_network(s)
+        except NETWORK_ERRORS as exc:
+            detail = exc if isinstance(exc, (ValueError, OSError)) else f"{type(exc).__name__} while building it"
+            raise SceneError(f"{keys}: not a valid shell network: {detail}") from None
+        if not (np.all(np.isfinite(network.positions)) and np.isfinite(network.total_area())):
+            raise SceneError(f"{keys}: not a valid shell network: its positions or area are not finite")
+    return network
+
+
+def _check_steps(name: str, time: float, dt: float) -> None:
+    """Refuse a time of more than :data:`MAX_STEPS` steps of ``dt``."""
+    if not time / dt <= MAX_STEPS:
+        raise SceneError(f"{name} = {time!r} spans {time / dt:.3g} steps of integrator.dt = {dt!r}, more than 2^53")
+
+
+def _event(event: Any, dt: float) -> list:
+    """An explicit excitation [time, spring] checked (time finite, >= 0 and in step range;
+    spring >= 0), its time as a float."""
+    if not (isinstance(event, list) and len(event) == 2 and _is_number(event[0]) and _is_int(event[1])):
+        raise SceneError(f"excitations.events must be [[time, spring], ...], got {show(event)}")
+    time = _finite("excitations.events", event[0])
+    if time < 0 or event[1] < 0:
+        raise SceneError(f"excitations.events: {show(event)} has a negative time or spring")
+    _check_steps("excitations.events", time, dt)
+    return [time, event[1]]
+
+
+def _check_memory(s: dict[str, dict[str, Any]]) -> None:
+    """Refuse a run whose estimated memory (:mod:`~openmm_shell.run.resources`) exceeds what this
+    machine has, naming the key to lower: the network's, the schedule's or run.replicas."""
+    net, run, ex = s["network"], s["run"], s["excitations"]
+    try:
+        size = resources.network_size(net)
+    except NETWORK_ERRORS as exc:
+        raise SceneError(f"network.path {show(net['path'])}: not a network .npz file ({exc})") from None
+    available, need = resources.available_bytes(), resources.run_bytes(s, size)
+    if need <= available:
+        return
+    has = f"this machine has {resources.gib(available)} available"
+    one_shell = resources.run_bytes(s, size, replicas=1, with_schedule=False)
+    if one_shell > available:
+        key = {"fullerene": "network.kind", "icosphere": "network.subdivisions", "file": "network.path"}[net["kind"]]
+        value = net["path"] if net["kind"] == "file" else net[key.split(".")[1]]
+        raise SceneError(f"{key} = {show(value)}: a network of {size.vertices:.3g} vertices and {size.springs:.3g} "
+                         f"springs needs about {resources.gib(one_shell)} for one shell, {has}")
+    one_replica = resources.run_bytes(s, size, replicas=1)
+    if one_replica > available:
+        interval = "excitations.interval_range" if ex["mode"] == "nonperiodic" else "excitations.interval"
+        raise SceneError(f"run.duration = {run['duration']!r} with {interval} = {show(ex[interval.split('.')[1]])}: "
+                         f"about {resources.windows_per_replica(s):.3g} excitations per replica need about "
+                         f"{resources.gib(one_replica)}, {has}")
+    raise SceneError(f"run.replicas = {run['replicas']}: the run needs about {resources.gib(need)} "
+                     f"({resources.mib(one_replica - resources.FIXED_BYTES)} per replica), {has}")
 
 
 def scene_network(scene: dict[str, dict[str, Any]]) -> ShellNetwork:
@@ -257,22 +424,7 @@ def scene_network(scene: dict[str, dict[str, Any]]) -> ShellNetwork:
 
 
 def dump_scene(scene: dict[str, dict[str, Any]]) -> str:
-    """The resolved scene as TOML text (absent values omitted)."""
-    lines = []
-    for section, body in scene.items():
-        lines.append(f"[{section}]")
-        for key, value in body.items():
-            if value is not None:
-                lines.append(f"{key} = {_toml_value(value)}")
-        lines.append("")
-    return "\n".join(lines)
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, list):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    return repr(value)
+    """The resolved scene as TOML text (absent values omitted); :func:`load_scene` reads it back
+    to the same scene."""
+    return tomli_w.dumps({section: {key: value for key, value in body.items() if value is not None}
+                          for section, body in scene.items()})

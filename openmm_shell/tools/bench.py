@@ -3,8 +3,8 @@
 Every OpenMM platform present (Reference, CPU, OpenCL, CUDA) and every precision it supports
 (:data:`openmm_shell.run.scenes.PRECISIONS`) runs the paper's network (fullerene, dt 0.01, friction 6,
 p0 0.1, from the relaxed state) with and without negative feedback (Eq. 12, on device), non-periodic
-excitations and area logging (:class:`~openmm_shell.reporters.AreaReporter` with its
-:class:`~openmm_shell.reporters.ShellGuard`), the way :class:`~openmm_shell.run.runner.ShellRun` drives
+excitations and area logging (:class:`~openmm_shell.engines.reporters.AreaReporter` with its
+:class:`~openmm_shell.run.guards.ShellGuard`), the way the run loop (`openmm_shell.run.runner`) drives
 them. The NumPy :class:`~openmm_shell.model.reference.ReferenceShell` runs each workload in the same
 process; the ratio of the two rates is the figure to quote (absolute rates depend on the machine
 and on whatever else it runs). Each rate is the median of ``--repeats`` timed chunks after a
@@ -14,13 +14,8 @@ warm-up.
 from __future__ import annotations
 
 import argparse
-import csv
 import functools
-import importlib
-import os
-import platform as host
 import statistics
-import sys
 import tempfile
 import time
 from collections.abc import Callable
@@ -44,9 +39,12 @@ from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFe
 from openmm_shell.model.network import ShellNetwork, fullerene
 from openmm_shell.model.reference import ReferenceShell
 from openmm_shell.model.topology import shell_topology
+from openmm_shell.run.build import create_platform, scene_guard
 from openmm_shell.run.guards import ShellGuard
-from openmm_shell.run.runner import create_platform, scene_guard
 from openmm_shell.run.scenes import PLATFORMS, PRECISIONS, SCHEMA
+from openmm_shell.tools.bench_replicas import benchmark_replicas
+from openmm_shell.tools.bench_report import bench_table, guard_table, plot, replica_table
+from openmm_shell.tools.output import machine_line, write_csv
 
 HELP = "steps per second on every OpenMM platform and precision present, beside the NumPy reference"
 
@@ -92,24 +90,6 @@ def present_platforms(wanted: list[str] | None = None) -> tuple[list[str], list[
 def make_platform(name: str, precision: str) -> tuple[mm.Platform, dict[str, str]]:
     """The named platform and its properties, through :func:`openmm_shell.run.runner.create_platform`."""
     return create_platform({"integrator": {"platform": name, "precision": precision}})
-
-
-def cpu_model() -> str:
-    """The CPU's model name from /proc/cpuinfo (or Python's guess elsewhere)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return host.processor() or "unknown CPU"
-
-
-def machine_line() -> str:
-    """One line naming the CPU, its core count, the load average and the versions (for captions)."""
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    return (f"{cpu_model()}, {os.cpu_count()} cores (load average {load:.2f} at start), OpenMM {mm.__version__}, "
-            f"NumPy {np.__version__}")
 
 
 def relaxed_positions(network: ShellNetwork, pressure: float = P0, spring_constant: float = 1.0,
@@ -198,7 +178,7 @@ def openmm_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
     springs = next(f for f in system.getForces() if f.getName() == "ShellSprings")
     excitations = ExcitationReporter(springs, setup.timeline, PAPER_EXCITATION, network.rest_lengths, 1.0, setup.dt)
     if workload.excitations:
-        excitations.apply_due(simulation.context, 0)  # Simulation reports only after a step (as ShellRun.start)
+        excitations.apply_due(simulation.context, 0)  # Simulation reports only after a step (as the run loop's start)
         simulation.reporters.append(excitations)
     if workload.logging:
         pressure_of = (lambda area, state: feedback.pressure(area)) if feedback else (lambda area, state: P0)
@@ -312,96 +292,6 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
     return rows, guard
 
 
-def markdown_table(header: list[str], rows: list[list[Any]]) -> str:
-    """A Markdown table; floats get 3 significant digits (thousands separated above 1000)."""
-    def cell(x: Any) -> str:
-        if isinstance(x, bool):
-            return "yes" if x else "no"
-        if isinstance(x, float):
-            return f"{x:,.0f}" if abs(x) >= 1000 else f"{x:.3g}"
-        return str(x)
-
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(" --- " for _ in header) + "|"]
-    lines += ["| " + " | ".join(cell(x) for x in row) + " |" for row in rows]
-    return "\n".join(lines)
-
-
-def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
-    """Rows of dicts (same keys) as CSV with a header."""
-    with open(path, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-
-
-def bench_table(rows: list[dict[str, Any]]) -> str:
-    """The engine rows as a Markdown table, NumPy first in each workload."""
-    return markdown_table(
-        ["workload", "engine", "platform", "precision", "steps/s (median)", "x NumPy", "steps per CPU-s",
-         "x NumPy (CPU time)"],
-        [[r["workload"], r["engine"], r["platform"], r["precision"], r["steps_per_second"], r["ratio"],
-          r["cpu_steps_per_second"], r["cpu_ratio"]] for r in rows])
-
-
-def guard_table(guard: dict[str, float], rows: list[dict[str, Any]], log_interval: int) -> str:
-    """The guard's cost per logged row, and as a share of the CPU time of ``log_interval`` steps
-    on each OpenMM platform (plain workload)."""
-    plain = [r for r in rows if r["engine"] == "OpenMM" and r["workload"] == "plain"]
-    table = [[f"{r['platform']} ({r['precision']})", guard["row_us"], guard["row_with_guard_us"], guard["guard_us"],
-              100 * guard["guard_us"] * 1e-6 * r["cpu_steps_per_second"] / log_interval] for r in plain]
-    return markdown_table(["platform", "row without guard (CPU us)", "row with guard (CPU us)", "guard (CPU us/row)",
-                           f"guard, % of the CPU time of {log_interval} steps"], table)
-
-
-def plot(rows: list[dict[str, Any]], path: Path) -> None:
-    """Bars of the speed-up over NumPy per workload and OpenMM engine, by wall and by CPU time (PNG)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    labels = list(dict.fromkeys(r["workload"] for r in rows))
-    engines = list(dict.fromkeys((r["platform"], r["precision"]) for r in rows if r["engine"] == "OpenMM"))
-    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), sharey=True)
-    width = 0.8 / max(1, len(engines))
-    for ax, key, clock in ((axes[0], "ratio", "wall time"), (axes[1], "cpu_ratio", "CPU time of the process")):
-        for k, (name, precision) in enumerate(engines):
-            ratios = [next(r[key] for r in rows if r["workload"] == w and r["platform"] == name
-                           and r["precision"] == precision) for w in labels]
-            ax.bar(np.arange(len(labels)) + k * width, ratios, width, label=f"{name} ({precision})")
-        ax.axhline(1.0, color="k", lw=0.8, ls="--", label="NumPy reference")
-        ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2, labels, rotation=25, ha="right", fontsize=8)
-        ax.set_title(f"steps/s relative to NumPy, by {clock}", fontsize=9)
-        ax.legend(fontsize=8, loc="upper right")
-    fig.suptitle(f"openmm-shell bench: {machine_line()}", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
-def replica_function() -> Callable | None:
-    """``openmm_shell.ensemble.benchmark_replicas`` if that module defines it, else None."""
-    try:
-        module = importlib.import_module("openmm_shell.tools.bench_replicas")
-    except ModuleNotFoundError as exc:
-        if exc.name != "openmm_shell.tools.bench_replicas":
-            raise
-        return None
-    return getattr(module, "benchmark_replicas", None)
-
-
-def replica_table(rows: list[dict[str, Any]]) -> str:
-    """Rows of ``benchmark_replicas`` as Markdown, with the speed-up over NumPy (and the deviation
-    from the NumPy reference where the rows report it)."""
-    deviation = all("max_relative_deviation" in r for r in rows)
-    header = ["platform", "precision", "replicas", "replica-steps/s", "NumPy replica-steps/s", "x NumPy"]
-    table = [[r["platform"], r["precision"], r["replicas"], float(r["replica_steps_per_second"]),
-              float(r["numpy_replica_steps_per_second"]),
-              float(r["replica_steps_per_second"]) / float(r["numpy_replica_steps_per_second"])]
-             + ([float(r["max_relative_deviation"])] if deviation else []) for r in rows]
-    return markdown_table(header + (["max deviation from NumPy"] if deviation else []), table)
-
-
 def _positive_int(text: str) -> int:
     value = int(text)
     if value <= 0:
@@ -429,15 +319,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="steps between logged rows in the logging workloads (default 10 = 0.1 time units)")
     parser.add_argument("--platforms", nargs="+", choices=PLATFORMS, help="platforms to try (default: all present)")
     parser.add_argument("--replicas", type=_replica_counts, metavar="N,N,...",
-                        help="also time N shells in one Context (openmm_shell.ensemble.benchmark_replicas)")
+                        help="also time N shells in one Context (the windowed engine, "
+                             "openmm_shell.tools.bench_replicas)")
 
 
 def main(args: argparse.Namespace) -> int:
-    replicas = replica_function() if args.replicas else None
-    if args.replicas and replicas is None:
-        print("openmm-shell: error: --replicas is unavailable: openmm_shell.ensemble.benchmark_replicas "
-              "does not exist in this installation", file=sys.stderr)
-        return 2
     platforms, absent = present_platforms(args.platforms)
     for name in absent:
         print(f"{name}: not present here, skipped")
@@ -450,8 +336,8 @@ def main(args: argparse.Namespace) -> int:
             guard_table(guard, rows, args.log_interval)]
     write_csv(out / "bench.csv", rows)
     plot(rows, out / "bench.png")
-    if replicas is not None:
-        replica_rows = replicas(args.replicas, platforms, args.steps)
+    if args.replicas:
+        replica_rows = benchmark_replicas(args.replicas, platforms, args.steps)
         write_csv(out / "replicas.csv", replica_rows)
         text += ["", "Replicas in one Context:", "", replica_table(replica_rows)]
     (out / "bench.md").write_text("\n".join(text) + "\n")

@@ -8,19 +8,20 @@ from typing import Any
 import numpy as np
 import openmm as mm
 
-from openmm_shell.engines.windowed import Ensemble
+from openmm_shell.engines.windowed import WindowedEngine
 from openmm_shell.model.excitations import ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork, fullerene
 from openmm_shell.model.reference import BatchedReference
-from openmm_shell.run.ensemble_run import equilibrated_shell
+from openmm_shell.run.build import equilibrate
 from openmm_shell.run.scenes import PLATFORMS, PRECISIONS, load_scene
 from openmm_shell.run.schedules import replica_onsets
 
 
 def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: int, *,
                        precision: str | None = None, slots: int | None = 2, seed: int = 1) -> list[dict[str, Any]]:
-    """Replica-steps per second of :class:`Ensemble` against R, beside the NumPy reference.
+    """Replica-steps per second of the windowed engine (:class:`~openmm_shell.engines.windowed.WindowedEngine`)
+    against R, beside the NumPy reference.
 
     The workload is the paper's statistics run: the fullerene relaxed at p0 = 0.1, non-periodic
     excitations (intervals uniform in [0, 2], t_r = 1) drawn per replica from ``seed``, negative
@@ -41,7 +42,7 @@ def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: i
     precision : str, optional
         Precision where the platform has that property (default "mixed").
     slots : int or None
-        Excitation windows per bond (see :class:`Ensemble`).
+        Excitation windows per bond (see :class:`~openmm_shell.engines.windowed.WindowedEngine`).
     seed : int
         Seed of the excitation schedules.
 
@@ -62,7 +63,7 @@ def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: i
     scene = load_scene({"pressure": {"feedback": "negative"}, "excitations": {"mode": "nonperiodic"},
                         "run": {"duration": (steps + 10) * 0.01 + 1.0, "seed": seed}})
     network = fullerene()
-    start, _ = equilibrated_shell(scene, network)
+    start, _ = equilibrate(scene, network)
     feedback = PressureFeedback("negative", 0.1, network.total_area(start), 1100.0)
     rows = []
     for name in [p for p in platforms if p in present]:
@@ -71,7 +72,7 @@ def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: i
         for replicas in replica_counts:
             timelines = [ExcitationTimeline.from_onsets(o, 1.0, 0.01) for o in
                          replica_onsets({**scene, "run": {**scene["run"], "replicas": replicas}}, network.n_springs)]
-            ensemble = Ensemble(network, replicas, platform, properties, feedback=feedback, timelines=timelines,
+            ensemble = WindowedEngine(network, replicas, platform, properties, feedback=feedback, timelines=timelines,
                                 slots=slots)
             ensemble.set_state(start)
             ensemble.step(10)

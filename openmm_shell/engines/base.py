@@ -1,0 +1,176 @@
+"""What every engine offers: one OpenMM ``Context`` holding R >= 1 shells of one network.
+
+An engine is built with the network, the number of replicas R, an OpenMM platform and the
+physics of a scene (mass, springs, friction, dt, pressure or feedback, the excitation and one
+excitation timeline per replica). It applies its timelines itself, per event or by windows, so
+that :meth:`Engine.step` is all a run loop calls between two records. The run loop
+(:class:`~openmm_shell.run.runner.Run`) reads positions, areas and pressures from it and keeps
+its state in checkpoints through :meth:`Engine.save_state` / :meth:`Engine.load_state`.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import openmm as mm
+
+from openmm_shell.model.excitations import PAPER_EXCITATION, Excitation, ExcitationTimeline
+from openmm_shell.model.forces import shell_system
+from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
+from openmm_shell.model.network import ShellNetwork, stack_indices, triangle_area_vectors
+from openmm_shell.model.windows import ExcitationWindows
+
+
+class Engine(ABC):
+    """R independent shells of one network in one OpenMM Context.
+
+    Parameters
+    ----------
+    network : ShellNetwork
+    replicas : int
+        R >= 1.
+    platform : openmm.Platform
+    properties : dict, optional
+        Platform properties (e.g. ``{"Precision": "mixed"}``).
+    mass, spring_law, spring_constant, friction, dt
+        m (mass), Eq. (8) "cubic" or Eq. (3) "linear", K (energy / length^2), zeta
+        (mass / time), Delta (time).
+    pressure : float
+        p of every replica without feedback (energy / length^3).
+    feedback : PressureFeedback, optional
+        Per-replica feedback p_r = p(A_r), Eqs. (12)-(13).
+    excitation : Excitation
+        K_ex and the length factor (the lifetime is in the timelines).
+    timelines : sequence of R ExcitationTimeline, optional
+        Each replica's excitation actions, steps counted from 0. Default: none.
+
+    Attributes
+    ----------
+    name : str
+        The engine's name in scenes (``integrator.engine``) and summaries.
+    context : openmm.Context
+    windows : ExcitationWindows
+        The timelines' excited intervals.
+    step_count : int
+        Steps taken since t = 0.
+    """
+
+    name = ""
+
+    def __init__(self, network: ShellNetwork, replicas: int, platform: mm.Platform,
+                 properties: dict[str, str] | None = None, *, mass: float = 1.0, spring_law: str = "cubic",
+                 spring_constant: float = 1.0, friction: float = 6.0, dt: float = 0.01, pressure: float = 0.1,
+                 feedback: PressureFeedback | None = None, excitation: Excitation = PAPER_EXCITATION,
+                 timelines: Sequence[ExcitationTimeline] = ()) -> None:
+        if not (isinstance(replicas, int) and replicas >= 1):
+            raise ValueError(f"replicas must be an integer >= 1, got {replicas!r}")
+        if timelines and len(timelines) != replicas:
+            raise ValueError(f"timelines: need one per replica ({replicas}), got {len(timelines)}")
+        if not mass > 0:
+            raise ValueError(f"mass must be positive, got {mass!r}")
+        self.network, self.replicas = network, replicas
+        self.mass, self.spring_law, self.spring_constant = float(mass), spring_law, float(spring_constant)
+        self.friction, self.dt = float(friction), float(dt)
+        self.pressure, self.feedback, self.excitation = float(pressure), feedback, excitation
+        self.timelines = list(timelines) or [ExcitationTimeline.from_onsets(np.empty((0, 2)), 1.0, dt)] * replicas
+        self.windows = ExcitationWindows.from_timelines(self.timelines, network.n_springs)
+        self.step_count = 0
+        self._triangles = stack_indices(network.triangles, replicas, network.n_vertices)
+        self.context: mm.Context  # set by the subclass
+
+    # --- identity ----------------------------------------------------------------------------
+    @property
+    def platform_name(self) -> str:
+        """The platform the Context runs on (read from the Context)."""
+        return self.context.getPlatform().getName()
+
+    @property
+    def precision(self) -> str:
+        """The Context's precision: its ``Precision`` property, or what the platform computes in
+        (Reference: double; CPU: mixed, single-precision forces and double integration)."""
+        platform = self.context.getPlatform()
+        if "Precision" in platform.getPropertyNames():
+            return platform.getPropertyValue(self.context, "Precision")
+        return {"Reference": "double", "CPU": "mixed"}.get(platform.getName(), "unknown")
+
+    def counters(self) -> dict[str, Any]:
+        """Engine-specific counts for the run's summary (host calls, uploads, actions)."""
+        return {}
+
+    # --- state -------------------------------------------------------------------------------
+    def _particles(self, positions: np.ndarray) -> np.ndarray:
+        """(R*N, 3) shell positions from (N, 3) or (R, N, 3)."""
+        n = self.network.n_vertices
+        return np.broadcast_to(positions, (self.replicas, n, 3)).reshape(-1, 3)
+
+    def set_state(self, positions: np.ndarray, velocities: np.ndarray | None = None) -> None:
+        """Positions (N, 3) or (R, N, 3) and velocities v(-dt/2) (default 0) of the shells, nm
+        and nm/ps (an (N, 3) array is copied to every replica)."""
+        x = self._particles(positions)
+        self.context.setPositions(x)
+        self.context.setVelocities(np.zeros_like(x) if velocities is None else self._particles(velocities))
+
+    def _shells(self, values: np.ndarray) -> np.ndarray:
+        rn = self.replicas * self.network.n_vertices
+        return np.asarray(values[:rn]).reshape(self.replicas, -1, 3)
+
+    def positions(self) -> np.ndarray:
+        """Shell positions x(n dt), (R, N, 3) float64, nm."""
+        return self._shells(self.context.getState(getPositions=True).getPositions(asNumpy=True)._value)
+
+    def velocities(self) -> np.ndarray:
+        """Shell velocities v((n - 1/2) dt), (R, N, 3) float64, nm/ps."""
+        return self._shells(self.context.getState(getVelocities=True).getVelocities(asNumpy=True)._value)
+
+    def area_vectors(self, positions: np.ndarray) -> np.ndarray:
+        """Outward area vectors a_i n_i of every triangle for positions (R, N, 3): (R, T, 3) float64."""
+        return triangle_area_vectors(positions.reshape(-1, 3), self._triangles).reshape(self.replicas, -1, 3)
+
+    def triangle_areas(self, area_vectors: np.ndarray) -> np.ndarray:
+        """Triangle areas a_i = |a_i n_i| from :meth:`area_vectors` (R, T, 3): (R, T) float64, length^2."""
+        return np.linalg.norm(area_vectors, axis=-1)
+
+    def areas(self) -> np.ndarray:
+        """Total area A_r of each replica now (Eq. 2): (R,) float64, length^2."""
+        return self.triangle_areas(self.area_vectors(self.positions())).sum(axis=1)
+
+    def n_excited(self, steps: np.ndarray) -> np.ndarray:
+        """Excited springs of each replica at ``steps`` (S,) by the timelines: (S, R) int64."""
+        return self.windows.n_excited(self.replicas, self.network.n_springs, steps)
+
+    @abstractmethod
+    def pressures(self) -> np.ndarray:
+        """The pressure of each replica at the current positions, the one the next step's force
+        uses (p, or p(A_r) with feedback): (R,) float64, energy / length^3."""
+
+    @abstractmethod
+    def step(self, n_steps: int) -> None:
+        """Advance every replica ``n_steps`` steps, applying the excitation timelines on the way."""
+
+    @abstractmethod
+    def save_state(self) -> dict[str, Any]:
+        """Everything that continues the run exactly, as JSON-ready values."""
+
+    @abstractmethod
+    def load_state(self, state: dict[str, Any]) -> None:
+        """Continue from :meth:`save_state` of an engine built with the same arguments."""
+
+
+def equilibrated_shell(network: ShellNetwork, steps: int, platform: mm.Platform,
+                       properties: dict[str, str] | None = None, *, mass: float = 1.0, spring_law: str = "cubic",
+                       spring_constant: float = 1.0, friction: float = 6.0, dt: float = 0.01,
+                       pressure: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+    """One shell relaxed at constant ``pressure`` for ``steps`` steps from its ground state, in a
+    Context of its own: positions (N, 3) nm and velocities v(-dt/2) (N, 3) nm/ps. Every engine
+    starts its replicas from it."""
+    system = shell_system(network, mass, spring_law, spring_constant, pressure)
+    integrator = FrictionLeapfrogIntegrator(dt, friction)
+    context = mm.Context(system, integrator, platform, properties or {})
+    context.setPositions(network.positions)
+    integrator.step(steps)
+    state = context.getState(getPositions=True, getVelocities=True)
+    return (np.asarray(state.getPositions(asNumpy=True)._value),
+            np.asarray(state.getVelocities(asNumpy=True)._value))

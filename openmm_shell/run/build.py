@@ -1,0 +1,99 @@
+"""From a scene to the parts of its run: the platform, the excitation timelines, the guards,
+the equilibrated shell, A0 and the engine."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import openmm as mm
+
+from openmm_shell.engines import ENGINES, Engine, equilibrated_shell
+from openmm_shell.model.excitations import Excitation, ExcitationTimeline
+from openmm_shell.model.integrator import PressureFeedback
+from openmm_shell.model.network import ShellNetwork
+from openmm_shell.run.files import RunError
+from openmm_shell.run.guards import ShellGuard
+from openmm_shell.run.schedules import replica_onsets
+
+#: Platforms where the windowed engine holds every window from the start (no host work per event).
+GPU_PLATFORMS = ("CUDA", "OpenCL")
+
+
+def steps_of(time_: float, dt: float) -> int:
+    """Number of steps in ``time_`` at step ``dt`` (rounded to the nearest step)."""
+    return int(round(time_ / dt))
+
+
+def create_platform(scene: dict[str, dict[str, Any]]) -> tuple[mm.Platform, dict[str, str]]:
+    """The named OpenMM platform and its properties (Precision where the platform has one)."""
+    name, precision = scene["integrator"]["platform"], scene["integrator"]["precision"]
+    try:
+        platform = mm.Platform.getPlatformByName(name)
+    except Exception:  # OpenMM raises a bare Exception for an unknown platform
+        available = [mm.Platform.getPlatform(i).getName() for i in range(mm.Platform.getNumPlatforms())]
+        raise RunError(f"integrator.platform {name!r} is not available here (available: {', '.join(available)})"
+                       ) from None
+    properties = {"Precision": precision} if "Precision" in platform.getPropertyNames() else {}
+    return platform, properties
+
+
+def scene_guard(scene: dict[str, dict[str, Any]], network: ShellNetwork) -> ShellGuard:
+    """The run-time checks of a scene's [guards] section (area bounds relative to the ground
+    state)."""
+    ground, g = network.total_area(), scene["guards"]
+    return ShellGuard(network, g["min_area_factor"] * ground, g["max_area_factor"] * ground, g["max_inverted_time"])
+
+
+def logged_indices(scene: dict[str, dict[str, Any]], network: ShellNetwork) -> dict[str, np.ndarray]:
+    """The triangles and springs whose areas and lengths [output] asks for, as int64 arrays."""
+    output = scene["output"]
+    return {k: np.arange(n) if output[k] == "all" else np.asarray(output[k], dtype=np.int64)
+            for k, n in (("triangles", network.n_triangles), ("springs", network.n_springs))}
+
+
+def area_reference(scene: dict[str, dict[str, Any]], steady_area: float) -> dict[str, float]:
+    """``{"steady_area", "A0"}`` from the area measured at t = 0: A0 is pressure.A0 when given,
+    else that area; with feedback, refuses Amax <= A0 (known only after equilibrating)."""
+    p = scene["pressure"]
+    A0 = steady_area if p["A0"] is None else p["A0"]
+    if p["feedback"] != "none" and not p["Amax"] > A0:
+        raise RunError(f"pressure.Amax = {p['Amax']!r} must exceed A0 = {A0!r}")
+    return {"steady_area": steady_area, "A0": A0}
+
+
+def engine_name(scene: dict[str, dict[str, Any]]) -> str:
+    """``integrator.engine``, or the default for the scene's R (per-event for 1, windowed above)."""
+    return scene["integrator"].get("engine") or ("per-event" if scene["run"]["replicas"] == 1 else "windowed")
+
+
+def physics(scene: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """The model keywords of an :class:`~openmm_shell.engines.base.Engine` (no feedback, no excitations)."""
+    m = scene["model"]
+    return {"mass": m["mass"], "spring_law": m["spring_law"], "spring_constant": m["spring_constant"],
+            "friction": m["friction"], "dt": scene["integrator"]["dt"], "pressure": scene["pressure"]["value"]}
+
+
+def timelines(scene: dict[str, dict[str, Any]], network: ShellNetwork) -> list[ExcitationTimeline]:
+    """Each replica's excitation actions on the step grid (replica 0: the scene's seed)."""
+    lifetime, dt = scene["excitations"]["lifetime"], scene["integrator"]["dt"]
+    return [ExcitationTimeline.from_onsets(o, lifetime, dt) for o in replica_onsets(scene, network.n_springs)]
+
+
+def equilibrate(scene: dict[str, dict[str, Any]], network: ShellNetwork) -> tuple[np.ndarray, np.ndarray]:
+    """The shell relaxed at constant p0 for [run] equilibrate from its ground state: positions
+    (N, 3) nm and velocities (N, 3) nm/ps, the start of every replica."""
+    steps = steps_of(scene["run"]["equilibrate"], scene["integrator"]["dt"])
+    return equilibrated_shell(network, steps, *create_platform(scene), **physics(scene))
+
+
+def create_engine(scene: dict[str, dict[str, Any]], network: ShellNetwork, A0: float,
+                  schedule: list[ExcitationTimeline]) -> Engine:
+    """The scene's engine with its physics, the feedback around ``A0`` and one timeline per replica."""
+    p, ex = scene["pressure"], scene["excitations"]
+    feedback = None if p["feedback"] == "none" else PressureFeedback(p["feedback"], p["value"], A0, p["Amax"])
+    name = engine_name(scene)
+    options = {"slots": None if scene["integrator"]["platform"] in GPU_PLATFORMS else 2} if name == "windowed" else {}
+    return ENGINES[name](network, scene["run"]["replicas"], *create_platform(scene), feedback=feedback,
+                         excitation=Excitation(ex["length_factor"], ex["stiffness"], ex["lifetime"]),
+                         timelines=schedule, **physics(scene), **options)

@@ -1,0 +1,135 @@
+"""The run's logs: ``area.csv`` (one row per logged time and replica, checked by the guards
+first) and ``events.csv`` (the excitation actions in time order).
+
+With one replica the columns are ``time,area,pressure,n_excited`` and ``time,spring,action``;
+with R > 1 a ``replica`` column follows ``time`` in both. Then come ``a_<i>`` for the logged
+triangles and ``l_<j>`` for the logged springs. Floats are written with ``repr`` (they
+round-trip exactly) and every record is flushed as it is written, so a killed run keeps valid
+files up to its last complete row.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import IO
+
+import numpy as np
+
+from openmm_shell.model.integrator import PressureFeedback
+from openmm_shell.model.network import ShellNetwork, spring_lengths
+from openmm_shell.run.guards import BlowUpError, ShellGuard
+
+
+class RunLog:
+    """The open ``area.csv`` and, with excitations, ``events.csv`` of a run directory.
+
+    Parameters
+    ----------
+    out : Path
+        The run directory.
+    network : ShellNetwork
+    replicas : int
+    dt : float
+        Step size, for the time columns.
+    pick : dict
+        ``{"triangles": (k,) int64, "springs": (k,) int64}``: what to log beside the area.
+    guards : list of R ShellGuard
+        Checks of each replica's configuration before its row is written.
+    pressure_law : PressureFeedback or float
+        The pressure of a logged configuration: the feedback law of its area, or p0.
+    events : tuple of (K,) arrays, or None
+        Steps, replicas, springs and actions of every excitation action in time order
+        (:func:`~openmm_shell.model.excitations.merged_events`); None: no event log.
+    resume : dict, optional
+        ``{"sizes": {file: bytes}, "events_written": int}`` of a checkpoint: the files are cut
+        back to those sizes and appended to. Without it they are created with their headers.
+    """
+
+    def __init__(self, out: Path, network: ShellNetwork, replicas: int, dt: float, pick: dict[str, np.ndarray],
+                 guards: list[ShellGuard], pressure_law: PressureFeedback | float,
+                 events: tuple[np.ndarray, ...] | None, resume: dict | None = None) -> None:
+        self.network, self.replicas, self.dt, self.pick, self.guards = network, replicas, dt, pick, guards
+        self.pressure_law, self.events = pressure_law, events
+        self.replica_column = replicas > 1
+        self.events_written = 0 if resume is None else resume["events_written"]
+        self.last_areas: np.ndarray | None = None  # each replica's area in the last row written
+        self.files: dict[str, IO[str]] = {}
+        names = ["area.csv"] + ([] if events is None else ["events.csv"])
+        for name in names:
+            if resume is not None:
+                with open(out / name, "r+b") as handle:  # drop rows written after the checkpoint
+                    handle.truncate(resume["sizes"][name])
+            self.files[name] = open(out / name, "a" if resume is not None else "w")
+        if resume is None:
+            replica = ["replica"] if self.replica_column else []
+            columns = ["time", *replica, "area", "pressure", "n_excited"]
+            columns += [f"a_{i}" for i in pick["triangles"]] + [f"l_{j}" for j in pick["springs"]]
+            self._write("area.csv", ",".join(columns) + "\n")
+            if events is not None:
+                self._write("events.csv", ",".join(["time", *replica, "spring", "action"]) + "\n")
+
+    def _write(self, name: str, text: str) -> None:
+        self.files[name].write(text)
+        self.files[name].flush()
+
+    def pressures(self, areas: np.ndarray) -> np.ndarray:
+        """The pressure acting on configurations of total ``areas`` (R,): (R,) float64."""
+        if isinstance(self.pressure_law, PressureFeedback):
+            return self.pressure_law.pressure(areas)
+        return np.full(len(areas), float(self.pressure_law))
+
+    def row(self, step: int, positions: np.ndarray, area_vectors: np.ndarray, areas: np.ndarray,
+            n_excited: np.ndarray) -> None:
+        """Check each replica at ``step`` with its guard, then write its row.
+
+        Parameters
+        ----------
+        step : int
+        positions : (R, N, 3) float64 array, nm
+        area_vectors : (R, T, 3) float64 array, the outward a_i n_i of each triangle, nm^2
+        areas : (R, T) float64 array, their magnitudes a_i, nm^2
+        n_excited : (R,) int array, the springs excited at ``step``
+        """
+        t = step * self.dt
+        total = areas.sum(axis=1)
+        pressure = self.pressures(total)
+        for r, guard in enumerate(self.guards):
+            try:
+                guard(step, t, positions[r], float(total[r]), float(pressure[r]), area_vectors[r])
+            except BlowUpError as exc:
+                raise BlowUpError(f"replica {r}: {exc}" if self.replica_column else str(exc)) from None
+        values = np.column_stack([total, pressure, areas[:, self.pick["triangles"]],
+                                  spring_lengths(positions, self.network.springs[self.pick["springs"]])]).tolist()
+        excited = np.asarray(n_excited).tolist()
+        self._write("area.csv", "".join(
+            f"{t!r}," + (f"{r}," if self.replica_column else "") + f"{row[0]!r},{row[1]!r},{excited[r]}"
+            + "".join(f",{v!r}" for v in row[2:]) + "\n" for r, row in enumerate(values)))
+        self.last_areas = total
+
+    def events_upto(self, step: int) -> None:
+        """Append the excitation actions due at or before ``step`` not yet written."""
+        if self.events is None:
+            return
+        steps, replicas, springs, actions = self.events
+        upto = int(np.searchsorted(steps, step, side="right"))
+        if upto == self.events_written:
+            return
+        part = slice(self.events_written, upto)
+        rows = zip(steps[part].tolist(), replicas[part].tolist(), springs[part].tolist(), actions[part].tolist(),
+                   strict=True)
+        self._write("events.csv", "".join(f"{float(n * self.dt)!r}," + (f"{r}," if self.replica_column else "")
+                                          + f"{s},{a}\n" for n, r, s, a in rows))
+        self.events_written = upto
+
+    def sizes(self) -> dict[str, int]:
+        """Bytes of each log written so far (flushed)."""
+        for handle in self.files.values():
+            handle.flush()
+        return {name: handle.tell() for name, handle in self.files.items()}
+
+    def close(self) -> None:
+        for handle in self.files.values():
+            try:
+                handle.close()
+            except OSError:  # a full disk can refuse the final flush; complete rows are on disk
+                pass

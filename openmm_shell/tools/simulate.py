@@ -1,0 +1,215 @@
+"""A bare run of the shell model for the trade-off and stability tools: the model's parameters
+(:class:`Physics`) and how they are integrated (:class:`Engine`: platform, precision, dt, and the
+hydrostatic force or feedback pressure computed from Python every k steps instead of on device),
+sampled into a :class:`Trace`. Excitations are applied at their steps and the run stops at the
+first guard trip (scene defaults of [guards]) or NaN.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import openmm as mm
+
+from openmm_shell.engines.reporters import ExcitationReporter
+from openmm_shell.model.excitations import Excitation, ExcitationTimeline
+from openmm_shell.model.forces import PRESSURE, shell_system
+from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
+from openmm_shell.model.network import ShellNetwork, spring_lengths
+from openmm_shell.model.reference import hydrostatic_forces
+from openmm_shell.run.build import steps_of
+from openmm_shell.run.guards import BlowUpError
+from openmm_shell.tools.bench import CLOCKS, PAPER_EXCITATION, default_guard, make_platform
+
+
+@dataclass(frozen=True)
+class Physics:
+    """The model's parameters (paper values by default); ``feedback`` "none" or as in Eqs. (12)-(13)
+    with A0 = the area of the starting state."""
+
+    pressure: float = 0.1
+    mass: float = 1.0
+    friction: float = 6.0
+    spring_constant: float = 1.0
+    excitation: Excitation = PAPER_EXCITATION
+    feedback: str = "none"
+    Amax: float = 1100.0
+
+
+@dataclass(frozen=True)
+class Engine:
+    """How the model is integrated.
+
+    ``hydrostatic_every`` k > 0: the hydrostatic force is a ``CustomExternalForce`` whose per-vertex
+    forces are recomputed from Python (NumPy Eq. 1) every k steps (0: the on-device -3pV force).
+    ``feedback_every`` k > 0: the feedback pressure is set from Python every k steps (0: on device,
+    every step).
+    """
+
+    dt: float
+    platform: str = "Reference"
+    precision: str = "double"
+    hydrostatic_every: int = 0
+    feedback_every: int = 0
+
+
+@dataclass
+class Trace:
+    """Samples of one run.
+
+    Attributes
+    ----------
+    times : (S,) float64, time units
+    areas : (S,) float64, total area, length^2
+    lengths : (S, J) float64, lengths of the sampled springs, length
+    final : (N, 3) float64, positions at the end (or when the run stopped)
+    wall, cpu : float, wall and process CPU seconds spent integrating and sampling
+    error : str or None, why the run stopped early (unstable)
+    """
+
+    times: np.ndarray
+    areas: np.ndarray
+    lengths: np.ndarray
+    final: np.ndarray
+    wall: float
+    cpu: float
+    error: str | None = None
+
+    @property
+    def stable(self) -> bool:
+        return self.error is None
+
+
+NO_ONSETS = np.empty((0, 2))
+
+
+def _positions(context: mm.Context) -> np.ndarray:
+    return np.array(context.getState(getPositions=True).getPositions(asNumpy=True)._value, dtype=np.float64)
+
+
+@dataclass
+class _PythonSide:
+    """The Python-computed parts of an :class:`Engine`: the feedback pressure (Eqs. 12-13, from the
+    area every ``feedback_every`` steps) and/or the hydrostatic forces (Eq. 1, every
+    ``hydrostatic_every`` steps), refreshed from the positions of that step. 0: not from Python."""
+
+    network: ShellNetwork
+    context: mm.Context
+    pressure: float
+    feedback: PressureFeedback | None
+    feedback_every: int
+    hydrostatic: mm.CustomExternalForce | None
+    hydrostatic_every: int
+
+    @property
+    def periods(self) -> list[int]:
+        """The update periods in use, steps."""
+        return [k for k in (self.feedback_every, self.hydrostatic_every) if k]
+
+    def update(self, step: int, positions: np.ndarray) -> None:
+        if self.feedback_every and step % self.feedback_every == 0:
+            self.pressure = float(self.feedback.pressure(self.network.total_area(positions)))
+            if self.hydrostatic is None:
+                self.context.setParameter(PRESSURE, self.pressure)
+        if self.hydrostatic_every and step % self.hydrostatic_every == 0:
+            forces = hydrostatic_forces(positions, self.network.triangles, self.pressure)  # Eq. (1)
+            for i, f in enumerate(forces):
+                self.hydrostatic.setParticleParameters(i, i, f.tolist())
+            self.hydrostatic.updateParametersInContext(self.context)
+
+
+def _build(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine
+           ) -> tuple[mm.Context, mm.Integrator, mm.CustomBondForce, _PythonSide]:
+    """Context, integrator, spring force and Python side of one run."""
+    feedback = None
+    if physics.feedback != "none":
+        feedback = PressureFeedback(physics.feedback, physics.pressure, network.total_area(start), physics.Amax)
+    on_device = feedback is not None and engine.feedback_every == 0
+    system = shell_system(network, physics.mass, "cubic", physics.spring_constant, physics.pressure,
+                          with_area=on_device)
+    hydrostatic = None
+    if engine.hydrostatic_every:
+        system.removeForce(next(i for i, f in enumerate(system.getForces()) if f.getName() == "ShellHydrostatic"))
+        hydrostatic = mm.CustomExternalForce("-(shell_hx*x+shell_hy*y+shell_hz*z)")  # force = (hx, hy, hz)
+        for name in ("shell_hx", "shell_hy", "shell_hz"):
+            hydrostatic.addPerParticleParameter(name)
+        for i in range(network.n_vertices):
+            hydrostatic.addParticle(i, [0.0, 0.0, 0.0])
+        system.addForce(hydrostatic)
+    integrator = FrictionLeapfrogIntegrator(engine.dt, physics.friction, feedback if on_device else None)
+    context = mm.Context(system, integrator, *make_platform(engine.platform, engine.precision))
+    context.setPositions(start)
+    springs = next(f for f in system.getForces() if f.getName() == "ShellSprings")
+    python = _PythonSide(network, context, physics.pressure, feedback, 0 if feedback is None else engine.feedback_every,
+                         hydrostatic, engine.hydrostatic_every)
+    return context, integrator, springs, python
+
+
+def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine, onsets: np.ndarray,
+             duration: float, sample_time: float, springs: np.ndarray | list[int] = ()) -> Trace:
+    """Run the model from ``start`` (at rest) for ``duration`` and sample it every ``sample_time``.
+
+    Parameters
+    ----------
+    network : ShellNetwork
+    start : (N, 3) float64 positions, length
+    physics, engine : Physics, Engine
+    onsets : (K, 2) float64 (time, spring) excitation onsets, mapped to steps round(t / dt)
+    duration, sample_time : float, time units (``sample_time`` is rounded to whole steps)
+    springs : (J,) int, springs whose lengths are sampled
+
+    Returns
+    -------
+    Trace
+        With ``error`` set (and the samples so far) when the guard (scene defaults of [guards])
+        tripped or OpenMM refused a NaN state.
+    """
+    dt = engine.dt
+    context, integrator, spring_force, python = _build(network, start, physics, engine)
+    timeline = ExcitationTimeline.from_onsets(onsets, physics.excitation.lifetime, dt)
+    excitations = ExcitationReporter(spring_force, timeline, physics.excitation, network.rest_lengths,
+                                     physics.spring_constant, dt)
+    guard = default_guard(network)
+    springs = np.asarray(springs, dtype=np.int64)
+    total, every = steps_of(duration, dt), max(1, steps_of(sample_time, dt))
+    samples: list[tuple[float, float, np.ndarray]] = []
+    step, positions, error = 0, np.array(start, dtype=np.float64), None
+    began = {clock: read() for clock, read in CLOCKS.items()}
+    try:
+        while True:
+            if step % every == 0:
+                area = network.total_area(positions)
+                guard(step, step * dt, positions, area)
+                samples.append((step * dt, area, spring_lengths(positions, network.springs[springs])))
+            if step >= total:
+                break
+            excitations.apply_due(context, step)
+            python.update(step, positions)
+            stops = [total, (step // every + 1) * every] + [(step // k + 1) * k for k in python.periods]
+            if excitations.next_action < len(timeline):
+                stops.append(int(timeline.steps[excitations.next_action]))
+            target = min(stops)
+            integrator.step(target - step)
+            step = target
+            if step % every == 0 or step >= total or any(step % k == 0 for k in python.periods):
+                positions = _positions(context)
+    except (BlowUpError, mm.OpenMMException) as exc:
+        error = str(exc).splitlines()[0]
+    spent = {clock: read() - began[clock] for clock, read in CLOCKS.items()}
+    times, areas, lengths = (np.array(x) for x in zip(*samples, strict=True)) if samples else (
+        np.empty(0), np.empty(0), np.empty((0, springs.size)))
+    return Trace(times, areas, lengths.reshape(len(times), springs.size), positions, spent["wall"], spent["cpu"],
+                 error)
+
+
+def excitation_trace(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine, spring: int,
+                     duration: float, springs: np.ndarray | list[int] | None = None) -> Trace:
+    """A single excitation of ``spring`` at t = 0, sampled every step (``springs`` default: it alone)."""
+    return simulate(network, start, physics, engine, np.array([[0.0, spring]]), duration, engine.dt,
+                    [spring] if springs is None else springs)
+
+
+def stiffest_spring(network: ShellNetwork, steady: np.ndarray) -> int:
+    """The spring of largest steady stretch l_s / l_eq: largest strain, hence stiffness, when excited."""
+    return int(np.argmax(spring_lengths(steady, network.springs) / network.rest_lengths))
