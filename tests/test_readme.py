@@ -8,7 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from openmm_shell.run.scenes import SCHEMA
+from openmm_shell.run.schema import SCHEMA
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()

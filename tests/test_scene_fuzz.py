@@ -27,7 +27,8 @@ from hypothesis import strategies as st
 
 from openmm_shell.cli import main
 from openmm_shell.model.network import fullerene, icosphere
-from openmm_shell.run.scenes import SCHEMA, SceneError, dump_scene, key_name, load_scene, validate
+from openmm_shell.run.scenes import SceneError, dump_scene, load_scene, validate
+from openmm_shell.run.schema import SCHEMA, key_name
 
 #: Network files that ``network.path`` may name, written by the ``files`` fixture; "@name" in a
 #: generated value stands for the file's path.

@@ -10,7 +10,8 @@ import pytest
 
 from openmm_shell.model.network import icosphere
 from openmm_shell.run import resources, scenes
-from openmm_shell.run.scenes import BUILTIN_DIR, ENGINES, SCHEMA, SceneError, builtin_scenes, dump_scene, load_scene
+from openmm_shell.run.scenes import BUILTIN_DIR, SceneError, builtin_scenes, dump_scene, load_scene
+from openmm_shell.run.schema import ENGINES, SCHEMA
 
 #: (overrides on the built-in scene single-tr1, the key the one-line error must name); checked
 #: here through load_scene and in test_cli.py through the command line.

@@ -9,8 +9,6 @@ writes the resolved scene back as TOML.
 from __future__ import annotations
 
 import copy
-import math
-import re
 import tomllib
 import zipfile
 from pathlib import Path
@@ -21,126 +19,29 @@ import tomli_w
 
 from openmm_shell.model.network import ShellNetwork, fullerene, icosphere
 from openmm_shell.run import resources
+from openmm_shell.run.schema import (
+    INDEX_LIST,
+    MAX_STEPS,
+    PRECISIONS,
+    SCHEMA,
+    STEP_TIMES,
+    SceneError,
+    check_value,
+    finite,
+    is_int,
+    is_number,
+    key_name,
+    show,
+)
 
 BUILTIN_DIR = Path(__file__).parent / "scenes"
-PLATFORMS = ("Reference", "CPU", "OpenCL", "CUDA")
-#: Precisions each platform can run. Reference is double only; the CPU platform has no
-#: Precision property (it computes forces in single precision and integrates in double).
-PRECISIONS = {"Reference": ("double",), "CPU": ("mixed",), "OpenCL": ("mixed", "single", "double"),
-              "CUDA": ("mixed", "single", "double")}  # the first is the default
-#: Engines that run a scene (``integrator.engine``): "per-event", a plain OpenMM Simulation whose
-#: spring parameters change at each event (run.replicas = 1 only), and "windowed", R replicas in
-#: one Context with excitation windows. Default: per-event for run.replicas = 1, else windowed.
-ENGINES = ("per-event", "windowed")
-#: The most steps a time may span: float64 holds every step count exactly up to 2^53.
-MAX_STEPS = 2**53
-#: TOML integers are 64-bit signed.
-INT64 = (-(2**63), 2**63 - 1)
-INDEX_LIST = "list of indices or \"all\""
-NUMBER = (int, float)
 #: Errors that building a network from a scene's [network] section can raise.
 NETWORK_ERRORS = (ValueError, ArithmeticError, LookupError, OSError, EOFError, zipfile.BadZipFile)
 
 
-class SceneError(ValueError):
-    """A scene that cannot run; the message names the offending key. It is always one line: a
-    line break in what it quotes (a path, an error of a library) becomes a space."""
-
-    def __init__(self, message: str) -> None:
-        super().__init__(" ".join(str(message).splitlines()))
-
-
-def _positive(x: float) -> bool:
-    return x > 0
-
-
-def _non_negative(x: float) -> bool:
-    return x >= 0
-
-
-#: section -> key -> (default, type(s), check or None, description). A default of None means
-#: "absent": random spring, measured A0, no network file, the engine that run.replicas implies.
-SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
-    "network": {
-        "kind": ("fullerene", str, ("fullerene", "icosphere", "file"), "fullerene | icosphere | file"),
-        "subdivisions": (2, int, _non_negative, "icosphere subdivisions"),
-        "radius": (4.0, NUMBER, _positive, "icosphere radius"),
-        "path": (None, str, None, "npz file for kind = \"file\""),
-        "bond_5_6": (1.455, NUMBER, _positive, "C60 pentagon-edge bond length"),
-        "bond_6_6": (1.40, NUMBER, _positive, "C60 bond shared by two hexagons"),
-    },
-    "model": {
-        "spring_law": ("cubic", str, ("cubic", "linear"), "Eq. (8) cubic | Eq. (3) Hookean"),
-        "spring_constant": (1.0, NUMBER, _positive, "K"),
-        "mass": (1.0, NUMBER, _positive, "m"),
-        "friction": (6.0, NUMBER, _non_negative, "zeta"),
-    },
-    "pressure": {
-        "value": (0.1, NUMBER, _non_negative, "p0"),
-        "feedback": ("none", str, ("none", "negative", "positive"), "Eq. (12) negative | Eq. (13) positive"),
-        "A0": (None, NUMBER, _positive, "reference area; default: measured steady area at t = 0"),
-        "Amax": (1100.0, NUMBER, _positive, "feedback area scale, > A0"),
-    },
-    "integrator": {
-        "dt": (0.01, NUMBER, _positive, "time step"),
-        "platform": ("Reference", str, PLATFORMS, "OpenMM platform"),
-        "precision": (None, str, ("single", "mixed", "double"), "OpenMM precision; default: the platform's"),
-        "engine": (None, str, ENGINES, "default: per-event for run.replicas = 1, else windowed"),
-    },
-    "run": {
-        "equilibrate": (100.0, NUMBER, _non_negative, "time at p0 before t = 0"),
-        "duration": (100.0, NUMBER, _positive, "simulated time after t = 0"),
-        "seed": (1, int, _non_negative, "seed of the excitation schedule"),
-        "replicas": (1, int, _positive, "independent shells in one Context"),
-        "checkpoint_interval": (1000.0, NUMBER, _non_negative, "simulated time between checkpoints (0: off)"),
-        "checkpoint_wall": (60.0, NUMBER, _non_negative, "wall seconds between checkpoints (0: off)"),
-    },
-    "excitations": {
-        "mode": ("none", str, ("none", "single", "periodic", "nonperiodic", "explicit"), "schedule"),
-        "interval": (3.0, NUMBER, _positive, "periodic interval"),
-        "interval_range": ([0.0, 2.0], list, None, "nonperiodic interval range [a, b]"),
-        "lifetime": (1.0, NUMBER, _positive, "t_r"),
-        "length_factor": (0.5, NUMBER, _positive, "excited l_eq / l_eq"),
-        "stiffness": (10.0, NUMBER, _positive, "K_ex"),
-        "spring": (None, int, _non_negative, "spring of a single excitation; default random"),
-        "start": (0.0, NUMBER, _non_negative, "time of the first excitation"),
-        "events": ([], list, None, "explicit [[time, spring], ...]"),
-    },
-    "output": {
-        "interval": (0.1, NUMBER, _positive, "area.csv row interval"),
-        "triangles": ([], (list, str), None, f"triangle areas to log: {INDEX_LIST}"),
-        "springs": ([], (list, str), None, f"spring lengths to log: {INDEX_LIST}"),
-        "trajectory_interval": (0.0, NUMBER, _non_negative, "DCD frame interval (0: no trajectory)"),
-    },
-    "guards": {
-        "max_area_factor": (20.0, NUMBER, _positive, "stop when area > factor x ground-state area"),
-        "min_area_factor": (0.5, NUMBER, _positive, "stop when area < factor x ground-state area"),
-        "max_inverted_time": (5.0, NUMBER, _positive, "stop when a triangle stays inverted this long"),
-    },
-}
-#: Times that are counted in steps of integrator.dt.
-STEP_TIMES = (("run", "equilibrate"), ("run", "duration"), ("run", "checkpoint_interval"), ("output", "interval"),
-              ("output", "trajectory_interval"), ("excitations", "lifetime"), ("excitations", "start"))
 #: The keys a network that cannot be built (or does not fit) is blamed on, by network.kind.
 NETWORK_KEYS = {"fullerene": "network.bond_5_6, network.bond_6_6", "icosphere": "network.radius",
                 "file": "network.path"}
-_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
-
-
-def show(value: Any, limit: int = 60) -> str:
-    """``repr(value)`` for a message, cut to ``limit`` characters (and safe for any value)."""
-    try:
-        text = repr(value)
-    except (ValueError, RecursionError):  # an int beyond sys.get_int_max_str_digits(), deep nesting
-        text = f"<a {type(value).__name__} too large to show>"
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def key_name(*parts: Any) -> str:
-    """A dotted key as a message shows it: bare parts as they are, others quoted (``run.'a b'``)."""
-    return ".".join(p if isinstance(p, str) and _BARE_KEY.fullmatch(p) else show(p, 40) for p in parts)
-
-
 def builtin_scenes() -> dict[str, str]:
     """Built-in scene names -> their one-line description (the file's first comment)."""
     scenes = {}
@@ -237,61 +138,17 @@ def validate(data: dict) -> dict[str, dict[str, Any]]:
         for key, (default, types, check, what) in keys.items():
             value = copy.deepcopy(data.get(section, {}).get(key, default))
             if value is not None:
-                value = _check_value(f"{section}.{key}", value, types, check, what)
+                value = check_value(f"{section}.{key}", value, types, check, what)
             resolved[section][key] = value
     _check_relations(resolved)
     return resolved
-
-
-def _check_value(name: str, value: Any, types: Any, check: Any, what: str) -> Any:
-    if isinstance(value, bool) or not isinstance(value, types):
-        expected = types.__name__ if isinstance(types, type) else " or ".join(t.__name__ for t in types)
-        raise SceneError(f"{name} must be {expected} ({what}), got {show(value)}")
-    if types is int and not INT64[0] <= value <= INT64[1]:
-        raise SceneError(f"{name} must be a 64-bit integer, got {show(value)}")
-    if types is NUMBER:
-        value = _finite(name, value)
-    if isinstance(value, str) and not _encodable(value):
-        raise SceneError(f"{name} must be Unicode text (no lone surrogates), got {show(value)}")
-    if isinstance(check, tuple) and value not in check:
-        raise SceneError(f"{name} must be one of {', '.join(check)}, got {show(value)}")
-    if callable(check) and not check(value):
-        raise SceneError(f"{name} out of range ({what}): {show(value)}")
-    return value
-
-
-def _finite(name: str, value: int | float) -> float:
-    """``value`` as a finite float; SceneError naming ``name`` for NaN, inf or an int beyond float."""
-    try:
-        number = float(value)
-    except OverflowError:
-        number = math.inf
-    if not math.isfinite(number):
-        raise SceneError(f"{name} must be finite, got {show(value)}")
-    return number
-
-
-def _encodable(text: str) -> bool:
-    try:
-        text.encode("utf-8")
-    except UnicodeEncodeError:
-        return False
-    return True
-
-
-def _is_int(x: Any) -> bool:
-    return isinstance(x, int) and not isinstance(x, bool)
-
-
-def _is_number(x: Any) -> bool:
-    return isinstance(x, NUMBER) and not isinstance(x, bool)
 
 
 def _index_list(name: str, value: Any, count: int | None = None) -> list[int] | str:
     """Check an [output] index list (a list of ints or "all"); with ``count``, also its range."""
     if value == "all":
         return value
-    if isinstance(value, str) or not all(_is_int(i) for i in value):
+    if isinstance(value, str) or not all(is_int(i) for i in value):
         raise SceneError(f"{name} must be a {INDEX_LIST}, got {show(value)}")
     bad = [] if count is None else [i for i in value if not 0 <= i < count]
     if bad:
@@ -323,9 +180,9 @@ def _check_relations(s: dict[str, dict[str, Any]]) -> None:
     if p["feedback"] != "none" and p["A0"] is not None and not p["Amax"] > p["A0"]:
         raise SceneError(f"pressure.Amax must be > pressure.A0 (got Amax={p['Amax']!r}, A0={p['A0']!r})")
     rng = ex["interval_range"]
-    if len(rng) != 2 or not all(_is_number(x) for x in rng):
+    if len(rng) != 2 or not all(is_number(x) for x in rng):
         raise SceneError(f"excitations.interval_range must be [a, b], got {show(rng)}")
-    rng = ex["interval_range"] = [_finite("excitations.interval_range", x) for x in rng]
+    rng = ex["interval_range"] = [finite("excitations.interval_range", x) for x in rng]
     if not 0 <= rng[0] <= rng[1] or rng[1] <= 0:
         raise SceneError(f"excitations.interval_range needs 0 <= a <= b and b > 0, got {rng!r}")
     if s["guards"]["min_area_factor"] >= s["guards"]["max_area_factor"]:
@@ -376,9 +233,9 @@ def _check_steps(name: str, time: float, dt: float) -> None:
 def _event(event: Any, dt: float) -> list:
     """An explicit excitation [time, spring] checked (time finite, >= 0 and in step range;
     spring >= 0), its time as a float."""
-    if not (isinstance(event, list) and len(event) == 2 and _is_number(event[0]) and _is_int(event[1])):
+    if not (isinstance(event, list) and len(event) == 2 and is_number(event[0]) and is_int(event[1])):
         raise SceneError(f"excitations.events must be [[time, spring], ...], got {show(event)}")
-    time = _finite("excitations.events", event[0])
+    time = finite("excitations.events", event[0])
     if time < 0 or event[1] < 0:
         raise SceneError(f"excitations.events: {show(event)} has a negative time or spring")
     _check_steps("excitations.events", time, dt)

@@ -41,7 +41,7 @@ from openmm_shell.model.reference import ReferenceShell
 from openmm_shell.model.topology import shell_topology
 from openmm_shell.run.build import create_platform, scene_guard
 from openmm_shell.run.guards import ShellGuard
-from openmm_shell.run.scenes import PLATFORMS, PRECISIONS, SCHEMA
+from openmm_shell.run.schema import PLATFORMS, PRECISIONS, SCHEMA
 from openmm_shell.tools.bench_replicas import benchmark_replicas
 from openmm_shell.tools.bench_report import bench_table, guard_table, plot, replica_table
 from openmm_shell.tools.output import machine_line, write_csv

@@ -14,8 +14,9 @@ from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork, fullerene
 from openmm_shell.model.reference import BatchedReference
 from openmm_shell.run.build import equilibrate
-from openmm_shell.run.scenes import PLATFORMS, PRECISIONS, load_scene
+from openmm_shell.run.scenes import load_scene
 from openmm_shell.run.schedules import replica_onsets
+from openmm_shell.run.schema import PLATFORMS, PRECISIONS
 
 
 def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: int, *,

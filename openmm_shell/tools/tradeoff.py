@@ -35,7 +35,7 @@ import time
 from pathlib import Path
 
 from openmm_shell.model.network import fullerene
-from openmm_shell.run.scenes import PLATFORMS, PRECISIONS
+from openmm_shell.run.schema import PLATFORMS, PRECISIONS
 from openmm_shell.tools.bench import present_platforms, relaxed_positions
 from openmm_shell.tools.output import write_csv
 from openmm_shell.tools.simulate import Engine, Physics, stiffest_spring
