@@ -27,6 +27,7 @@ import numpy as np
 import openmm as mm
 import openmm.app as app
 
+from openmm_shell.engines import ENGINES
 from openmm_shell.engines.reporters import AreaReporter, ExcitationReporter
 from openmm_shell.model.excitations import (
     RESTORE,
@@ -319,8 +320,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="steps between logged rows in the logging workloads (default 10 = 0.1 time units)")
     parser.add_argument("--platforms", nargs="+", choices=PLATFORMS, help="platforms to try (default: all present)")
     parser.add_argument("--replicas", type=_replica_counts, metavar="N,N,...",
-                        help="also time N shells in one Context (the windowed engine, "
-                             "openmm_shell.tools.bench_replicas)")
+                        help="also time N shells in one Context on every engine (openmm_shell.tools.bench_replicas)")
+    parser.add_argument("--engines", nargs="+", choices=sorted(ENGINES), default=sorted(ENGINES),
+                        help="engines timed with --replicas (default: all; per-event runs R = 1 only)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -337,7 +339,7 @@ def main(args: argparse.Namespace) -> int:
     write_csv(out / "bench.csv", rows)
     plot(rows, out / "bench.png")
     if args.replicas:
-        replica_rows = benchmark_replicas(args.replicas, platforms, args.steps)
+        replica_rows = benchmark_replicas(args.replicas, platforms, args.steps, engines=tuple(args.engines))
         write_csv(out / "replicas.csv", replica_rows)
         text += ["", "Replicas in one Context:", "", replica_table(replica_rows)]
     (out / "bench.md").write_text("\n".join(text) + "\n")

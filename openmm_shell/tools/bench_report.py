@@ -34,8 +34,8 @@ def replica_table(rows: list[dict[str, Any]]) -> str:
     """Rows of ``benchmark_replicas`` as Markdown, with the speed-up over NumPy (and the deviation
     from the NumPy reference where the rows report it)."""
     deviation = all("max_relative_deviation" in r for r in rows)
-    header = ["platform", "precision", "replicas", "replica-steps/s", "NumPy replica-steps/s", "x NumPy"]
-    table = [[r["platform"], r["precision"], r["replicas"], float(r["replica_steps_per_second"]),
+    header = ["engine", "platform", "precision", "replicas", "replica-steps/s", "NumPy replica-steps/s", "x NumPy"]
+    table = [[r["engine"], r["platform"], r["precision"], r["replicas"], float(r["replica_steps_per_second"]),
               float(r["numpy_replica_steps_per_second"]),
               float(r["replica_steps_per_second"]) / float(r["numpy_replica_steps_per_second"])]
              + ([float(r["max_relative_deviation"])] if deviation else []) for r in rows]
