@@ -10,16 +10,20 @@ import numpy as np
 import openmm as mm
 import pytest
 
+from openmm_shell import native
 from openmm_shell.cli import main
 from openmm_shell.engines import ENGINES, PerEventEngine
 from openmm_shell.model.excitations import Excitation, ExcitationTimeline, nonperiodic_onsets
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
 from openmm_shell.model.reference import BatchedReference
+from openmm_shell.run.schema import default_engine
 
 NETWORK = fullerene()
 DT, STEPS = 0.01, 2000
 EXCITATION = Excitation(0.5, 10.0, 1.0)
+#: The engines built here (the native one where its plugin is).
+BUILT = sorted(name for name in ENGINES if name != "native" or native.AVAILABLE)
 FEEDBACK = PressureFeedback("negative", 0.1, 651.0, 1100.0)
 
 
@@ -36,7 +40,7 @@ def build(name: str, platform: mm.Platform, feedback: PressureFeedback | None = 
     return engine
 
 
-@pytest.mark.parametrize("name", sorted(ENGINES))
+@pytest.mark.parametrize("name", BUILT)
 @pytest.mark.parametrize("feedback", [None, FEEDBACK], ids=["constant", "negative"])
 def test_engine_matches_numpy_reference(reference_platform, relaxed_fullerene, name, feedback):
     """Reference platform, double: 2000 steps of non-periodic excitations, to 1e-10."""
@@ -67,7 +71,7 @@ def test_engines_agree(reference_platform, relaxed_fullerene):
     assert np.max(np.abs(a.positions() - b.positions())) / np.max(np.abs(a.positions())) < 1e-11
 
 
-@pytest.mark.parametrize("name", sorted(ENGINES))
+@pytest.mark.parametrize("name", BUILT)
 def test_save_state_continues_bit_for_bit(reference_platform, relaxed_fullerene, name):
     """Saved mid-excitation and loaded into a fresh engine: the next 700 steps are identical."""
     whole = build(name, reference_platform, FEEDBACK, relaxed_fullerene)
@@ -97,8 +101,8 @@ def test_per_event_engine_runs_one_shell(reference_platform):
 SHORT = ["--set", "run.equilibrate=2.0", "--set", "run.duration=3.0", "--quiet"]
 
 
-@pytest.mark.parametrize("overrides, engine", [([], "per-event"), (["integrator.engine=\"windowed\""], "windowed"),
-                                               (["run.replicas=2"], "windowed")])
+@pytest.mark.parametrize("overrides, engine", [([], default_engine(1)), (["run.replicas=2"], default_engine(2)),
+                                               (["integrator.engine=\"windowed\""], "windowed")])
 def test_scene_picks_the_engine(tmp_path, overrides, engine):
     """Reference by default; the summary names the engine that ran and the platform the Context used."""
     args = [a for o in overrides for a in ("--set", o)]
@@ -109,13 +113,13 @@ def test_scene_picks_the_engine(tmp_path, overrides, engine):
 
 def test_windowed_engine_with_one_shell_logs_as_the_per_event_engine(tmp_path):
     """Same scene, R = 1: the same columns and events, areas within rounding."""
-    for name in ENGINES:
+    for name in ("per-event", "windowed"):
         assert main(["run", "feedback-negative", "--out", str(tmp_path / name), "--set",
                      f"integrator.engine=\"{name}\""] + SHORT) == 0
     a, b = ((tmp_path / name / "area.csv").read_text().splitlines() for name in ("per-event", "windowed"))
     assert a[0] == b[0] == "time,area,pressure,n_excited"
     np.testing.assert_allclose(np.loadtxt(a[1:], delimiter=","), np.loadtxt(b[1:], delimiter=","), rtol=1e-11)
-    events = [(tmp_path / name / "events.csv").read_text() for name in ENGINES]
+    events = [(tmp_path / name / "events.csv").read_text() for name in ("per-event", "windowed")]
     assert events[0] == events[1] and events[0].count("\n") > 3
 
 

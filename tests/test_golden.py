@@ -29,6 +29,8 @@ SCENES = ("pressure-step", "single-tr1", "single-tr3", "single-p005", "single-K2
 #: Short runs: a little equilibration (none for the pressure step), a few excitations.
 SHORT = ["run.duration=6.0", "run.checkpoint_interval=2.5", "run.checkpoint_wall=0.0", "output.triangles=[0, 7]"]
 VARIANTS = {"R1": [], "R1-trajectory": ["output.trajectory_interval=0.5"], "R3": ["run.replicas=3"]}
+#: The engine each variant ran on when the outputs were recorded (then the default of its R).
+RECORDED_ENGINES = {"R1": "per-event", "R1-trajectory": "per-event", "R3": "windowed"}
 FILES = ("area.csv", "events.csv", "topology.pdb", "trajectory.dcd")
 #: Summary values that depend on the machine's speed or the installed versions.
 UNTIMED = ("steps_per_second", "replica_steps_per_second", "wall_seconds", "versions", "scene")
@@ -71,8 +73,9 @@ def golden() -> dict:
 
 @pytest.mark.parametrize(("case", "args"), cases(), ids=[c for c, _ in cases()])
 def test_golden_outputs_byte_identical(golden, case, args, tmp_path):
-    """Reference platform, double precision: the default engine of each R."""
-    got, want = produce(args, tmp_path), golden[case]
+    """Reference platform, double precision, on the engine each case was recorded with."""
+    engine = RECORDED_ENGINES[case.split("/")[1]]
+    got, want = produce([*args, f"integrator.engine=\"{engine}\""], tmp_path), golden[case]
     assert got["files"] == want["files"]
     assert set(got["summary_keys"]) - set(want["summary_keys"]) <= ADDED_KEYS
     assert set(want["summary_keys"]) <= set(got["summary_keys"])

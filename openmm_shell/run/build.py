@@ -62,11 +62,6 @@ def area_reference(scene: dict[str, dict[str, Any]], steady_area: float) -> dict
     return {"steady_area": steady_area, "A0": A0}
 
 
-def engine_name(scene: dict[str, dict[str, Any]]) -> str:
-    """``integrator.engine``, or the default for the scene's R (per-event for 1, windowed above)."""
-    return scene["integrator"].get("engine") or ("per-event" if scene["run"]["replicas"] == 1 else "windowed")
-
-
 def physics(scene: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """The model keywords of an :class:`~openmm_shell.engines.base.Engine` (no feedback, no excitations)."""
     m = scene["model"]
@@ -92,7 +87,7 @@ def create_engine(scene: dict[str, dict[str, Any]], network: ShellNetwork, A0: f
     """The scene's engine with its physics, the feedback around ``A0`` and one timeline per replica."""
     p, ex = scene["pressure"], scene["excitations"]
     feedback = None if p["feedback"] == "none" else PressureFeedback(p["feedback"], p["value"], A0, p["Amax"])
-    name = engine_name(scene)
+    name = scene["integrator"]["engine"]
     options = {"slots": None if scene["integrator"]["platform"] in GPU_PLATFORMS else 2} if name == "windowed" else {}
     return ENGINES[name](network, scene["run"]["replicas"], *create_platform(scene), feedback=feedback,
                          excitation=Excitation(ex["length_factor"], ex["stiffness"], ex["lifetime"]),

@@ -27,6 +27,7 @@ from openmm_shell.run.schema import (
     STEP_TIMES,
     SceneError,
     check_value,
+    default_engine,
     finite,
     is_int,
     is_number,
@@ -170,7 +171,7 @@ def _check_relations(s: dict[str, dict[str, Any]]) -> None:
         raise SceneError(f"integrator.precision {integ['precision']!r} not available on {integ['platform']} "
                          f"(choose {', '.join(PRECISIONS[integ['platform']])})")
     if integ["engine"] is None:
-        integ["engine"] = "per-event" if replicas == 1 else "windowed"
+        integ["engine"] = default_engine(replicas)
     if integ["engine"] == "per-event" and replicas > 1:
         raise SceneError(f"integrator.engine = \"per-event\" runs one shell: it needs run.replicas = 1, got "
                          f"run.replicas = {replicas} (choose \"windowed\" or leave integrator.engine out)")

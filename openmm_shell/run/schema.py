@@ -14,9 +14,22 @@ PLATFORMS = ("Reference", "CPU", "OpenCL", "CUDA")
 PRECISIONS = {"Reference": ("double",), "CPU": ("mixed",), "OpenCL": ("mixed", "single", "double"),
               "CUDA": ("mixed", "single", "double")}  # the first is the default
 #: Engines that run a scene (``integrator.engine``): "per-event", a plain OpenMM Simulation whose
-#: spring parameters change at each event (run.replicas = 1 only), and "windowed", R replicas in
-#: one Context with excitation windows. Default: per-event for run.replicas = 1, else windowed.
-ENGINES = ("per-event", "windowed")
+#: spring parameters change at each event (run.replicas = 1 only); "windowed", R replicas in one
+#: Context with excitation windows, both through OpenMM's Custom* forces; "native", the package's
+#: C++ plugin. Default: native where the plugin is built, else per-event for run.replicas = 1 and
+#: windowed above (:func:`default_engine`).
+ENGINES = ("per-event", "windowed", "native")
+
+
+def default_engine(replicas: int) -> str:
+    """The engine a scene without ``integrator.engine`` runs on."""
+    from openmm_shell import native
+
+    if native.AVAILABLE:
+        return "native"
+    return "per-event" if replicas == 1 else "windowed"
+
+
 #: The most steps a time may span: float64 holds every step count exactly up to 2^53.
 MAX_STEPS = 2**53
 #: TOML integers are 64-bit signed.
@@ -68,7 +81,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
         "dt": (0.01, NUMBER, _positive, "time step"),
         "platform": ("Reference", str, PLATFORMS, "OpenMM platform"),
         "precision": (None, str, ("single", "mixed", "double"), "OpenMM precision; default: the platform's"),
-        "engine": (None, str, ENGINES, "default: per-event for run.replicas = 1, else windowed"),
+        "engine": (None, str, ENGINES, "native where built, else per-event (R = 1) or windowed"),
     },
     "run": {
         "equilibrate": (100.0, NUMBER, _non_negative, "time at p0 before t = 0"),
