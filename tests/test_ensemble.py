@@ -309,7 +309,8 @@ def test_saved_state_restores_excitation_windows_exactly(reference_platform, rel
 #: fall between logged rows (0.2) and inside chunks (1000 steps).
 KILL_SCENE = ["run.replicas=3", "pressure.feedback=\"negative\"", "run.equilibrate=20.0", "run.duration=100.0",
               "run.checkpoint_interval=2.37", "run.checkpoint_wall=0.0", "output.interval=0.2",
-              "output.springs=[3, 100]", "output.triangles=[0]", "integrator.platform=\"Reference\""]
+              "output.springs=[3, 100]", "output.triangles=[0]", "integrator.platform=\"Reference\"",
+              "integrator.engine=\"windowed\""]
 KILL_OUTPUTS = ("area.csv", "events.csv")
 
 

@@ -14,6 +14,7 @@ import mdtraj
 import numpy as np
 import pytest
 
+from openmm_shell import native
 from openmm_shell.cli import main
 from openmm_shell.run.trajectory import DCDWriter
 
@@ -34,7 +35,7 @@ def run_args(out: Path, engine: str = "per-event") -> list[str]:
     return ["run", "pressure-step", "--out", str(out), "--overwrite"] + [a for s in scene for a in ("--set", s)]
 
 
-@pytest.fixture(scope="module", params=["per-event", "windowed"])
+@pytest.fixture(scope="module", params=["per-event", "windowed"] + (["native"] if native.AVAILABLE else []))
 def uninterrupted(request, tmp_path_factory) -> tuple[str, Path]:
     """(engine, directory) of the uninterrupted run on each engine."""
     out = tmp_path_factory.mktemp(f"whole-{request.param}")

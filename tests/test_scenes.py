@@ -8,6 +8,7 @@ import tomllib
 
 import pytest
 
+from openmm_shell import native
 from openmm_shell.model.network import icosphere
 from openmm_shell.run import resources, scenes
 from openmm_shell.run.scenes import BUILTIN_DIR, SceneError, builtin_scenes, dump_scene, load_scene
@@ -106,8 +107,9 @@ def test_one_line_naming_both_keys():
 
 def test_engine_follows_the_replicas():
     assert {"per-event", "windowed"} <= set(ENGINES)
-    assert load_scene({})["integrator"]["engine"] == "per-event"
-    assert load_scene({"run": {"replicas": 3}})["integrator"]["engine"] == "windowed"
+    expected = ("native", "native") if native.AVAILABLE else ("per-event", "windowed")
+    assert load_scene({})["integrator"]["engine"] == expected[0]
+    assert load_scene({"run": {"replicas": 3}})["integrator"]["engine"] == expected[1]
     assert load_scene({"integrator": {"engine": "windowed"}})["integrator"]["engine"] == "windowed"  # R = 1
 
 

@@ -1,0 +1,84 @@
+"""The package's native OpenMM plugin: a C++ ``ShellForce`` and ``FrictionLeapfrogIntegrator``.
+
+The plugin's sources are in ``plugin/`` at the top of the repository; ``pip install .`` builds them
+(scikit-build-core + CMake) against the OpenMM SDK inside the ``openmm`` wheel and installs the
+libraries and the SWIG module into this folder.  Importing this module imports ``openmm``, loads the
+kernel libraries with ``openmm.Platform.loadPluginLibrary`` (Reference, and CPU) and imports the
+bindings.
+
+Attributes
+----------
+AVAILABLE : bool
+    True when the compiled plugin is installed and loaded.
+UNAVAILABLE_REASON : str
+    Why it is not (empty when AVAILABLE), e.g. the build found no C++ compiler.
+ShellForce : type or None
+    ``openmm.Force`` subclass: springs (cubic or Hookean) plus hydrostatic pressure on closed
+    triangulated shells, with area feedback and excitation windows.  None when not AVAILABLE.
+NativeFrictionLeapfrogIntegrator : type or None
+    ``openmm.Integrator`` subclass: the friction leapfrog of Eqs. 5-6 (the C++
+    ``FrictionLeapfrogIntegrator``, renamed so as not to clash with the package's CustomIntegrator
+    of that name).  None when not AVAILABLE.
+LIBRARY_DIR : str
+    The folder holding the compiled libraries ("" when not AVAILABLE).
+
+Use ``ShellForce.cast(system.getForce(i))`` and ``NativeFrictionLeapfrogIntegrator.cast(integrator)``
+to get the native class back from a plain ``openmm.Force`` / ``openmm.Integrator`` (e.g. after
+``XmlSerializer.deserialize``).  The cast object refers to the same C++ object; if the argument owned
+it (a deserialized object) the cast object takes the ownership over, so
+``ShellForce.cast(openmm.XmlSerializer.deserialize(xml))`` is safe to keep and to add to a System.
+"""
+
+from __future__ import annotations
+
+import os
+
+import openmm
+
+__all__ = ["AVAILABLE", "UNAVAILABLE_REASON", "LIBRARY_DIR", "ShellForce", "NativeFrictionLeapfrogIntegrator"]
+
+KERNEL_LIBRARIES = ("libOpenMMShellReference.so", "libOpenMMShellCPU.so")
+
+
+def _build_status() -> str:
+    """The line the build wrote into BUILD_STATUS ("built: ..." or "unavailable: <reason>"), or ""."""
+    for folder in __path__:
+        path = os.path.join(folder, "BUILD_STATUS")
+        if os.path.isfile(path):
+            with open(path, encoding="utf-8") as handle:
+                return handle.read().strip()
+    return ""
+
+
+def _load():
+    """Import the bindings and load the kernel libraries; return (module or None, reason)."""
+    status = _build_status()
+    if status.startswith("unavailable:"):
+        return None, "the native plugin was not built: " + status.removeprefix("unavailable:").strip()
+    try:
+        from . import shellplugin
+    except (ImportError, OSError) as exc:
+        hint = status or "no build status found: the package was not installed with pip (scikit-build-core)"
+        return None, f"the native plugin's Python module could not be imported ({exc}); build: {hint}"
+    folder = os.path.dirname(os.path.abspath(shellplugin.__file__))
+    for name in KERNEL_LIBRARIES:
+        path = os.path.join(folder, name)
+        if not os.path.isfile(path):
+            return None, f"the native plugin's kernel library {name} is missing from {folder}"
+        try:
+            openmm.Platform.loadPluginLibrary(path)
+        except Exception as exc:  # openmm.OpenMMException: the library could not be loaded
+            return None, f"openmm could not load the kernel library {path}: {exc}"
+    return shellplugin, ""
+
+
+_module, UNAVAILABLE_REASON = _load()
+AVAILABLE: bool = _module is not None
+if _module is not None:
+    LIBRARY_DIR: str = os.path.dirname(os.path.abspath(_module.__file__))
+    ShellForce = _module.ShellForce
+    NativeFrictionLeapfrogIntegrator = _module.NativeFrictionLeapfrogIntegrator
+else:
+    LIBRARY_DIR = ""
+    ShellForce = None
+    NativeFrictionLeapfrogIntegrator = None

@@ -1,0 +1,86 @@
+# The OpenMMShell plugin: three libraries and a SWIG module, laid out like openmmexampleplugin.
+#   libOpenMMShell.so           API (ShellForce, FrictionLeapfrogIntegrator, kernel interfaces) + serialization proxies
+#   libOpenMMShellReference.so  Reference kernels (also used by the CPU platform where it has none of its own)
+#   libOpenMMShellCPU.so        CPU ShellForce kernel (threads over shells)
+#   _shellplugin*.so + shellplugin.py   Python bindings
+# Everything is installed into openmm_shell/native with RUNPATH $ORIGIN and the openmm wheel's libraries
+# (site-packages/openmm_shell/native -> site-packages/OpenMM.libs/lib).
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+    set(CMAKE_BUILD_TYPE Release)
+endif()
+add_compile_options(-Wall -Wextra)
+add_link_options("LINKER:--enable-new-dtags")
+set(CMAKE_INSTALL_RPATH "\$ORIGIN;\$ORIGIN/../../OpenMM.libs/lib;\$ORIGIN/../../OpenMM.libs/lib/plugins")
+
+# The OpenMM SDK from the wheel, as imported targets.  Its headers are SYSTEM headers (their
+# warnings are not ours); the CPU platform's headers include their neighbours without a path.
+add_library(OpenMM::OpenMM SHARED IMPORTED)
+set_target_properties(OpenMM::OpenMM PROPERTIES
+    IMPORTED_LOCATION "${OPENMM_LIBRARY_DIR}/libOpenMM.so"
+    INTERFACE_INCLUDE_DIRECTORIES "${OPENMM_INCLUDE_DIR}"
+    INTERFACE_SYSTEM_INCLUDE_DIRECTORIES "${OPENMM_INCLUDE_DIR}")
+add_library(OpenMM::CPU SHARED IMPORTED)
+set_target_properties(OpenMM::CPU PROPERTIES
+    IMPORTED_LOCATION "${OPENMM_LIBRARY_DIR}/plugins/libOpenMMCPU.so"
+    INTERFACE_INCLUDE_DIRECTORIES "${OPENMM_INCLUDE_DIR}/openmm/cpu;${OPENMM_INCLUDE_DIR}/openmm/reference"
+    INTERFACE_SYSTEM_INCLUDE_DIRECTORIES "${OPENMM_INCLUDE_DIR}/openmm/cpu;${OPENMM_INCLUDE_DIR}/openmm/reference")
+
+# API library (with the serialization proxies, which register themselves when it is loaded).
+file(GLOB SHELL_API_SOURCES CONFIGURE_DEPENDS openmmapi/src/*.cpp serialization/src/*.cpp)
+add_library(OpenMMShell SHARED ${SHELL_API_SOURCES})
+target_include_directories(OpenMMShell PUBLIC
+    "${CMAKE_CURRENT_SOURCE_DIR}/openmmapi/include"
+    "${CMAKE_CURRENT_SOURCE_DIR}/serialization/include")
+target_compile_definitions(OpenMMShell PRIVATE OPENMM_SHELL_BUILDING_SHARED_LIBRARY)
+target_link_libraries(OpenMMShell PUBLIC OpenMM::OpenMM)
+
+# Reference kernels.
+file(GLOB SHELL_REFERENCE_SOURCES CONFIGURE_DEPENDS platforms/reference/src/*.cpp)
+add_library(OpenMMShellReference SHARED ${SHELL_REFERENCE_SOURCES})
+target_include_directories(OpenMMShellReference PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/platforms/reference/include")
+target_link_libraries(OpenMMShellReference PUBLIC OpenMMShell)
+
+# CPU kernel.
+file(GLOB SHELL_CPU_SOURCES CONFIGURE_DEPENDS platforms/cpu/src/*.cpp)
+add_library(OpenMMShellCPU SHARED ${SHELL_CPU_SOURCES})
+target_include_directories(OpenMMShellCPU PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/platforms/cpu/include")
+target_link_libraries(OpenMMShellCPU PRIVATE OpenMMShellReference OpenMM::CPU)
+
+install(TARGETS OpenMMShell OpenMMShellReference OpenMMShellCPU
+    LIBRARY DESTINATION "${SHELL_NATIVE_INSTALL_DIR}"
+    RUNTIME DESTINATION "${SHELL_NATIVE_INSTALL_DIR}")
+
+# Python bindings.  The openmm wheel's wrapper was made by SWIG 4.5 (runtime version 5); a module made by
+# an older SWIG compiles but cannot pass its objects to openmm (System.addForce raises TypeError).
+find_program(SWIG_EXECUTABLE NAMES swig swig4.0)
+set(SWIG_VERSION "")
+if(SWIG_EXECUTABLE)
+    execute_process(COMMAND "${SWIG_EXECUTABLE}" -version OUTPUT_VARIABLE swig_version_text ERROR_QUIET)
+    string(REGEX MATCH "SWIG Version ([0-9]+\\.[0-9]+\\.[0-9]+)" _ "${swig_version_text}")
+    set(SWIG_VERSION "${CMAKE_MATCH_1}")
+endif()
+if(NOT SWIG_EXECUTABLE)
+    set(SHELL_SKIP_REASON "SWIG was not found when the package was built (pip install swig==4.5.0)" PARENT_SCOPE)
+elseif(SWIG_VERSION VERSION_LESS 4.4)
+    set(SHELL_SKIP_REASON "SWIG ${SWIG_VERSION} at ${SWIG_EXECUTABLE} is too old for the openmm wheel's bindings (use swig==4.5.0 from PyPI)" PARENT_SCOPE)
+else()
+    set(SHELL_SWIG_OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/shellpluginPYTHON_wrap.cxx")
+    file(GLOB SHELL_API_HEADERS openmmapi/include/*.h openmmapi/include/internal/*.h)
+    add_custom_command(
+        OUTPUT "${SHELL_SWIG_OUTPUT}" "${CMAKE_CURRENT_BINARY_DIR}/shellplugin.py"
+        COMMAND "${SWIG_EXECUTABLE}" -python -c++ -w314,325,453
+            "-I${OPENMM_INCLUDE_DIR}" "-I${CMAKE_CURRENT_SOURCE_DIR}/openmmapi/include"
+            -outdir "${CMAKE_CURRENT_BINARY_DIR}" -o "${SHELL_SWIG_OUTPUT}"
+            "${CMAKE_CURRENT_SOURCE_DIR}/python/shellplugin.i"
+        DEPENDS python/shellplugin.i ${SHELL_API_HEADERS}
+        COMMENT "SWIG ${SWIG_VERSION}: shellplugin.i"
+        VERBATIM)
+    Python_add_library(_shellplugin MODULE WITH_SOABI "${SHELL_SWIG_OUTPUT}")
+    target_link_libraries(_shellplugin PRIVATE OpenMMShell)
+    install(TARGETS _shellplugin LIBRARY DESTINATION "${SHELL_NATIVE_INSTALL_DIR}")
+    install(FILES "${CMAKE_CURRENT_BINARY_DIR}/shellplugin.py" DESTINATION "${SHELL_NATIVE_INSTALL_DIR}")
+endif()

@@ -1,0 +1,286 @@
+#ifndef OPENMM_SHELL_SHELLFORCE_H_
+#define OPENMM_SHELL_SHELLFORCE_H_
+
+/* -------------------------------------------------------------------------- *
+ * OpenMMShell: elastic shells swollen by hydrostatic pressure                 *
+ * (network model of Maji & Rabin).                                            *
+ * -------------------------------------------------------------------------- */
+
+#include "openmm/Context.h"
+#include "openmm/Force.h"
+#include "internal/windowsExportShell.h"
+#include <set>
+#include <vector>
+
+namespace OpenMMShell {
+
+/**
+ * A network of springs on one or more closed triangulated shells, each swollen by a
+ * hydrostatic pressure.
+ *
+ * Springs: between particles i and j with stiffness K and rest length l, either the cubic
+ * law (energy K l^2 (r/l - 1)^4 / 4, force -K l (r/l - 1)^3 r_hat) or Hooke's law
+ * (energy K (r - l)^2 / 2).  At r = 0 exactly a spring exerts no force.
+ *
+ * Shells: each shell is a closed surface made of triangles (a, b, c) ordered
+ * counter-clockwise seen from outside.  With V the enclosed volume and a_T n_T =
+ * (r_b - r_a) x (r_c - r_a) / 2 the vector area of triangle T, the pressure p of a shell
+ * puts the force p * sum_{T at k} a_T n_T on each of its vertices k, which is -grad(-3 p V);
+ * the energy reported is -3 p V.
+ *
+ * Pressure: either constant (setShellPressure), or set by area feedback
+ * p = p0 (1 + g (A - A0) / (Amax - A0)) with g = -1 or +1 and A the shell's area at the
+ * positions being evaluated (setShellFeedback).  With feedback the force is not conservative.
+ *
+ * Excitations: while a spring is excited its parameters (K, l) become (K_ex, f l), with
+ * K_ex and f set for the whole force by setExcitation().  A spring is excited while
+ * onStep <= stepCount < offStep for one of its windows (addWindow), where stepCount is the
+ * Context's step count at the force evaluation.  Alternatively change a spring's parameters
+ * with setSpringParameters() and call updateParametersInContext().
+ *
+ * Every particle belongs to at most one shell (the shell whose triangles use it), and a
+ * spring may not join two shells, nor a shell to a particle outside it.  Springs whose
+ * particles are in no shell are allowed.
+ */
+class OPENMM_EXPORT_SHELL ShellForce : public OpenMM::Force {
+public:
+    /**
+     * The force law of the springs.
+     */
+    enum SpringLaw {
+        /** U = K l^2 (r/l - 1)^4 / 4 (Eq. 8 of the paper) */
+        Cubic = 0,
+        /** U = K (r - l)^2 / 2 (Eq. 3 of the paper) */
+        Hookean = 1
+    };
+    /**
+     * Create a ShellForce with no shells and no springs, the cubic law, and the paper's
+     * excitation (K_ex = 10, f = 0.5).
+     */
+    ShellForce();
+    /**
+     * Get the number of shells.
+     */
+    int getNumShells() const {
+        return shells.size();
+    }
+    /**
+     * Get the number of triangles (all shells together).
+     */
+    int getNumTriangles() const {
+        return triangles.size();
+    }
+    /**
+     * Get the number of springs.
+     */
+    int getNumSprings() const {
+        return springs.size();
+    }
+    /**
+     * Get the number of excitation windows.
+     */
+    int getNumWindows() const {
+        return windows.size();
+    }
+    /**
+     * Add a shell with a constant pressure.
+     *
+     * @param pressure  the pressure, in kJ/mol/nm^3
+     * @return the index of the shell
+     */
+    int addShell(double pressure);
+    /**
+     * Set the constant pressure of a shell (used while its feedback gain is 0).
+     */
+    void setShellPressure(int shell, double pressure);
+    /**
+     * Get the constant pressure of a shell.
+     */
+    double getShellPressure(int shell) const;
+    /**
+     * Set the area feedback of a shell: p = p0 (1 + gain (A - A0) / (Amax - A0)).
+     *
+     * @param shell  the shell
+     * @param gain   -1 (negative feedback), +1 (positive feedback) or 0 (constant pressure)
+     * @param p0     the pressure at A = A0
+     * @param A0     the reference area
+     * @param Amax   the area scale, which must exceed A0
+     */
+    void setShellFeedback(int shell, int gain, double p0, double A0, double Amax);
+    /**
+     * Get the area feedback of a shell (see setShellFeedback()).
+     */
+    void getShellFeedback(int shell, int& gain, double& p0, double& A0, double& Amax) const;
+    /**
+     * Add a triangle to a shell, counter-clockwise seen from outside.
+     *
+     * @return the index of the triangle
+     */
+    int addTriangle(int shell, int particle1, int particle2, int particle3);
+    /**
+     * Get the shell and the particles of a triangle.
+     */
+    void getTriangleParameters(int index, int& shell, int& particle1, int& particle2, int& particle3) const;
+    /**
+     * Add a spring.
+     *
+     * @param particle1   the first particle
+     * @param particle2   the second particle
+     * @param stiffness   K (kJ/mol/nm^2), positive
+     * @param restLength  l (nm), positive
+     * @return the index of the spring
+     */
+    int addSpring(int particle1, int particle2, double stiffness, double restLength);
+    /**
+     * Get the parameters of a spring.
+     */
+    void getSpringParameters(int index, int& particle1, int& particle2, double& stiffness, double& restLength) const;
+    /**
+     * Set the parameters of a spring.  The spring is marked as changed, and the next call to
+     * updateParametersInContext() copies it (and only the changed springs) to the Context.
+     * The particles of a spring cannot be changed once a Context exists.
+     */
+    void setSpringParameters(int index, int particle1, int particle2, double stiffness, double restLength);
+    /**
+     * Get the force law of the springs.
+     */
+    SpringLaw getSpringLaw() const {
+        return law;
+    }
+    /**
+     * Set the force law of the springs.
+     */
+    void setSpringLaw(SpringLaw law);
+    /**
+     * Set the parameters of excited springs: stiffness K_ex and rest length f l.
+     */
+    void setExcitation(double excitedStiffness, double lengthFactor);
+    /**
+     * Get the stiffness of an excited spring, K_ex.
+     */
+    double getExcitedStiffness() const {
+        return excitedStiffness;
+    }
+    /**
+     * Get the rest-length factor f of an excited spring.
+     */
+    double getExcitedLengthFactor() const {
+        return excitedLengthFactor;
+    }
+    /**
+     * Add an excitation window: the spring is excited while onStep <= stepCount < offStep.
+     * The windows of one spring must not overlap.
+     *
+     * @return the index of the window
+     */
+    int addWindow(int spring, long long onStep, long long offStep);
+    /**
+     * Get the parameters of a window.
+     */
+    void getWindowParameters(int index, int& spring, long long& onStep, long long& offStep) const;
+    /**
+     * Remove all windows.
+     */
+    void clearWindows();
+    /**
+     * Copy changed parameters to a Context: the springs changed by setSpringParameters() since
+     * the last call (then forgotten), the pressures and feedback of all shells, the spring law,
+     * the excitation, and the windows if they were changed since the last call.
+     *
+     * The record of changed springs is kept in this Force, so with one Force in several
+     * Contexts, each change reaches only the first Context updated after it.
+     */
+    void updateParametersInContext(OpenMM::Context& context);
+    /**
+     * Get the area of each shell at the last force evaluation in a Context (no new
+     * evaluation; NaN before the first one).
+     */
+    std::vector<double> getShellAreas(OpenMM::Context& context) const;
+    /**
+     * Get the pressure each shell used at the last force evaluation in a Context (no new
+     * evaluation; NaN before the first one).
+     */
+    std::vector<double> getShellPressures(OpenMM::Context& context) const;
+    /**
+     * This force does not use periodic boundary conditions.
+     */
+    bool usesPeriodicBoundaryConditions() const {
+        return false;
+    }
+protected:
+    OpenMM::ForceImpl* createImpl() const;
+private:
+    class ShellInfo;
+    class TriangleInfo;
+    class SpringInfo;
+    class WindowInfo;
+    std::vector<ShellInfo> shells;
+    std::vector<TriangleInfo> triangles;
+    std::vector<SpringInfo> springs;
+    std::vector<WindowInfo> windows;
+    SpringLaw law;
+    double excitedStiffness, excitedLengthFactor;
+    std::set<int> changedSprings;
+    bool windowsChanged;
+};
+
+/**
+ * This is an internal class used to record information about a shell.
+ * @private
+ */
+class ShellForce::ShellInfo {
+public:
+    double pressure, p0, A0, Amax;
+    int gain;
+    ShellInfo() : pressure(0.0), p0(0.0), A0(0.0), Amax(1.0), gain(0) {
+    }
+    explicit ShellInfo(double pressure) : pressure(pressure), p0(pressure), A0(0.0), Amax(1.0), gain(0) {
+    }
+};
+
+/**
+ * This is an internal class used to record information about a triangle.
+ * @private
+ */
+class ShellForce::TriangleInfo {
+public:
+    int shell, particle1, particle2, particle3;
+    TriangleInfo() : shell(-1), particle1(-1), particle2(-1), particle3(-1) {
+    }
+    TriangleInfo(int shell, int particle1, int particle2, int particle3) :
+        shell(shell), particle1(particle1), particle2(particle2), particle3(particle3) {
+    }
+};
+
+/**
+ * This is an internal class used to record information about a spring.
+ * @private
+ */
+class ShellForce::SpringInfo {
+public:
+    int particle1, particle2;
+    double stiffness, restLength;
+    SpringInfo() : particle1(-1), particle2(-1), stiffness(0.0), restLength(0.0) {
+    }
+    SpringInfo(int particle1, int particle2, double stiffness, double restLength) :
+        particle1(particle1), particle2(particle2), stiffness(stiffness), restLength(restLength) {
+    }
+};
+
+/**
+ * This is an internal class used to record information about an excitation window.
+ * @private
+ */
+class ShellForce::WindowInfo {
+public:
+    int spring;
+    long long onStep, offStep;
+    WindowInfo() : spring(-1), onStep(0), offStep(0) {
+    }
+    WindowInfo(int spring, long long onStep, long long offStep) : spring(spring), onStep(onStep), offStep(offStep) {
+    }
+};
+
+} // namespace OpenMMShell
+
+#endif /*OPENMM_SHELL_SHELLFORCE_H_*/

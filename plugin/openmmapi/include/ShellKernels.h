@@ -1,0 +1,96 @@
+#ifndef OPENMM_SHELL_SHELLKERNELS_H_
+#define OPENMM_SHELL_SHELLKERNELS_H_
+
+/* -------------------------------------------------------------------------- *
+ * OpenMMShell: elastic shells swollen by hydrostatic pressure                 *
+ * -------------------------------------------------------------------------- */
+
+#include "FrictionLeapfrogIntegrator.h"
+#include "ShellForce.h"
+#include "openmm/KernelImpl.h"
+#include "openmm/Platform.h"
+#include "openmm/System.h"
+#include <string>
+#include <vector>
+
+namespace OpenMMShell {
+
+/**
+ * This kernel is invoked by ShellForce to calculate the forces acting on the system and the energy of the system.
+ */
+class CalcShellForceKernel : public OpenMM::KernelImpl {
+public:
+    static std::string Name() {
+        return "CalcShellForce";
+    }
+    CalcShellForceKernel(std::string name, const OpenMM::Platform& platform) : OpenMM::KernelImpl(name, platform) {
+    }
+    /**
+     * Initialize the kernel.  The ShellForce has been validated by ShellForceImpl.
+     *
+     * @param system  the System this kernel will be applied to
+     * @param force   the ShellForce this kernel will be used for
+     */
+    virtual void initialize(const OpenMM::System& system, const ShellForce& force) = 0;
+    /**
+     * Execute the kernel to calculate the forces and/or energy.
+     *
+     * @param context        the context in which to execute this kernel
+     * @param includeForces  true if forces should be calculated
+     * @param includeEnergy  true if the energy should be calculated
+     * @return the potential energy due to the force
+     */
+    virtual double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) = 0;
+    /**
+     * Copy changed parameters over to a context (validated by ShellForceImpl).
+     *
+     * @param context         the context to copy parameters to
+     * @param force           the ShellForce to copy the parameters from
+     * @param changedSprings  the indices of the springs whose parameters changed
+     * @param windowsChanged  whether the windows changed
+     */
+    virtual void copyParametersToContext(OpenMM::ContextImpl& context, const ShellForce& force,
+            const std::vector<int>& changedSprings, bool windowsChanged) = 0;
+    /**
+     * Get the area of each shell at the last evaluation.
+     */
+    virtual std::vector<double> getShellAreas() const = 0;
+    /**
+     * Get the pressure each shell used at the last evaluation.
+     */
+    virtual std::vector<double> getShellPressures() const = 0;
+};
+
+/**
+ * This kernel is invoked by FrictionLeapfrogIntegrator to take one time step.
+ */
+class IntegrateFrictionLeapfrogStepKernel : public OpenMM::KernelImpl {
+public:
+    static std::string Name() {
+        return "IntegrateFrictionLeapfrogStep";
+    }
+    IntegrateFrictionLeapfrogStepKernel(std::string name, const OpenMM::Platform& platform) : OpenMM::KernelImpl(name, platform) {
+    }
+    /**
+     * Initialize the kernel.
+     *
+     * @param system      the System this kernel will be applied to
+     * @param integrator  the FrictionLeapfrogIntegrator this kernel will be used for
+     */
+    virtual void initialize(const OpenMM::System& system, const FrictionLeapfrogIntegrator& integrator) = 0;
+    /**
+     * Execute the kernel: update velocities and positions from the forces already computed.
+     *
+     * @param context     the context in which to execute this kernel
+     * @param integrator  the FrictionLeapfrogIntegrator this kernel is being used for
+     */
+    virtual void execute(OpenMM::ContextImpl& context, const FrictionLeapfrogIntegrator& integrator) = 0;
+    /**
+     * Compute the kinetic energy.
+     */
+    virtual double computeKineticEnergy(OpenMM::ContextImpl& context, const FrictionLeapfrogIntegrator& integrator) = 0;
+};
+
+} // namespace OpenMMShell
+
+#endif /*OPENMM_SHELL_SHELLKERNELS_H_*/

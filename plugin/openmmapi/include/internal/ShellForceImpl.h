@@ -1,0 +1,70 @@
+#ifndef OPENMM_SHELL_SHELLFORCEIMPL_H_
+#define OPENMM_SHELL_SHELLFORCEIMPL_H_
+
+/* -------------------------------------------------------------------------- *
+ * OpenMMShell: elastic shells swollen by hydrostatic pressure                 *
+ * -------------------------------------------------------------------------- */
+
+#include "ShellForce.h"
+#include "openmm/Kernel.h"
+#include "openmm/internal/ForceImpl.h"
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace OpenMMShell {
+
+/**
+ * This is the internal implementation of ShellForce.  It validates the force when a Context
+ * is created (one-line OpenMMException naming the problem) and forwards to the kernel.
+ */
+class OPENMM_EXPORT_SHELL ShellForceImpl : public OpenMM::ForceImpl {
+public:
+    ShellForceImpl(const ShellForce& owner);
+    ~ShellForceImpl();
+    void initialize(OpenMM::ContextImpl& context);
+    const ShellForce& getOwner() const {
+        return owner;
+    }
+    void updateContextState(OpenMM::ContextImpl& /*context*/, bool& /*forcesInvalid*/) {
+        // This force does not change the state.
+    }
+    double calcForcesAndEnergy(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy, int groups);
+    std::map<std::string, double> getDefaultParameters() {
+        return std::map<std::string, double>();
+    }
+    std::vector<std::string> getKernelNames();
+    std::vector<std::pair<int, int> > getBondedParticles() const;
+    void updateParametersInContext(OpenMM::ContextImpl& context, const std::vector<int>& changedSprings, bool windowsChanged);
+    std::vector<double> getShellAreas() const;
+    std::vector<double> getShellPressures() const;
+    /**
+     * Check a whole ShellForce for a System of numParticles particles; throw an
+     * OpenMMException naming the first problem found.
+     */
+    static void validate(const ShellForce& force, int numParticles);
+    /**
+     * Check the pressure feedback of every shell.
+     */
+    static void validateShells(const ShellForce& force);
+    /**
+     * Check the parameters of one spring (particles in range, distinct, positive K and l).
+     */
+    static void validateSpring(const ShellForce& force, int index, int numParticles);
+    /**
+     * Check the windows (spring in range, offStep > onStep, no overlap within a spring).
+     */
+    static void validateWindows(const ShellForce& force);
+    /**
+     * Check the excitation parameters.
+     */
+    static void validateExcitation(const ShellForce& force);
+private:
+    const ShellForce& owner;
+    OpenMM::Kernel kernel;
+};
+
+} // namespace OpenMMShell
+
+#endif /*OPENMM_SHELL_SHELLFORCEIMPL_H_*/

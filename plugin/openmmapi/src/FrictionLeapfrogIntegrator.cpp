@@ -1,0 +1,62 @@
+/* -------------------------------------------------------------------------- *
+ * OpenMMShell: elastic shells swollen by hydrostatic pressure                 *
+ * -------------------------------------------------------------------------- */
+
+#include "FrictionLeapfrogIntegrator.h"
+#include "ShellKernels.h"
+#include "openmm/Context.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/internal/ContextImpl.h"
+#include <string>
+
+using namespace OpenMMShell;
+using namespace OpenMM;
+using namespace std;
+
+FrictionLeapfrogIntegrator::FrictionLeapfrogIntegrator(double stepSize, double friction) {
+    setStepSize(stepSize);
+    setFriction(friction);
+    setConstraintTolerance(1e-5);
+}
+
+void FrictionLeapfrogIntegrator::setFriction(double friction) {
+    if (friction < 0)
+        throw OpenMMException("FrictionLeapfrogIntegrator: friction must not be negative");
+    this->friction = friction;
+}
+
+void FrictionLeapfrogIntegrator::initialize(ContextImpl& contextRef) {
+    if (owner != NULL && &contextRef.getOwner() != owner)
+        throw OpenMMException("This Integrator is already bound to a context");
+    if (contextRef.getSystem().getNumConstraints() > 0)
+        throw OpenMMException("FrictionLeapfrogIntegrator does not support constraints");
+    context = &contextRef;
+    owner = &contextRef.getOwner();
+    kernel = context->getPlatform().createKernel(IntegrateFrictionLeapfrogStepKernel::Name(), contextRef);
+    kernel.getAs<IntegrateFrictionLeapfrogStepKernel>().initialize(contextRef.getSystem(), *this);
+}
+
+void FrictionLeapfrogIntegrator::cleanup() {
+    kernel = Kernel();
+}
+
+vector<string> FrictionLeapfrogIntegrator::getKernelNames() {
+    vector<string> names;
+    names.push_back(IntegrateFrictionLeapfrogStepKernel::Name());
+    return names;
+}
+
+double FrictionLeapfrogIntegrator::computeKineticEnergy() {
+    return kernel.getAs<IntegrateFrictionLeapfrogStepKernel>().computeKineticEnergy(*context, *this);
+}
+
+void FrictionLeapfrogIntegrator::step(int steps) {
+    if (context == NULL)
+        throw OpenMMException("This Integrator is not bound to a context!");
+    IntegrateFrictionLeapfrogStepKernel& stepKernel = kernel.getAs<IntegrateFrictionLeapfrogStepKernel>();
+    for (int i = 0; i < steps; i++) {
+        context->updateContextState();
+        context->calcForcesAndEnergy(true, false, getIntegrationForceGroups());
+        stepKernel.execute(*context, *this);
+    }
+}

@@ -1,0 +1,36 @@
+#ifndef OPENMM_SHELL_REFERENCEINTEGRATEFRICTIONLEAPFROGSTEPKERNEL_H_
+#define OPENMM_SHELL_REFERENCEINTEGRATEFRICTIONLEAPFROGSTEPKERNEL_H_
+
+/* -------------------------------------------------------------------------- *
+ * OpenMMShell: elastic shells swollen by hydrostatic pressure                 *
+ * -------------------------------------------------------------------------- */
+
+#include "ShellKernels.h"
+#include "openmm/reference/ReferencePlatform.h"
+#include <vector>
+
+namespace OpenMMShell {
+
+/**
+ * This kernel is invoked by FrictionLeapfrogIntegrator to take one time step (Reference platform,
+ * also used on the CPU platform, whose state lives in the same host arrays).
+ */
+class ReferenceIntegrateFrictionLeapfrogStepKernel : public IntegrateFrictionLeapfrogStepKernel {
+public:
+    ReferenceIntegrateFrictionLeapfrogStepKernel(std::string name, const OpenMM::Platform& platform, OpenMM::ReferencePlatform::PlatformData& data) :
+            IntegrateFrictionLeapfrogStepKernel(name, platform), data(data), hasVirtualSites(false), lastStepSize(0.0), lastFriction(-1.0) {
+    }
+    void initialize(const OpenMM::System& system, const FrictionLeapfrogIntegrator& integrator);
+    void execute(OpenMM::ContextImpl& context, const FrictionLeapfrogIntegrator& integrator);
+    double computeKineticEnergy(OpenMM::ContextImpl& context, const FrictionLeapfrogIntegrator& integrator);
+private:
+    OpenMM::ReferencePlatform::PlatformData& data;
+    std::vector<double> masses;
+    std::vector<double> velocityScale, forceScale; // exp(-zeta dt/m) and exp(-zeta dt/(2m)) dt/m, per particle
+    bool hasVirtualSites;
+    double lastStepSize, lastFriction;
+};
+
+} // namespace OpenMMShell
+
+#endif /*OPENMM_SHELL_REFERENCEINTEGRATEFRICTIONLEAPFROGSTEPKERNEL_H_*/

@@ -1,0 +1,63 @@
+/* -------------------------------------------------------------------------- *
+ * OpenMMShell: elastic shells swollen by hydrostatic pressure                 *
+ * -------------------------------------------------------------------------- */
+
+#include "ReferenceIntegrateFrictionLeapfrogStepKernel.h"
+#include "openmm/internal/ContextImpl.h"
+#include <cmath>
+
+using namespace OpenMMShell;
+using namespace OpenMM;
+using namespace std;
+
+void ReferenceIntegrateFrictionLeapfrogStepKernel::initialize(const System& system, const FrictionLeapfrogIntegrator& /*integrator*/) {
+    int numParticles = system.getNumParticles();
+    masses.resize(numParticles);
+    hasVirtualSites = false;
+    for (int i = 0; i < numParticles; i++) {
+        masses[i] = system.getParticleMass(i);
+        if (system.isVirtualSite(i))
+            hasVirtualSites = true;
+    }
+    velocityScale.assign(numParticles, 0.0);
+    forceScale.assign(numParticles, 0.0);
+    lastStepSize = 0.0;
+    lastFriction = -1.0;
+}
+
+void ReferenceIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& context, const FrictionLeapfrogIntegrator& integrator) {
+    const double dt = integrator.getStepSize();
+    const double friction = integrator.getFriction();
+    const int numParticles = masses.size();
+    if (dt != lastStepSize || friction != lastFriction) {
+        for (int i = 0; i < numParticles; i++) {
+            if (masses[i] == 0.0)
+                continue;
+            velocityScale[i] = exp(-friction*dt/masses[i]);
+            forceScale[i] = exp(-friction*dt/(2*masses[i]))*dt/masses[i];
+        }
+        lastStepSize = dt;
+        lastFriction = friction;
+    }
+    vector<Vec3>& positions = *data.positions;
+    vector<Vec3>& velocities = *data.velocities;
+    const vector<Vec3>& forces = *data.forces;
+    for (int i = 0; i < numParticles; i++) {
+        if (masses[i] == 0.0)
+            continue;
+        velocities[i] = velocities[i]*velocityScale[i]+forces[i]*forceScale[i];
+        positions[i] += velocities[i]*dt;
+    }
+    if (hasVirtualSites)
+        context.computeVirtualSites();
+    data.time += dt;
+    data.stepCount++;
+}
+
+double ReferenceIntegrateFrictionLeapfrogStepKernel::computeKineticEnergy(ContextImpl& /*context*/, const FrictionLeapfrogIntegrator& /*integrator*/) {
+    const vector<Vec3>& velocities = *data.velocities;
+    double energy = 0.0;
+    for (int i = 0; i < (int) masses.size(); i++)
+        energy += 0.5*masses[i]*velocities[i].dot(velocities[i]);
+    return energy;
+}

@@ -1,0 +1,25 @@
+#ifndef OPENMM_SHELL_SHELLFORCEPROXY_H_
+#define OPENMM_SHELL_SHELLFORCEPROXY_H_
+
+/* -------------------------------------------------------------------------- *
+ * OpenMMShell: elastic shells swollen by hydrostatic pressure                 *
+ * -------------------------------------------------------------------------- */
+
+#include "internal/windowsExportShell.h"
+#include "openmm/serialization/SerializationProxy.h"
+
+namespace OpenMMShell {
+
+/**
+ * This is a proxy for serializing ShellForce objects.
+ */
+class OPENMM_EXPORT_SHELL ShellForceProxy : public OpenMM::SerializationProxy {
+public:
+    ShellForceProxy();
+    void serialize(const void* object, OpenMM::SerializationNode& node) const;
+    void* deserialize(const OpenMM::SerializationNode& node) const;
+};
+
+} // namespace OpenMMShell
+
+#endif /*OPENMM_SHELL_SHELLFORCEPROXY_H_*/

@@ -1,0 +1,32 @@
+/* -------------------------------------------------------------------------- *
+ * OpenMMShell: elastic shells swollen by hydrostatic pressure                 *
+ * -------------------------------------------------------------------------- */
+
+#include "FrictionLeapfrogIntegratorProxy.h"
+#include "FrictionLeapfrogIntegrator.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/serialization/SerializationNode.h"
+
+using namespace OpenMMShell;
+using namespace OpenMM;
+
+FrictionLeapfrogIntegratorProxy::FrictionLeapfrogIntegratorProxy() : SerializationProxy("FrictionLeapfrogIntegrator") {
+}
+
+void FrictionLeapfrogIntegratorProxy::serialize(const void* object, SerializationNode& node) const {
+    node.setIntProperty("version", 1);
+    const FrictionLeapfrogIntegrator& integrator = *reinterpret_cast<const FrictionLeapfrogIntegrator*>(object);
+    node.setDoubleProperty("stepSize", integrator.getStepSize());
+    node.setDoubleProperty("constraintTolerance", integrator.getConstraintTolerance());
+    node.setDoubleProperty("friction", integrator.getFriction());
+    node.setIntProperty("integrationForceGroups", integrator.getIntegrationForceGroups());
+}
+
+void* FrictionLeapfrogIntegratorProxy::deserialize(const SerializationNode& node) const {
+    if (node.getIntProperty("version") != 1)
+        throw OpenMMException("FrictionLeapfrogIntegratorProxy: unsupported version number");
+    FrictionLeapfrogIntegrator* integrator = new FrictionLeapfrogIntegrator(node.getDoubleProperty("stepSize"), node.getDoubleProperty("friction"));
+    integrator->setConstraintTolerance(node.getDoubleProperty("constraintTolerance"));
+    integrator->setIntegrationForceGroups(node.getIntProperty("integrationForceGroups", 0xFFFFFFFF));
+    return integrator;
+}
