@@ -49,7 +49,7 @@ def test_platform_flag_checks_the_precision(tmp_path, capsys):
                                    "--set", "integrator.precision=double", "--quiet"], "integrator.precision")
     assert not out.exists()
     assert main(["run", "pressure-step", "--out", str(out), "--platform", "CPU", "--set", "run.duration=0.5",
-                 "--quiet"]) == 0
+                 "--set", "integrator.engine=\"per-event\"", "--quiet"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert (summary["platform"], summary["precision"]) == ("CPU", "mixed")
 

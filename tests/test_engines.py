@@ -123,10 +123,15 @@ def test_windowed_engine_with_one_shell_logs_as_the_per_event_engine(tmp_path):
     assert events[0] == events[1] and events[0].count("\n") > 3
 
 
-def test_cpu_platform_runs_on_cpu(tmp_path):
-    assert main(["run", "periodic", "--out", str(tmp_path), "--platform", "CPU"] + SHORT) == 0
+@pytest.mark.parametrize("name", BUILT)
+def test_cpu_platform_runs_on_cpu(tmp_path, name):
+    """The summary's platform and precision are the Context's: OpenMM's CPU platform is mixed for
+    the Custom* forces; the native plugin's kernels compute in double there too."""
+    assert main(["run", "periodic", "--out", str(tmp_path), "--platform", "CPU", "--set",
+                 f"integrator.engine=\"{name}\""] + SHORT) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert (summary["platform"], summary["precision"]) == ("CPU", "mixed")
+    assert (summary["engine"], summary["platform"]) == (name, "CPU")
+    assert summary["precision"] == ("double" if name == "native" else "mixed")
 
 
 def test_ensemble_summary_has_final_area_per_replica(tmp_path):

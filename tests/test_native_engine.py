@@ -109,14 +109,19 @@ def test_native_cpu_matches_reference(reference_platform, relaxed_fullerene):
     assert relative(b.positions(), a.positions()) < 1e-6
 
 
-@pytest.mark.parametrize("scene, overrides", [("single-tr1", []), ("feedback-positive", ["run.replicas=3"]),
-                                               ("pressure-step", ["output.trajectory_interval=1.0"])])
+SCENES = ("pressure-step", "single-tr1", "single-tr3", "single-p005", "single-K2", "single-m2", "periodic",
+          "nonperiodic", "feedback-negative", "feedback-positive")
+
+
+@pytest.mark.parametrize("scene, overrides", [(name, []) for name in SCENES]
+                         + [("feedback-positive", ["run.replicas=3"]), ("nonperiodic", ["run.replicas=2"]),
+                            ("pressure-step", ["output.trajectory_interval=1.0"])])
 def test_scenes_run_on_native(tmp_path, scene, overrides):
-    """Reference platform: the run's rows agree with the Custom* engines' to rounding."""
+    """Every built-in scene, Reference platform: the rows agree with the Custom* engines' to rounding."""
     args = ["--set", "run.equilibrate=2.0", "--set", "run.duration=4.0", "--quiet"]
     args += [a for o in overrides for a in ("--set", o)]
     assert main(["run", scene, "--out", str(tmp_path / "native"), "--set", "integrator.engine=\"native\""] + args) == 0
-    custom = "per-event" if "run.replicas=3" not in overrides else "windowed"
+    custom = "windowed" if any(o.startswith("run.replicas") for o in overrides) else "per-event"
     assert main(["run", scene, "--out", str(tmp_path / custom), "--set", f"integrator.engine=\"{custom}\""] + args) == 0
     summary = json.loads((tmp_path / "native" / "summary.json").read_text())
     assert summary["engine"] == "native" and summary["status"] == "completed"

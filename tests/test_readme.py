@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from openmm_shell.run.schema import SCHEMA
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -22,6 +24,19 @@ def test_example_script_is_the_readme_one_and_prints_the_relaxed_area():
                          text=True, check=True).stdout
     area = float(out.split(":")[-1])
     assert abs(area - 651.0797) < 1e-3  # the measured plateau, 0.04 % below the paper's 651.36
+
+
+def test_native_script_is_the_readme_one_and_prints_the_same_area():
+    from openmm_shell import native
+
+    script = (ROOT / "examples" / "native_script.py").read_text()
+    block = re.findall(r"```python\n(.*?)```", README, re.S)[1]
+    assert block.strip() in script
+    if not native.AVAILABLE:
+        pytest.skip(f"native plugin not built: {native.UNAVAILABLE_REASON}")
+    out = subprocess.run([sys.executable, str(ROOT / "examples" / "native_script.py")], capture_output=True,
+                         text=True, check=True).stdout
+    assert abs(float(out.split(":")[-1]) - 651.0797) < 1e-3
 
 
 def test_every_scene_key_is_documented_with_its_default():

@@ -1,5 +1,7 @@
-"""Long statistical checks against the paper's decay times (marked slow: about 6 minutes on 2
-cores; run with `python -m pytest -q -m slow`). Reference platform, double precision.
+"""Long statistical checks against the paper's decay times, Reference platform, double
+precision, on the default engine. With the native plugin built they take about a minute and
+run in the default suite (so CI fails when a decay time leaves its band); without it they run on
+the Custom* engines, about 6 minutes, and are marked slow (`python -m pytest -q -m slow`).
 
 Measured with these settings (10^4 time units after 100 of equilibration, seed 1, tau from five
 independent segments): non-periodic 6.25 +- 0.25 (paper 6), negative feedback 3.84 +- 0.08
@@ -11,10 +13,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from openmm_shell import native
 from openmm_shell.analysis.statistics import decay_time_with_error
 from openmm_shell.run.runner import run_scene
 
-pytestmark = pytest.mark.slow
+pytestmark = [] if native.AVAILABLE else [pytest.mark.slow]
 DURATION = 10_000.0
 SAMPLE = 0.1
 

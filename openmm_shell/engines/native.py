@@ -58,6 +58,11 @@ class NativeEngine(Engine):
         self.context = mm.Context(system, self.integrator, platform, properties or {})
         self.set_state(network.positions)
 
+    @property
+    def precision(self) -> str:
+        """The plugin's kernels compute and integrate in double precision on Reference and CPU."""
+        return "double"
+
     def pressures(self) -> np.ndarray:
         if self.feedback is None:
             return np.full(self.replicas, self.pressure)

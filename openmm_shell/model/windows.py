@@ -60,6 +60,10 @@ class ExcitationWindows:
         return np.argsort(self.on, kind="stable")
 
     @cached_property
+    def _on_sorted(self) -> np.ndarray:
+        return self.on[self._by_on]
+
+    @cached_property
     def ordinal(self) -> np.ndarray:
         """(K,) int64: k for a bond's k-th window."""
         return np.arange(len(self.bonds)) - np.searchsorted(self.bonds, self.bonds)
@@ -80,8 +84,7 @@ class ExcitationWindows:
 
     def _overlapping(self, first: int, last: int) -> np.ndarray:
         """Rows of the windows with on <= last and off > first, in (bond, on) order."""
-        on = self.on[self._by_on]
-        lo, hi = np.searchsorted(on, [first - self.longest, last], side="right")
+        lo, hi = np.searchsorted(self._on_sorted, [first - self.longest, last], side="right")
         rows = np.sort(self._by_on[lo:hi])
         return rows[self.off[rows] > first]
 
