@@ -14,10 +14,8 @@ from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.run.files import RunError
 from openmm_shell.run.guards import ShellGuard
+from openmm_shell.run.resources import ALL_WINDOWS_PLATFORMS
 from openmm_shell.run.schedules import replica_onsets
-
-#: Platforms where the windowed engine holds every window from the start (no host work per event).
-GPU_PLATFORMS = ("CUDA", "OpenCL")
 
 
 def steps_of(time_: float, dt: float) -> int:
@@ -88,7 +86,9 @@ def create_engine(scene: dict[str, dict[str, Any]], network: ShellNetwork, A0: f
     p, ex = scene["pressure"], scene["excitations"]
     feedback = None if p["feedback"] == "none" else PressureFeedback(p["feedback"], p["value"], A0, p["Amax"])
     name = scene["integrator"]["engine"]
-    options = {"slots": None if scene["integrator"]["platform"] in GPU_PLATFORMS else 2} if name == "windowed" else {}
+    options = {}
+    if name == "windowed":  # every window held from the start on GPUs, 2 per bond reloaded elsewhere
+        options["slots"] = None if scene["integrator"]["platform"] in ALL_WINDOWS_PLATFORMS else 2
     return ENGINES[name](network, scene["run"]["replicas"], *create_platform(scene), feedback=feedback,
                          excitation=Excitation(ex["length_factor"], ex["stiffness"], ex["lifetime"]),
                          timelines=schedule, **physics(scene), **options)
