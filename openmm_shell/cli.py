@@ -65,7 +65,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{name:20s} {description}")
             return 0
         if args.command == "run":
-            overrides = list(args.set) + ([f"integrator.platform={args.platform}"] if args.platform else [])
+            # argparse hands a bare "--" value of --set over as []: give load_scene what was typed
+            overrides = [o if isinstance(o, str) else "--" for o in args.set]
+            overrides += [f"integrator.platform={args.platform}"] if args.platform else []
             scene = load_scene(args.scene, overrides)
             out = Path(args.out) if args.out else Path("runs") / Path(args.scene).stem
             shell_run = start_run(scene, out, args.overwrite, progress=not args.quiet)

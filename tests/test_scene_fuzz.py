@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import datetime
 import io
+import os
 import tomllib
 import warnings
 import zipfile
@@ -249,7 +250,9 @@ def load_or_refuse(path: Path, overrides: list[str]) -> tuple[dict | None, str |
 
 
 #: Every example is checked in well under a second; the whole file takes about 15 s.
-SETTINGS = settings(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+#: CI replays a fixed set of examples (a run that lands is reproducible); elsewhere each run explores new ones.
+SETTINGS = settings(deadline=None, derandomize=bool(os.environ.get("CI")),
+                    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 
 def check_scene_file(directory: Path, text: str, overrides: list[str], capsys) -> None:

@@ -108,6 +108,8 @@ def _is_file(path: Path) -> bool:
 
 
 def _apply_override(data: dict, item: str) -> None:
+    if not isinstance(item, str):  # argparse hands `--set --` over as an empty list
+        raise SceneError(f"--set {show(item)}: expected section.key=value")
     key, sep, text = item.partition("=")
     section, dot, name = key.partition(".")
     section, name = section.strip(), name.strip()
