@@ -141,10 +141,13 @@ class Engine(ABC):
         """Excited springs of each replica at ``steps`` (S,) by the timelines: (S, R) int64."""
         return self.windows.n_excited(self.replicas, self.network.n_springs, steps)
 
-    @abstractmethod
     def pressures(self) -> np.ndarray:
         """The pressure of each replica at the current positions, the one the next step's force
-        uses (p, or p(A_r) with feedback): (R,) float64, energy / length^3."""
+        uses (p, or p(A_r) with feedback): (R,) float64, energy / length^3. Computed on the host
+        from :meth:`areas`; an engine that keeps it on the device reads it from there."""
+        if self.feedback is None:
+            return np.full(self.replicas, self.pressure)
+        return self.feedback.pressure(self.areas())
 
     @abstractmethod
     def step(self, n_steps: int) -> None:

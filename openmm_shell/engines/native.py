@@ -63,11 +63,6 @@ class NativeEngine(Engine):
         """The plugin's kernels compute and integrate in double precision on Reference and CPU."""
         return "double"
 
-    def pressures(self) -> np.ndarray:
-        if self.feedback is None:
-            return np.full(self.replicas, self.pressure)
-        return self.feedback.pressure(self.areas())
-
     def step(self, n_steps: int) -> None:
         self.integrator.step(int(n_steps))
         self.step_count += int(n_steps)

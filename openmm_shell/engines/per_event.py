@@ -19,7 +19,7 @@ import openmm.app as app
 
 from openmm_shell.engines.base import Engine
 from openmm_shell.engines.reporters import ExcitationReporter, triangle_area_magnitudes
-from openmm_shell.model.forces import PRESSURE, shell_system
+from openmm_shell.model.forces import shell_system
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.model.topology import shell_topology
@@ -61,11 +61,6 @@ class PerEventEngine(Engine):
         """|a_i n_i| as :class:`~openmm_shell.engines.reporters.AreaReporter` computes it, so that
         this engine's logs and a user's own ``Simulation`` with that reporter agree bit for bit."""
         return np.stack([triangle_area_magnitudes(v) for v in area_vectors])
-
-    def pressures(self) -> np.ndarray:
-        if self.feedback is None:
-            return np.array([self.context.getParameter(PRESSURE)])
-        return np.atleast_1d(self.feedback.pressure(self.areas()))
 
     def step(self, n_steps: int) -> None:
         # Simulation calls a reporter only after a step: apply what is due now (an excitation

@@ -16,7 +16,6 @@ from typing import Any
 import numpy as np
 
 from openmm_shell.model.excitations import merged_events
-from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.run.build import (
     area_reference,
     create_engine,
@@ -123,9 +122,7 @@ class Run:
     def _open_outputs(self, resume: dict | None) -> None:
         """Open the logs and the trajectory (appending after truncation to the checkpoint's
         sizes on resume)."""
-        p = self.scene["pressure"]
-        law = p["value"] if self.engine.feedback is None else PressureFeedback(p["feedback"], p["value"],
-                                                                               self.info["A0"], p["Amax"])
+        law = self.engine.pressure if self.engine.feedback is None else self.engine.feedback
         events = None if self.scene["excitations"]["mode"] == "none" else merged_events(self.timelines)
         self.log = RunLog(self.out, self.network, self.replicas, self.dt, logged_indices(self.scene, self.network),
                           self.guards, law, events, resume)
