@@ -1,7 +1,7 @@
 # The OpenMMShell plugin: three libraries and a SWIG module, laid out like openmmexampleplugin.
 #   libOpenMMShell.so           API (ShellForce, FrictionLeapfrogIntegrator, kernel interfaces) + serialization proxies
 #   libOpenMMShellReference.so  Reference kernels (also used by the CPU platform where it has none of its own)
-#   libOpenMMShellCPU.so        CPU ShellForce kernel (threads over shells)
+#   libOpenMMShellCPU.so        CPU ShellForce kernel (vectorised over replica shells, threads over blocks of shells)
 #   _shellplugin*.so + shellplugin.py   Python bindings
 # Everything is installed into openmm_shell/native with RUNPATH $ORIGIN and the openmm wheel's libraries
 # (site-packages/openmm_shell/native -> site-packages/OpenMM.libs/lib).
@@ -49,6 +49,9 @@ file(GLOB SHELL_CPU_SOURCES CONFIGURE_DEPENDS platforms/cpu/src/*.cpp)
 add_library(OpenMMShellCPU SHARED ${SHELL_CPU_SOURCES})
 target_include_directories(OpenMMShellCPU PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/platforms/cpu/include")
 target_link_libraries(OpenMMShellCPU PRIVATE OpenMMShellReference OpenMM::CPU)
+# The lane loops of CpuShellBatch: vectorised (OpenMP SIMD pragmas only, no OpenMP runtime; sqrt without
+# errno, selects without traps), and never contracted into fused multiply-adds, so that each lane rounds as the Reference kernel does.
+target_compile_options(OpenMMShellCPU PRIVATE -fopenmp-simd -fno-math-errno -fno-trapping-math -ffp-contract=off)
 
 install(TARGETS OpenMMShell OpenMMShellReference OpenMMShellCPU
     LIBRARY DESTINATION "${SHELL_NATIVE_INSTALL_DIR}"

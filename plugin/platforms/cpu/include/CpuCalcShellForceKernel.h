@@ -5,6 +5,7 @@
  * OpenMMShell: elastic shells swollen by hydrostatic pressure                 *
  * -------------------------------------------------------------------------- */
 
+#include "CpuShellBatch.h"
 #include "ReferenceCalcShellForceKernel.h"
 #include "openmm/cpu/CpuPlatform.h"
 #include <vector>
@@ -14,30 +15,50 @@ namespace OpenMMShell {
 /**
  * This kernel is invoked by ShellForce to calculate the forces acting on the system (CPU platform).
  *
- * With at least getMinShellsForThreads() shells and more than one thread, shells are handed out to
- * the platform's ThreadPool; each shell is computed entirely by one thread, in the same order and
- * with the same arithmetic as on the Reference platform, writing the forces of its own particles
- * only, so results do not depend on the number of threads.  With fewer shells the thread pool's
- * fixed cost per evaluation exceeds the work, and shells are computed on the calling thread.
+ * With at least getMinShellsForBatch() shells that are copies of one shell (an ensemble's replicas),
+ * the shells are computed vectorised over shells by CpuShellBatch, in blocks of
+ * CpuShellBatch::getNumLanes(); otherwise shell by shell as on the Reference platform.  Either way,
+ * with at least getMinShellsForThreads() shells and more than one thread, the blocks (or shells)
+ * are handed out to the platform's ThreadPool.  Each shell's arithmetic is the Reference platform's,
+ * in the same order, and each block or shell writes the forces of its own particles only, so the
+ * results equal the Reference platform's and do not depend on the number of threads.
  *
- * The threshold can be overridden with the environment variable OPENMM_SHELL_CPU_MIN_SHELLS
+ * The thread threshold can be overridden with the environment variable OPENMM_SHELL_CPU_MIN_SHELLS
  * (read when the Context is created).
  */
 class CpuCalcShellForceKernel : public ReferenceCalcShellForceKernel {
 public:
     CpuCalcShellForceKernel(std::string name, const OpenMM::Platform& platform, OpenMM::ReferencePlatform::PlatformData& data,
-            OpenMM::CpuPlatform::PlatformData& cpuData) : ReferenceCalcShellForceKernel(name, platform, data), cpuData(cpuData), minShellsForThreads(0) {
+            OpenMM::CpuPlatform::PlatformData& cpuData) : ReferenceCalcShellForceKernel(name, platform, data), cpuData(cpuData),
+            minShellsForThreads(0), batched(false) {
     }
     void initialize(const OpenMM::System& system, const ShellForce& force);
     double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy);
+    void copyParametersToContext(OpenMM::ContextImpl& context, const ShellForce& force,
+            const std::vector<int>& changedSprings, bool windowsChanged);
+    std::vector<double> getShellAreas() const;
+    std::vector<double> getShellPressures() const;
     /**
      * The default number of shells from which the thread pool is used: 32, the crossover measured
      * with 92-vertex shells and 2 threads on a 2-core machine (plugin/README.md).
      */
     static int getDefaultMinShellsForThreads();
+    /**
+     * The number of copies of one shell from which they are computed vectorised over shells: 4, the
+     * crossover measured with 92-vertex shells (plugin/README.md).
+     */
+    static int getMinShellsForBatch();
+    /**
+     * Whether this kernel computes its shells vectorised over shells.
+     */
+    bool isBatched() const {
+        return batched;
+    }
 private:
     OpenMM::CpuPlatform::PlatformData& cpuData;
     int minShellsForThreads;
+    bool batched;
+    CpuShellBatch batch;
 };
 
 } // namespace OpenMMShell

@@ -8,13 +8,47 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdlib>
+#include <functional>
 
 using namespace OpenMMShell;
 using namespace OpenMM;
 using namespace std;
 
+namespace {
+
+/**
+ * Run work(item, threadIndex) for item = 0 .. numItems-1, on the pool's threads in chunks when
+ * threaded, else in order on the calling thread (thread index 0).
+ */
+void forEachItem(ThreadPool& threads, int numItems, bool threaded, const function<void (int, int)>& work) {
+    if (!threaded) {
+        for (int item = 0; item < numItems; item++)
+            work(item, 0);
+        return;
+    }
+    // Which thread takes an item does not change its result.
+    const int chunk = max(1, numItems/(4*threads.getNumThreads()));
+    atomic<int> nextItem(0);
+    threads.execute([&](ThreadPool& /*pool*/, int threadIndex) {
+        while (true) {
+            int first = nextItem.fetch_add(chunk);
+            if (first >= numItems)
+                break;
+            for (int item = first; item < min(numItems, first+chunk); item++)
+                work(item, threadIndex);
+        }
+    });
+    threads.waitForThreads();
+}
+
+} // namespace
+
 int CpuCalcShellForceKernel::getDefaultMinShellsForThreads() {
     return 32;
+}
+
+int CpuCalcShellForceKernel::getMinShellsForBatch() {
+    return 4;
 }
 
 void CpuCalcShellForceKernel::initialize(const System& system, const ShellForce& force) {
@@ -23,35 +57,45 @@ void CpuCalcShellForceKernel::initialize(const System& system, const ShellForce&
     const char* value = getenv("OPENMM_SHELL_CPU_MIN_SHELLS");
     if (value != NULL && *value != '\0')
         minShellsForThreads = max(1, atoi(value));
+    batched = (force.getNumShells() >= getMinShellsForBatch() &&
+               batch.initialize(force, shellForce, cpuData.threads.getNumThreads()));
 }
 
 double CpuCalcShellForceKernel::execute(ContextImpl& context, bool includeForces, bool /*includeEnergy*/) {
     const vector<Vec3>& positions = *data.positions;
     vector<Vec3>& forces = *data.forces;
-    ThreadPool& threads = cpuData.threads;
     const int numShells = shellForce.getNumShells();
-    const int numThreads = threads.getNumThreads();
+    const bool threaded = (cpuData.threads.getNumThreads() > 1 && numShells >= minShellsForThreads);
     shellForce.beginEvaluation(context.getStepCount());
-    if (numThreads < 2 || numShells < minShellsForThreads) {
-        for (int shell = 0; shell < numShells; shell++)
+    if (!batched) {
+        forEachItem(cpuData.threads, numShells, threaded, [&](int shell, int /*thread*/) {
             shellForce.computeShell(shell, positions, forces, includeForces);
-    }
-    else {
-        // Shells are handed out in chunks; which thread takes a shell does not change its result.
-        const int chunk = max(1, numShells/(4*numThreads));
-        atomic<int> nextShell(0);
-        threads.execute([&](ThreadPool& /*pool*/, int /*threadIndex*/) {
-            while (true) {
-                int first = nextShell.fetch_add(chunk);
-                if (first >= numShells)
-                    break;
-                int last = min(numShells, first+chunk);
-                for (int shell = first; shell < last; shell++)
-                    shellForce.computeShell(shell, positions, forces, includeForces);
-            }
         });
-        threads.waitForThreads();
+        shellForce.computeLooseSprings(positions, forces, includeForces);
+        return shellForce.getTotalEnergy();
     }
+    batch.beginEvaluation(context.getStepCount());
+    forEachItem(cpuData.threads, batch.getNumBlocks(), threaded, [&](int block, int thread) {
+        batch.computeBlock(block, thread, positions, forces, includeForces);
+    });
     shellForce.computeLooseSprings(positions, forces, includeForces);
-    return shellForce.getTotalEnergy();
+    double energy = 0.0;
+    for (double shellEnergy : batch.getShellEnergies())
+        energy += shellEnergy;
+    return energy+shellForce.getLooseSpringsEnergy();
+}
+
+void CpuCalcShellForceKernel::copyParametersToContext(ContextImpl& context, const ShellForce& force,
+        const vector<int>& changedSprings, bool windowsChanged) {
+    ReferenceCalcShellForceKernel::copyParametersToContext(context, force, changedSprings, windowsChanged);
+    if (batched)
+        batch.copyParameters(force, changedSprings, windowsChanged);
+}
+
+vector<double> CpuCalcShellForceKernel::getShellAreas() const {
+    return batched ? batch.getShellAreas() : ReferenceCalcShellForceKernel::getShellAreas();
+}
+
+vector<double> CpuCalcShellForceKernel::getShellPressures() const {
+    return batched ? batch.getShellPressures() : ReferenceCalcShellForceKernel::getShellPressures();
 }

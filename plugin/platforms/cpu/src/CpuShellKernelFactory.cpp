@@ -4,6 +4,7 @@
 
 #include "CpuShellKernelFactory.h"
 #include "CpuCalcShellForceKernel.h"
+#include "CpuIntegrateFrictionLeapfrogStepKernel.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/cpu/CpuPlatform.h"
 #include "openmm/internal/ContextImpl.h"
@@ -18,8 +19,11 @@ extern "C" OPENMM_EXPORT void registerPlatforms() {
 extern "C" OPENMM_EXPORT void registerKernelFactories() {
     for (int i = 0; i < Platform::getNumPlatforms(); i++) {
         Platform& platform = Platform::getPlatform(i);
-        if (dynamic_cast<CpuPlatform*>(&platform) != NULL)
-            platform.registerKernelFactory(CalcShellForceKernel::Name(), new CpuShellKernelFactory());
+        if (dynamic_cast<CpuPlatform*>(&platform) != NULL) {
+            CpuShellKernelFactory* factory = new CpuShellKernelFactory();
+            platform.registerKernelFactory(CalcShellForceKernel::Name(), factory);
+            platform.registerKernelFactory(IntegrateFrictionLeapfrogStepKernel::Name(), factory);
+        }
     }
 }
 
@@ -32,5 +36,7 @@ KernelImpl* CpuShellKernelFactory::createKernelImpl(std::string name, const Plat
     CpuPlatform::PlatformData& cpuData = CpuPlatform::getPlatformData(context);
     if (name == CalcShellForceKernel::Name())
         return new CpuCalcShellForceKernel(name, platform, data, cpuData);
+    if (name == IntegrateFrictionLeapfrogStepKernel::Name())
+        return new CpuIntegrateFrictionLeapfrogStepKernel(name, platform, data);
     throw OpenMMException((std::string("Tried to create kernel with illegal kernel name '")+name+"'").c_str());
 }

@@ -23,7 +23,11 @@ public:
     void initialize(const OpenMM::System& system, const FrictionLeapfrogIntegrator& integrator);
     void execute(OpenMM::ContextImpl& context, const FrictionLeapfrogIntegrator& integrator);
     double computeKineticEnergy(OpenMM::ContextImpl& context, const FrictionLeapfrogIntegrator& integrator);
-private:
+protected:
+    /**
+     * Recompute velocityScale and forceScale if dt or the friction changed; returns whether they did.
+     */
+    bool updateScales(double dt, double friction);
     OpenMM::ReferencePlatform::PlatformData& data;
     std::vector<double> masses;
     std::vector<double> velocityScale, forceScale; // exp(-zeta dt/m) and exp(-zeta dt/(2m)) dt/m, per particle

@@ -49,6 +49,12 @@ public:
      * The total energy of the last evaluation, summed in a fixed order.
      */
     double getTotalEnergy() const;
+    /**
+     * The energy of the springs in no shell in the last evaluation.
+     */
+    double getLooseSpringsEnergy() const {
+        return groupEnergy[numShells];
+    }
     int getNumShells() const {
         return numShells;
     }
@@ -58,11 +64,40 @@ public:
     const std::vector<double>& getShellPressures() const {
         return shellPressureUsed;
     }
-private:
+    /**
+     * A spring as the kernels store it.
+     */
     struct Spring {
         int particle1, particle2;
         double stiffness, restLength;
     };
+    /**
+     * The springs grouped by shell, in the order they were added: group g (g = numShells: the
+     * springs in no shell) is getSprings()[getGroupSpringStart()[g] .. getGroupSpringStart()[g+1]).
+     */
+    const std::vector<Spring>& getSprings() const {
+        return springs;
+    }
+    const std::vector<int>& getGroupSpringStart() const {
+        return groupSpringStart;
+    }
+    /**
+     * Spring index (as in ShellForce) -> its position in getSprings().
+     */
+    const std::vector<int>& getSpringSlots() const {
+        return springSlot;
+    }
+    /**
+     * The triangles grouped by shell, three particles each: shell s holds triangles
+     * getShellTriangleStart()[s] .. getShellTriangleStart()[s+1].
+     */
+    const std::vector<int>& getTriangleParticles() const {
+        return triangleParticles;
+    }
+    const std::vector<int>& getShellTriangleStart() const {
+        return shellTriangleStart;
+    }
+private:
     double computeSprings(int group, const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& forces, bool includeForces);
     void copyWindows(const ShellForce& force);
     int numShells;

@@ -25,20 +25,24 @@ void ReferenceIntegrateFrictionLeapfrogStepKernel::initialize(const System& syst
     lastFriction = -1.0;
 }
 
+bool ReferenceIntegrateFrictionLeapfrogStepKernel::updateScales(double dt, double friction) {
+    if (dt == lastStepSize && friction == lastFriction)
+        return false;
+    for (int i = 0; i < (int) masses.size(); i++) {
+        if (masses[i] == 0.0)
+            continue;
+        velocityScale[i] = exp(-friction*dt/masses[i]);
+        forceScale[i] = exp(-friction*dt/(2*masses[i]))*dt/masses[i];
+    }
+    lastStepSize = dt;
+    lastFriction = friction;
+    return true;
+}
+
 void ReferenceIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& context, const FrictionLeapfrogIntegrator& integrator) {
     const double dt = integrator.getStepSize();
-    const double friction = integrator.getFriction();
     const int numParticles = masses.size();
-    if (dt != lastStepSize || friction != lastFriction) {
-        for (int i = 0; i < numParticles; i++) {
-            if (masses[i] == 0.0)
-                continue;
-            velocityScale[i] = exp(-friction*dt/masses[i]);
-            forceScale[i] = exp(-friction*dt/(2*masses[i]))*dt/masses[i];
-        }
-        lastStepSize = dt;
-        lastFriction = friction;
-    }
+    updateScales(dt, integrator.getFriction());
     vector<Vec3>& positions = *data.positions;
     vector<Vec3>& velocities = *data.velocities;
     const vector<Vec3>& forces = *data.forces;

@@ -1,0 +1,62 @@
+/* -------------------------------------------------------------------------- *
+ * OpenMMShell: elastic shells swollen by hydrostatic pressure                 *
+ * -------------------------------------------------------------------------- */
+
+#include "CpuIntegrateFrictionLeapfrogStepKernel.h"
+#include "openmm/internal/ContextImpl.h"
+
+using namespace OpenMMShell;
+using namespace OpenMM;
+using namespace std;
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define SHELL_TARGET_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define SHELL_TARGET_CLONES
+#endif
+
+namespace {
+
+/**
+ * v <- v*velocityScale + f*forceScale, x <- x + v*dt for n coordinates.
+ */
+SHELL_TARGET_CLONES void leapfrog(int n, double dt, const double* velocityScale, const double* forceScale, const double* f,
+        double* v, double* x) {
+#pragma omp simd
+    for (int i = 0; i < n; i++) {
+        v[i] = v[i]*velocityScale[i]+f[i]*forceScale[i];
+        x[i] += v[i]*dt;
+    }
+}
+
+} // namespace
+
+void CpuIntegrateFrictionLeapfrogStepKernel::initialize(const System& system, const FrictionLeapfrogIntegrator& integrator) {
+    ReferenceIntegrateFrictionLeapfrogStepKernel::initialize(system, integrator);
+    hasMasslessParticles = false;
+    for (double mass : masses)
+        if (mass == 0.0)
+            hasMasslessParticles = true;
+    coordinateVelocityScale.assign(3*masses.size(), 0.0);
+    coordinateForceScale.assign(3*masses.size(), 0.0);
+}
+
+void CpuIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& context, const FrictionLeapfrogIntegrator& integrator) {
+    if (hasMasslessParticles || hasVirtualSites) {
+        ReferenceIntegrateFrictionLeapfrogStepKernel::execute(context, integrator);
+        return;
+    }
+    const double dt = integrator.getStepSize();
+    const int numParticles = masses.size();
+    if (updateScales(dt, integrator.getFriction()))
+        for (int i = 0; i < numParticles; i++)
+            for (int k = 0; k < 3; k++) {
+                coordinateVelocityScale[3*i+k] = velocityScale[i];
+                coordinateForceScale[3*i+k] = forceScale[i];
+            }
+    if (numParticles > 0)
+        leapfrog(3*numParticles, dt, coordinateVelocityScale.data(), coordinateForceScale.data(), &(*data.forces)[0][0],
+                 &(*data.velocities)[0][0], &(*data.positions)[0][0]);
+    data.time += dt;
+    data.stepCount++;
+}

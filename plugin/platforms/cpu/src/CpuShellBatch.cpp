@@ -1,0 +1,350 @@
+/* -------------------------------------------------------------------------- *
+ * OpenMMShell: elastic shells swollen by hydrostatic pressure                 *
+ * -------------------------------------------------------------------------- */
+
+#include "CpuShellBatch.h"
+#include <algorithm>
+#include <climits>
+#include <cmath>
+#include <limits>
+
+using namespace OpenMMShell;
+using namespace OpenMM;
+using namespace std;
+
+// One clone of the lane arithmetic per instruction set, chosen by the loader (GCC's ifunc).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define SHELL_TARGET_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define SHELL_TARGET_CLONES
+#endif
+
+namespace {
+
+const int LANES = 8;
+
+/**
+ * Pointers to one block's arrays (see CpuShellBatch).
+ */
+struct Block {
+    int numSprings, numTriangles;
+    const int* springParticles;   // 2 local particle indices per spring
+    const int* triangleParticles; // 3 per triangle
+    int centerParticle;
+    const double* stiffness;      // [spring][lane]
+    const double* restLength;
+    const double* pressure;       // [lane]
+    const double* gain;
+    const double* p0;
+    const double* a0;
+    const double* amax;
+    const double* x;              // [3*particle+k][lane]
+    double* f;
+    double* vectorArea;           // [3*triangle+k][lane]
+    double* energy;               // [lane]
+    double* area;
+    double* pressureUsed;
+};
+
+/**
+ * ReferenceShellForce::computeShell() for LANES shells at once: the same operations in the same order.
+ */
+template <bool CUBIC>
+inline __attribute__((always_inline)) void computeLanes(const Block& b) {
+    const int L = LANES;
+    double energy[LANES], area[LANES], volume3[LANES];
+    for (int l = 0; l < L; l++)
+        energy[l] = area[l] = volume3[l] = 0.0;
+    for (int s = 0; s < b.numSprings; s++) {
+        const double* x1 = b.x+3*L*b.springParticles[2*s];
+        const double* x2 = b.x+3*L*b.springParticles[2*s+1];
+        double* f1 = b.f+3*L*b.springParticles[2*s];
+        double* f2 = b.f+3*L*b.springParticles[2*s+1];
+        const double* stiffness = b.stiffness+L*s;
+        const double* restLength = b.restLength+L*s;
+#pragma omp simd
+        for (int l = 0; l < L; l++) {
+            double dx = x1[l]-x2[l], dy = x1[L+l]-x2[L+l], dz = x1[2*L+l]-x2[2*L+l];
+            double r = sqrt(dx*dx+dy*dy+dz*dz);
+            double springEnergy, dEdR;
+            if (CUBIC) {
+                double q = r/restLength[l]-1;
+                double q3 = q*q*q;
+                springEnergy = 0.25*stiffness[l]*restLength[l]*restLength[l]*q3*q;
+                dEdR = stiffness[l]*restLength[l]*q3;
+            }
+            else {
+                double dr = r-restLength[l];
+                springEnergy = 0.5*stiffness[l]*dr*dr;
+                dEdR = stiffness[l]*dr;
+            }
+            energy[l] += springEnergy;
+            double scale = -dEdR/r;   // computed in every lane, used where r > 0 (as the Reference kernel)
+            scale = (r > 0 ? scale : 0.0);
+            f1[l] += dx*scale;
+            f1[L+l] += dy*scale;
+            f1[2*L+l] += dz*scale;
+            f2[l] -= dx*scale;
+            f2[L+l] -= dy*scale;
+            f2[2*L+l] -= dz*scale;
+        }
+    }
+    const double* center = b.x+3*L*b.centerParticle;
+    for (int t = 0; t < b.numTriangles; t++) {
+        const double* xa = b.x+3*L*b.triangleParticles[3*t];
+        const double* xb = b.x+3*L*b.triangleParticles[3*t+1];
+        const double* xc = b.x+3*L*b.triangleParticles[3*t+2];
+        double* an = b.vectorArea+3*L*t;
+#pragma omp simd
+        for (int l = 0; l < L; l++) {
+            double ux = xb[l]-xa[l], uy = xb[L+l]-xa[L+l], uz = xb[2*L+l]-xa[2*L+l];
+            double wx = xc[l]-xa[l], wy = xc[L+l]-xa[L+l], wz = xc[2*L+l]-xa[2*L+l];
+            double nx = (uy*wz-uz*wy)*0.5, ny = (uz*wx-ux*wz)*0.5, nz = (ux*wy-uy*wx)*0.5;
+            an[l] = nx;
+            an[L+l] = ny;
+            an[2*L+l] = nz;
+            area[l] += sqrt(nx*nx+ny*ny+nz*nz);
+            volume3[l] += (xa[l]-center[l])*nx+(xa[L+l]-center[L+l])*ny+(xa[2*L+l]-center[2*L+l])*nz;
+        }
+    }
+    double p[LANES];
+    for (int l = 0; l < L; l++) {
+        p[l] = b.pressure[l];
+        if (b.gain[l] != 0)
+            p[l] = b.p0[l]*(1.0+b.gain[l]*(area[l]-b.a0[l])/(b.amax[l]-b.a0[l]));
+        b.energy[l] = energy[l]-p[l]*volume3[l];
+        b.area[l] = area[l];
+        b.pressureUsed[l] = p[l];
+    }
+    for (int t = 0; t < b.numTriangles; t++) {
+        const double* an = b.vectorArea+3*L*t;
+        for (int k = 0; k < 3; k++) {
+            double* fk = b.f+3*L*b.triangleParticles[3*t+k];
+#pragma omp simd
+            for (int l = 0; l < L; l++) {
+                fk[l] += an[l]*p[l];
+                fk[L+l] += an[L+l]*p[l];
+                fk[2*L+l] += an[2*L+l]*p[l];
+            }
+        }
+    }
+}
+
+SHELL_TARGET_CLONES void computeLanesCubic(const Block& b) {
+    computeLanes<true>(b);
+}
+
+SHELL_TARGET_CLONES void computeLanesHookean(const Block& b) {
+    computeLanes<false>(b);
+}
+
+} // namespace
+
+int CpuShellBatch::getNumLanes() {
+    return LANES;
+}
+
+bool CpuShellBatch::initialize(const ShellForce& force, const ReferenceShellForce& groupedForce, int numThreads) {
+    const vector<ReferenceShellForce::Spring>& springs = groupedForce.getSprings();
+    const vector<int>& springStart = groupedForce.getGroupSpringStart();
+    const vector<int>& triangles = groupedForce.getTriangleParticles();
+    const vector<int>& triangleStart = groupedForce.getShellTriangleStart();
+    const int shells = groupedForce.getNumShells();
+    if (shells < 1 || triangleStart[1] == 0)
+        return false;
+    const int S = springStart[1]-springStart[0], T = triangleStart[1]-triangleStart[0];
+
+    // Shell s must be shell 0 shifted by offset[s], with disjoint particle ranges in increasing order.
+
+    vector<int> particles(triangles.begin(), triangles.begin()+3*T);
+    for (int j = 0; j < S; j++) {
+        particles.push_back(springs[j].particle1);
+        particles.push_back(springs[j].particle2);
+    }
+    sort(particles.begin(), particles.end());
+    particles.erase(unique(particles.begin(), particles.end()), particles.end());
+    const int span = particles.back()-particles.front()+1;
+    vector<int> offset(shells);
+    for (int s = 0; s < shells; s++) {
+        if (springStart[s+1]-springStart[s] != S || triangleStart[s+1]-triangleStart[s] != T)
+            return false;
+        offset[s] = triangles[3*triangleStart[s]]-triangles[0];
+        if (s > 0 && offset[s]-offset[s-1] < span)
+            return false;
+        for (int i = 0; i < 3*T; i++)
+            if (triangles[3*triangleStart[s]+i] != triangles[i]+offset[s])
+                return false;
+        for (int j = 0; j < S; j++) {
+            const ReferenceShellForce::Spring& spring = springs[springStart[s]+j];
+            if (spring.particle1 != springs[j].particle1+offset[s] || spring.particle2 != springs[j].particle2+offset[s])
+                return false;
+        }
+    }
+
+    // The template by local particle index.
+
+    grouped = &groupedForce;
+    numShells = shells;
+    numBlocks = (shells+LANES-1)/LANES;
+    numTemplateParticles = particles.size();
+    numTemplateSprings = S;
+    numTemplateTriangles = T;
+    templateParticles = particles;
+    shellOffset = offset;
+    auto local = [&](int particle) {
+        return (int) (lower_bound(particles.begin(), particles.end(), particle)-particles.begin());
+    };
+    springParticles.resize(2*S);
+    for (int j = 0; j < S; j++) {
+        springParticles[2*j] = local(springs[j].particle1);
+        springParticles[2*j+1] = local(springs[j].particle2);
+    }
+    triangleParticles.resize(3*T);
+    for (int i = 0; i < 3*T; i++)
+        triangleParticles[i] = local(triangles[i]);
+    centerParticle = triangleParticles[0];
+
+    // Lanes: block b, spring j, lane l is ((b*S+j)*LANES+l), shell b*LANES+l; lanes past the last shell
+    // repeat the last shell (computed, never written back).
+
+    const int numLanes = numBlocks*S*LANES;
+    laneSlot.resize(numLanes);
+    slotLane.assign(springs.size(), -1);
+    for (int b = 0; b < numBlocks; b++)
+        for (int j = 0; j < S; j++)
+            for (int l = 0; l < LANES; l++) {
+                int shell = b*LANES+l;
+                int lane = (b*S+j)*LANES+l;
+                laneSlot[lane] = springStart[min(shell, shells-1)]+j;
+                if (shell < shells)
+                    slotLane[laneSlot[lane]] = lane;
+            }
+    laneStiffness.resize(numLanes);
+    laneRestLength.resize(numLanes);
+    excitedCount.assign(numLanes, 0);
+    const int blockValues = numBlocks*LANES;
+    lanePressure.resize(blockValues);
+    laneGain.resize(blockValues);
+    laneP0.resize(blockValues);
+    laneA0.resize(blockValues);
+    laneAmax.resize(blockValues);
+    scratchPositions.assign(numThreads, vector<double>(3*numTemplateParticles*LANES));
+    scratchForces.assign(numThreads, vector<double>(3*numTemplateParticles*LANES));
+    scratchVectorAreas.assign(numThreads, vector<double>(3*T*LANES));
+    shellEnergy.assign(shells, 0.0);
+    shellArea.assign(shells, numeric_limits<double>::quiet_NaN());
+    shellPressureUsed.assign(shells, numeric_limits<double>::quiet_NaN());
+    copyPressures(force);
+    copyWindows(force);
+    return true;
+}
+
+void CpuShellBatch::copyParameters(const ShellForce& force, const vector<int>& /*changedSprings*/, bool windowsChanged) {
+    // The base parameters live in grouped (already updated); replaying recomputes every lane from them.
+    copyPressures(force);
+    if (windowsChanged)
+        copyWindows(force);
+    replayWindows = true;
+}
+
+void CpuShellBatch::copyPressures(const ShellForce& force) {
+    cubic = (force.getSpringLaw() == ShellForce::Cubic);
+    excitedStiffness = force.getExcitedStiffness();
+    excitedLengthFactor = force.getExcitedLengthFactor();
+    for (int v = 0; v < numBlocks*LANES; v++) {
+        int shell = min(v, numShells-1), gain;
+        lanePressure[v] = force.getShellPressure(shell);
+        force.getShellFeedback(shell, gain, laneP0[v], laneA0[v], laneAmax[v]);
+        laneGain[v] = gain;
+    }
+}
+
+void CpuShellBatch::copyWindows(const ShellForce& force) {
+    const vector<int>& springSlots = grouped->getSpringSlots();
+    transitions.clear();
+    for (int i = 0; i < force.getNumWindows(); i++) {
+        int spring;
+        long long onStep, offStep;
+        force.getWindowParameters(i, spring, onStep, offStep);
+        int lane = slotLane[springSlots[spring]];
+        if (lane < 0)
+            continue; // a spring in no shell: ReferenceShellForce evaluates its windows
+        transitions.push_back({onStep, lane, 1});
+        transitions.push_back({offStep, lane, -1});
+    }
+    stable_sort(transitions.begin(), transitions.end(), [](const Transition& a, const Transition& b) {
+        return a.step < b.step;
+    });
+    replayWindows = true;
+}
+
+void CpuShellBatch::applyExcitation(int lane) {
+    const ReferenceShellForce::Spring& spring = grouped->getSprings()[laneSlot[lane]];
+    if (excitedCount[lane] > 0) {
+        laneStiffness[lane] = excitedStiffness;
+        laneRestLength[lane] = spring.restLength*excitedLengthFactor;
+    }
+    else {
+        laneStiffness[lane] = spring.stiffness;
+        laneRestLength[lane] = spring.restLength;
+    }
+}
+
+void CpuShellBatch::beginEvaluation(long long stepCount) {
+    if (replayWindows || stepCount < lastStepCount) {
+        fill(excitedCount.begin(), excitedCount.end(), 0);
+        for (nextTransition = 0; nextTransition < transitions.size() && transitions[nextTransition].step <= stepCount; nextTransition++)
+            excitedCount[transitions[nextTransition].lane] += transitions[nextTransition].change;
+        for (int lane = 0; lane < (int) laneSlot.size(); lane++)
+            applyExcitation(lane);
+        replayWindows = false;
+    }
+    else {
+        for (; nextTransition < transitions.size() && transitions[nextTransition].step <= stepCount; nextTransition++) {
+            excitedCount[transitions[nextTransition].lane] += transitions[nextTransition].change;
+            applyExcitation(transitions[nextTransition].lane);
+        }
+    }
+    lastStepCount = stepCount;
+}
+
+void CpuShellBatch::computeBlock(int block, int thread, const vector<Vec3>& positions, vector<Vec3>& forces, bool includeForces) {
+    const int L = LANES, N = numTemplateParticles, S = numTemplateSprings;
+    double* x = scratchPositions[thread].data();
+    double* f = scratchForces[thread].data();
+    int offset[LANES];
+    for (int l = 0; l < L; l++)
+        offset[l] = shellOffset[min(block*L+l, numShells-1)];
+    for (int i = 0; i < N; i++)
+        for (int l = 0; l < L; l++) {
+            const Vec3& position = positions[templateParticles[i]+offset[l]];
+            const Vec3& force = forces[templateParticles[i]+offset[l]];
+            for (int k = 0; k < 3; k++) {
+                x[(3*i+k)*L+l] = position[k];
+                f[(3*i+k)*L+l] = force[k];
+            }
+        }
+    double energy[LANES], area[LANES], pressure[LANES];
+    Block b = {S, numTemplateTriangles, springParticles.data(), triangleParticles.data(), centerParticle,
+               laneStiffness.data()+block*S*L, laneRestLength.data()+block*S*L, lanePressure.data()+block*L,
+               laneGain.data()+block*L, laneP0.data()+block*L, laneA0.data()+block*L, laneAmax.data()+block*L,
+               x, f, scratchVectorAreas[thread].data(), energy, area, pressure};
+    if (cubic)
+        computeLanesCubic(b);
+    else
+        computeLanesHookean(b);
+    const int lanes = min(L, numShells-block*L);
+    for (int l = 0; l < lanes; l++) {
+        int shell = block*L+l;
+        shellEnergy[shell] = energy[l];
+        shellArea[shell] = area[l];
+        shellPressureUsed[shell] = pressure[l];
+    }
+    if (includeForces)
+        for (int i = 0; i < N; i++)
+            for (int l = 0; l < lanes; l++) {
+                Vec3& force = forces[templateParticles[i]+offset[l]];
+                for (int k = 0; k < 3; k++)
+                    force[k] = f[(3*i+k)*L+l];
+            }
+}
