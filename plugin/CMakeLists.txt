@@ -2,6 +2,7 @@
 #   libOpenMMShell.so           API (ShellForce, FrictionLeapfrogIntegrator, kernel interfaces) + serialization proxies
 #   libOpenMMShellReference.so  Reference kernels (also used by the CPU platform where it has none of its own)
 #   libOpenMMShellCPU.so        CPU ShellForce kernel (vectorised over replica shells, threads over blocks of shells)
+#   libOpenMMShellYardstick.so  the benchmark's compiled scalar loop (no OpenMM)
 #   _shellplugin*.so + shellplugin.py   Python bindings
 # Everything is installed into openmm_shell/native with RUNPATH $ORIGIN and the openmm wheel's libraries
 # (site-packages/openmm_shell/native -> site-packages/OpenMM.libs/lib).
@@ -53,7 +54,11 @@ target_link_libraries(OpenMMShellCPU PRIVATE OpenMMShellReference OpenMM::CPU)
 # errno, selects without traps), and never contracted into fused multiply-adds, so that each lane rounds as the Reference kernel does.
 target_compile_options(OpenMMShellCPU PRIVATE -fopenmp-simd -fno-math-errno -fno-trapping-math -ffp-contract=off)
 
-install(TARGETS OpenMMShell OpenMMShellReference OpenMMShellCPU
+# The benchmark's yardstick: the model as a plain compiled scalar loop outside OpenMM (C interface, ctypes),
+# built with the same flags as the Reference kernels.
+add_library(OpenMMShellYardstick SHARED benchmarks/ShellYardstick.cpp)
+
+install(TARGETS OpenMMShell OpenMMShellReference OpenMMShellCPU OpenMMShellYardstick
     LIBRARY DESTINATION "${SHELL_NATIVE_INSTALL_DIR}"
     RUNTIME DESTINATION "${SHELL_NATIVE_INSTALL_DIR}")
 

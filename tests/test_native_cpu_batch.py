@@ -146,7 +146,8 @@ def test_batched_cpu_going_back_in_steps_replays_windows():
     finals = []
     for name in ("Reference", "CPU"):
         system, x0, _ = build(["fullerene"] * 8)
-        context = mm.Context(system, native.NativeFrictionLeapfrogIntegrator(0.01, 6.0), mm.Platform.getPlatformByName(name))
+        integrator = native.NativeFrictionLeapfrogIntegrator(0.01, 6.0)
+        context = mm.Context(system, integrator, mm.Platform.getPlatformByName(name))
         context.setPositions(x0)
         context.getIntegrator().step(150)
         context.setStepCount(0)

@@ -16,6 +16,9 @@ import openmm as mm
 from openmm_shell.engines.base import Engine
 from openmm_shell.model.network import ShellNetwork, stack_indices
 
+#: The platforms the plugin has kernels for.
+NATIVE_PLATFORMS = ("Reference", "CPU")
+
 
 class NativeEngine(Engine):
     """R independent shells of one network in one Context of the native plugin.

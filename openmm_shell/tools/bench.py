@@ -27,7 +27,9 @@ import numpy as np
 import openmm as mm
 import openmm.app as app
 
+from openmm_shell import native
 from openmm_shell.engines import ENGINES
+from openmm_shell.engines.native import NATIVE_PLATFORMS
 from openmm_shell.engines.reporters import AreaReporter, ExcitationReporter
 from openmm_shell.model.excitations import (
     RESTORE,
@@ -43,6 +45,7 @@ from openmm_shell.model.topology import shell_topology
 from openmm_shell.run.build import create_platform, scene_guard
 from openmm_shell.run.guards import ShellGuard
 from openmm_shell.run.schema import PLATFORMS, PRECISIONS, SCHEMA
+from openmm_shell.tools import yardstick
 from openmm_shell.tools.bench_replicas import benchmark_replicas
 from openmm_shell.tools.bench_report import bench_table, guard_table, plot, replica_table
 from openmm_shell.tools.output import machine_line, write_csv
@@ -187,6 +190,31 @@ def openmm_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
     return simulation.step
 
 
+def native_engine(setup: BenchSetup, workload: Workload, platform: str, precision: str) -> Callable[[int], None]:
+    """The :class:`~openmm_shell.engines.native.NativeEngine` (one shell) running ``workload``: the
+    excitations as windows, the feedback inside the force, the rows written as the per-event engine's
+    reporter writes them; returns its ``step``."""
+    timelines = [setup.timeline] if workload.excitations else ()
+    engine = ENGINES["native"](setup.network, 1, *make_platform(platform, PRECISIONS[platform][0]), friction=FRICTION,
+                               dt=setup.dt,
+                               pressure=P0, feedback=setup.feedback if workload.feedback else None, timelines=timelines)
+    engine.set_state(setup.start)
+    if not workload.logging:
+        return engine.step
+    reporter = setup.area_reporter(lambda area, state: float(engine.pressures()[0]),
+                                   lambda: int(engine.n_excited(np.array([engine.step_count]))[0, 0]))
+
+    def step(n: int) -> None:
+        end = engine.step_count + n
+        while engine.step_count < end:
+            next_row = (engine.step_count // setup.log_interval + 1) * setup.log_interval
+            engine.step(min(end, next_row) - engine.step_count)
+            if engine.step_count % setup.log_interval == 0:
+                reporter.write_row(engine.step_count, engine.positions()[0])
+
+    return step
+
+
 class ReferenceEngine:
     """The NumPy :class:`ReferenceShell` driven like a run: excitations applied at their steps, the
     area logged (same :class:`AreaReporter` and guard) every ``log_interval`` steps."""
@@ -229,6 +257,12 @@ class ReferenceEngine:
             self.next_action += 1
 
 
+def _yardstick_steps(setup: BenchSetup, feedback: PressureFeedback | None, n: int) -> None:
+    """``n`` steps of the compiled scalar loop (:mod:`openmm_shell.tools.yardstick`) from the steady state."""
+    yardstick.run_yardstick(setup.network, setup.start, 1, n, dt=setup.dt, friction=FRICTION, pressure=P0,
+                            feedback=feedback)
+
+
 def guard_cost(setup: BenchSetup, rows: int = 2000, repeats: int = 5) -> dict[str, float]:
     """CPU-time microseconds per logged row of :meth:`AreaReporter.write_row` without and with the
     :class:`ShellGuard` (the relaxed state, the file in ``setup.log``); medians over ``repeats``."""
@@ -259,7 +293,7 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
     Returns
     -------
     rows : list of dict
-        One per (engine, workload): engine ("OpenMM" or "NumPy"), platform, precision, workload,
+        One per (engine, workload): engine ("NumPy", "per-event" or "native"), platform, precision, workload,
         feedback, excitations, logging (bools), steps_per_second, numpy_steps_per_second, ratio
         (wall clock), cpu_steps_per_second, cpu_ratio (per CPU-second of this process).
     guard : dict
@@ -269,17 +303,24 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
     start = relaxed_positions(network)
     total = warmup + repeats * steps
     rows: list[dict[str, Any]] = []
-    engines = [("NumPy", "numpy", "double")] + [("OpenMM", p, q) for p in platforms for q in PRECISIONS[p]]
+    engines = [("NumPy", "numpy", "double")] + [("per-event", p, q) for p in platforms for q in PRECISIONS[p]]
+    if native.AVAILABLE:
+        engines += [("native", p, "double") for p in platforms if p in NATIVE_PLATFORMS]
     with tempfile.TemporaryFile("w+") as log:
         timeline = ExcitationTimeline.from_onsets(nonperiodic_schedule(network, (total + 1) * dt),
                                                   PAPER_EXCITATION.lifetime, dt)
         setup = BenchSetup(network, start, timeline, log_interval, log, dt)
         for workload in workloads:
-            advance = {(engine, name, precision): ReferenceEngine(setup, workload) if engine == "NumPy"
-                       else openmm_engine(setup, workload, name, precision) for engine, name, precision in engines}
+            build = {"NumPy": lambda s, w, *_: ReferenceEngine(s, w), "per-event": openmm_engine,
+                     "native": native_engine}
+            advance = {(engine, name, precision): build[engine](setup, workload, name, precision)
+                       for engine, name, precision in engines}
+            if yardstick.available() and not (workload.excitations or workload.logging):
+                advance[("compiled loop", "none (C++)", "double")] = functools.partial(
+                    _yardstick_steps, setup, setup.feedback if workload.feedback else None)
             rates = interleaved_rates(advance, steps, repeats, warmup)
             numpy_rates = {clock: np.array(r) for clock, r in rates[engines[0]].items()}
-            for key in engines:
+            for key in advance:
                 engine, name, precision = key
                 wall, cpu = np.array(rates[key]["wall"]), np.array(rates[key]["cpu"])
                 rows.append({"engine": engine, "platform": name, "precision": precision, "workload": workload.label,

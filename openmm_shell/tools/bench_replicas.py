@@ -17,6 +17,8 @@ from openmm_shell.run.build import equilibrate
 from openmm_shell.run.scenes import load_scene
 from openmm_shell.run.schedules import replica_onsets
 from openmm_shell.run.schema import PLATFORMS
+from openmm_shell.tools.yardstick import available as yardstick_available
+from openmm_shell.tools.yardstick import run_yardstick
 
 
 def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: int, *,
@@ -29,7 +31,9 @@ def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: i
     feedback (Eq. 12). Each row times ``steps`` steps of one engine (one Context) after 10
     warm-up steps (excitations applied on the way, logging excluded), and
     :class:`~openmm_shell.model.reference.BatchedReference` over all R replicas for
-    min(steps, 20000 // R) steps (at least 2). ``max_relative_deviation`` compares the first
+    min(steps, 20000 // R) steps (at least 2), and the compiled scalar loop
+    (:mod:`~openmm_shell.tools.yardstick`, feedback without excitations) for min(steps, 200000 // R)
+    steps. ``max_relative_deviation`` compares the first
     min(R, 4) replicas with the NumPy reference after the same steps (max |dx| / max |x|).
     Platforms of :data:`openmm_shell.run.schema.PLATFORMS` absent here are skipped, and so is the
     per-event engine for R > 1.
@@ -56,7 +60,8 @@ def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: i
     -------
     list of dict
         Keys: engine, platform, precision, replicas, steps, seconds, replica_steps_per_second,
-        numpy_replica_steps_per_second, max_relative_deviation, window_uploads (in the timed
+        numpy_replica_steps_per_second, compiled_loop_replica_steps_per_second (None where the
+        plugin is not built), max_relative_deviation, window_uploads (in the timed
         steps; None for engines without windows to upload).
     """
     unknown = [p for p in platforms if p not in PLATFORMS] + [e for e in engines if e not in ENGINES]
@@ -82,6 +87,9 @@ def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: i
         reference.advance(steps + 10)
         numpy_steps = max(2, min(steps, 20000 // replicas))
         numpy_seconds = _timed(_reference(network, start, feedback, timelines).advance, numpy_steps)
+        loop_steps = max(2, min(steps, 200000 // replicas))
+        loop_rate = (replicas * loop_steps / run_yardstick(network, start, replicas, loop_steps, feedback=feedback)[0]
+                     if yardstick_available() else None)
         for engine_name in engines:
             if engine_name == "per-event" and replicas > 1:
                 continue
@@ -103,6 +111,7 @@ def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: i
                              "window_uploads": None if uploads is None else uploads - before["window_uploads"],
                              "replica_steps_per_second": replicas * steps / seconds,
                              "numpy_replica_steps_per_second": replicas * numpy_steps / numpy_seconds,
+                             "compiled_loop_replica_steps_per_second": loop_rate,
                              "max_relative_deviation": float(np.max(np.abs(x - reference.positions))
                                                              / np.max(np.abs(reference.positions)))})
     return rows

@@ -23,37 +23,42 @@ def bench_table(rows: list[dict[str, Any]]) -> str:
 def guard_table(guard: dict[str, float], rows: list[dict[str, Any]], log_interval: int) -> str:
     """The guard's cost per logged row, and as a share of the CPU time of ``log_interval`` steps
     on each OpenMM platform (plain workload)."""
-    plain = [r for r in rows if r["engine"] == "OpenMM" and r["workload"] == "plain"]
-    table = [[f"{r['platform']} ({r['precision']})", guard["row_us"], guard["row_with_guard_us"], guard["guard_us"],
-              100 * guard["guard_us"] * 1e-6 * r["cpu_steps_per_second"] / log_interval] for r in plain]
-    return markdown_table(["platform", "row without guard (CPU us)", "row with guard (CPU us)", "guard (CPU us/row)",
-                           f"guard, % of the CPU time of {log_interval} steps"], table)
+    plain = [r for r in rows if r["engine"] in ("per-event", "native") and r["workload"] == "plain"]
+    table = [[f"{r['engine']}, {r['platform']} ({r['precision']})", guard["row_us"], guard["row_with_guard_us"],
+              guard["guard_us"], 100 * guard["guard_us"] * 1e-6 * r["cpu_steps_per_second"] / log_interval]
+             for r in plain]
+    return markdown_table(["engine, platform", "row without guard (CPU us)", "row with guard (CPU us)",
+                           "guard (CPU us/row)", f"guard, % of the CPU time of {log_interval} steps"], table)
 
 
 def replica_table(rows: list[dict[str, Any]]) -> str:
     """Rows of ``benchmark_replicas`` as Markdown, with the speed-up over NumPy (and the deviation
     from the NumPy reference where the rows report it)."""
     deviation = all("max_relative_deviation" in r for r in rows)
+    loop = all(r.get("compiled_loop_replica_steps_per_second") for r in rows)
     header = ["engine", "platform", "precision", "replicas", "replica-steps/s", "NumPy replica-steps/s", "x NumPy"]
     table = [[r["engine"], r["platform"], r["precision"], r["replicas"], float(r["replica_steps_per_second"]),
               float(r["numpy_replica_steps_per_second"]),
               float(r["replica_steps_per_second"]) / float(r["numpy_replica_steps_per_second"])]
+             + ([loop_rate := float(r["compiled_loop_replica_steps_per_second"]),
+                 float(r["replica_steps_per_second"]) / loop_rate] if loop else [])
              + ([float(r["max_relative_deviation"])] if deviation else []) for r in rows]
-    return markdown_table(header + (["max deviation from NumPy"] if deviation else []), table)
+    return markdown_table(header + (["compiled loop replica-steps/s", "x compiled loop"] if loop else [])
+                          + (["max deviation from NumPy"] if deviation else []), table)
 
 
 def plot(rows: list[dict[str, Any]], path: Path) -> None:
-    """Bars of the speed-up over NumPy per workload and OpenMM engine, by wall and by CPU time (PNG)."""
+    """Bars of the speed-up over NumPy per workload and engine (and platform), by wall and by CPU time (PNG)."""
     plt = pyplot()
     labels = list(dict.fromkeys(r["workload"] for r in rows))
-    engines = list(dict.fromkeys((r["platform"], r["precision"]) for r in rows if r["engine"] == "OpenMM"))
+    engines = list(dict.fromkeys((r["engine"], r["platform"], r["precision"]) for r in rows if r["engine"] != "NumPy"))
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), sharey=True)
     width = 0.8 / max(1, len(engines))
     for ax, key, clock in ((axes[0], "ratio", "wall time"), (axes[1], "cpu_ratio", "CPU time of the process")):
-        for k, (name, precision) in enumerate(engines):
-            ratios = [next(r[key] for r in rows if r["workload"] == w and r["platform"] == name
-                           and r["precision"] == precision) for w in labels]
-            ax.bar(np.arange(len(labels)) + k * width, ratios, width, label=f"{name} ({precision})")
+        for k, (engine, name, precision) in enumerate(engines):
+            ratios = [next((r[key] for r in rows if r["workload"] == w and r["engine"] == engine
+                            and r["platform"] == name and r["precision"] == precision), np.nan) for w in labels]
+            ax.bar(np.arange(len(labels)) + k * width, ratios, width, label=f"{engine}, {name} ({precision})")
         ax.axhline(1.0, color="k", lw=0.8, ls="--", label="NumPy reference")
         ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2, labels, rotation=25, ha="right", fontsize=8)
         ax.set_title(f"steps/s relative to NumPy, by {clock}", fontsize=9)
