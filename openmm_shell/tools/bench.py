@@ -48,7 +48,8 @@ from openmm_shell.run.schema import PLATFORMS, PRECISIONS, SCHEMA
 from openmm_shell.tools import yardstick
 from openmm_shell.tools.bench_replicas import benchmark_replicas
 from openmm_shell.tools.bench_report import bench_table, guard_table, plot, replica_table
-from openmm_shell.tools.output import machine_line, write_csv
+from openmm_shell.tools.bench_workload import add_workload_arguments, workload_main
+from openmm_shell.tools.output import machine_line, positive_int, write_csv
 
 HELP = "steps per second on every OpenMM platform and precision present, beside the NumPy reference"
 
@@ -334,13 +335,6 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
     return rows, guard
 
 
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
-    return value
-
-
 def _replica_counts(text: str) -> list[int]:
     try:
         counts = [int(x) for x in text.split(",")]
@@ -353,20 +347,25 @@ def _replica_counts(text: str) -> list[int]:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="bench", help="directory for bench.csv, bench.md, bench.png (default bench)")
-    parser.add_argument("--steps", type=_positive_int, default=1500, help="steps per timed chunk (default 1500)")
-    parser.add_argument("--repeats", type=_positive_int, default=5,
+    parser.add_argument("--steps", type=positive_int, default=1500, help="steps per timed chunk (default 1500)")
+    parser.add_argument("--repeats", type=positive_int, default=5,
                         help="timed chunks per engine, in turn with the others; the median is reported (default 5)")
-    parser.add_argument("--warmup", type=_positive_int, default=200, help="untimed steps first (default 200)")
-    parser.add_argument("--log-interval", type=_positive_int, default=10,
+    parser.add_argument("--warmup", type=positive_int, default=200, help="untimed steps first (default 200)")
+    parser.add_argument("--log-interval", type=positive_int, default=10,
                         help="steps between logged rows in the logging workloads (default 10 = 0.1 time units)")
     parser.add_argument("--platforms", nargs="+", choices=PLATFORMS, help="platforms to try (default: all present)")
     parser.add_argument("--replicas", type=_replica_counts, metavar="N,N,...",
                         help="also time N shells in one Context on every engine (openmm_shell.tools.bench_replicas)")
     parser.add_argument("--engines", nargs="+", choices=sorted(ENGINES), default=sorted(ENGINES),
                         help="engines timed with --replicas (default: all; per-event runs R = 1 only)")
+    add_workload_arguments(parser)
 
 
 def main(args: argparse.Namespace) -> int:
+    if args.workload:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        return workload_main(args, out)
     platforms, absent = present_platforms(args.platforms)
     for name in absent:
         print(f"{name}: not present here, skipped")
