@@ -46,6 +46,7 @@ from openmm_shell.run.build import create_platform, scene_guard
 from openmm_shell.run.guards import ShellGuard
 from openmm_shell.run.schema import PLATFORMS, PRECISIONS, SCHEMA
 from openmm_shell.tools import yardstick
+from openmm_shell.tools.bench_profile import profile_report
 from openmm_shell.tools.bench_replicas import benchmark_replicas
 from openmm_shell.tools.bench_report import bench_table, guard_table, plot, replica_table
 from openmm_shell.tools.bench_workload import add_workload_arguments, workload_main
@@ -359,13 +360,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--engines", nargs="+", choices=sorted(ENGINES), default=sorted(ENGINES),
                         help="engines timed with --replicas (default: all; per-event runs R = 1 only)")
     add_workload_arguments(parser)
+    parser.add_argument("--profile", action="store_true",
+                        help="instead of the tables: a profile of one native step (time split, and callgrind "
+                             "instruction counts where valgrind is installed)")
 
 
 def main(args: argparse.Namespace) -> int:
-    if args.workload:
+    if args.workload or args.profile:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        return workload_main(args, out)
+        if args.workload:
+            return workload_main(args, out)
+        report = f"{machine_line()}\n\n" + profile_report(replicas=50, steps=2000)
+        (out / "profile.md").write_text(report)
+        print(report + f"\nwrote {out / 'profile.md'}")
+        return 0
     platforms, absent = present_platforms(args.platforms)
     for name in absent:
         print(f"{name}: not present here, skipped")
