@@ -91,3 +91,36 @@ class ShellGuard:
             raise BlowUpError(f"{where}: triangle {t} has stayed inverted since t = {self.inverted_since[t]:g} - "
                               "the network folded; lower integrator.dt or excitations.stiffness, or raise "
                               "guards.max_inverted_time")
+
+
+def replicas_to_check(guards: list[ShellGuard], positions: np.ndarray, areas: np.ndarray, pressures: np.ndarray,
+                      area_vectors: np.ndarray) -> np.ndarray:
+    """The replicas whose guard must run in full at this row, found for all replicas at once.
+
+    A :class:`ShellGuard` passes a configuration without changing its state when every position is
+    finite, the pressure is not negative, the area is within bounds and no triangle is inverted
+    while none was before; this tests those conditions for every replica with the guard's own
+    arithmetic (so a replica left out is one its guard would have passed).
+
+    Parameters
+    ----------
+    guards : list of R ShellGuard
+    positions : (R, N, 3) float64 array, nm
+    areas, pressures : (R,) float64 arrays, nm^2 and energy / nm^3
+    area_vectors : (R, T, 3) float64 array, the outward a_i n_i of each triangle, nm^2
+
+    Returns
+    -------
+    (K,) int64 array
+        Replica indices in increasing order.
+    """
+    low = np.array([g.min_area for g in guards])
+    high = np.array([g.max_area for g in guards])
+    flagged = ~np.isfinite(positions).all(axis=(1, 2)) | (pressures < 0) | (areas > high) | (areas < low)
+    flagged |= np.array([g.tracking for g in guards], dtype=bool)
+    triangles = guards[0].network.triangles
+    # Each replica's centroid is summed row by row, as positions[r].mean(axis=0) in ShellGuard.
+    offsets = positions[:, triangles[:, 0]] - positions.mean(axis=1)[:, None, :]
+    inverted = np.einsum("ij,ij->i", area_vectors.reshape(-1, 3), offsets.reshape(-1, 3)) < 0
+    flagged |= inverted.reshape(len(guards), -1).any(axis=1)
+    return np.flatnonzero(flagged)

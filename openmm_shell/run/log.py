@@ -17,7 +17,7 @@ import numpy as np
 
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork, spring_lengths
-from openmm_shell.run.guards import BlowUpError, ShellGuard
+from openmm_shell.run.guards import BlowUpError, ShellGuard, replicas_to_check
 
 
 class RunLog:
@@ -93,9 +93,9 @@ class RunLog:
         t = step * self.dt
         total = areas.sum(axis=1)
         pressure = self.pressures(total)
-        for r, guard in enumerate(self.guards):
+        for r in replicas_to_check(self.guards, positions, total, pressure, area_vectors).tolist():
             try:
-                guard(step, t, positions[r], float(total[r]), float(pressure[r]), area_vectors[r])
+                self.guards[r](step, t, positions[r], float(total[r]), float(pressure[r]), area_vectors[r])
             except BlowUpError as exc:
                 raise BlowUpError(f"replica {r}: {exc}" if self.replica_column else str(exc)) from None
         values = np.column_stack([total, pressure, areas[:, self.pick["triangles"]],
