@@ -53,3 +53,20 @@ def test_workload_runner_on_a_tiny_share(tmp_path):
     assert 1.0 < row["tau_c"] < 10.0  # C_AA decays within a few time units (paper: 3.5), 4 short series
     with pytest.raises(ValueError, match="too short"):
         run_workload(tmp_path, 0.01, processes=2, replicas=50, fraction=fraction)
+
+
+@pytest.mark.parametrize("feedback", ["none", "negative"])
+def test_tradeoff_runs_agree_between_native_and_per_event_on_reference(feedback):
+    """The trade-off's statistics run (non-periodic excitations) on both engines: the same samples to round-off."""
+    from openmm_shell.tools.simulate import Engine, Physics
+    from openmm_shell.tools.tradeoff_measure import nonperiodic_run
+
+    network = fullerene()
+    steady = bench.relaxed_positions(network, duration=30.0)
+    runs = [nonperiodic_run(network, steady, Physics(feedback=feedback), Engine(0.01, kind=kind), 20.0, seed=2)
+            for kind in ("per-event", "native")]
+    assert runs[0].stable and runs[1].stable
+    np.testing.assert_array_equal(runs[0].times, runs[1].times)
+    assert np.ptp(runs[0].areas) > 1.0  # the excitations move the area
+    assert np.max(np.abs(runs[1].areas - runs[0].areas)) < 1e-12 * runs[0].areas.max()
+    assert np.max(np.abs(runs[1].final - runs[0].final)) < 1e-11

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import openmm as mm
 
+from openmm_shell.engines import ENGINES
 from openmm_shell.engines.reporters import ExcitationReporter
 from openmm_shell.model.excitations import Excitation, ExcitationTimeline
 from openmm_shell.model.forces import PRESSURE, shell_system
@@ -20,6 +21,7 @@ from openmm_shell.model.network import ShellNetwork, spring_lengths
 from openmm_shell.model.reference import hydrostatic_forces
 from openmm_shell.run.build import steps_of
 from openmm_shell.run.guards import BlowUpError
+from openmm_shell.run.schema import PRECISIONS
 from openmm_shell.tools.bench import CLOCKS, PAPER_EXCITATION, default_guard, make_platform
 
 
@@ -44,7 +46,9 @@ class Engine:
     ``hydrostatic_every`` k > 0: the hydrostatic force is a ``CustomExternalForce`` whose per-vertex
     forces are recomputed from Python (NumPy Eq. 1) every k steps (0: the on-device -3pV force).
     ``feedback_every`` k > 0: the feedback pressure is set from Python every k steps (0: on device,
-    every step).
+    every step). ``kind`` "per-event": the Custom* forces and CustomIntegrator (parameters changed
+    at each event); "native": the plugin's ShellForce and integrator (windows, feedback in the force;
+    double precision whatever ``precision`` says, and neither Python-side variant).
     """
 
     dt: float
@@ -52,6 +56,7 @@ class Engine:
     precision: str = "double"
     hydrostatic_every: int = 0
     feedback_every: int = 0
+    kind: str = "per-event"
 
 
 @dataclass
@@ -166,8 +171,10 @@ def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine:
         tripped or OpenMM refused a NaN state.
     """
     dt = engine.dt
-    context, integrator, spring_force, python = _build(network, start, physics, engine)
     timeline = ExcitationTimeline.from_onsets(onsets, physics.excitation.lifetime, dt)
+    if engine.kind == "native":
+        return _simulate_native(network, start, physics, engine, timeline, duration, sample_time, springs)
+    context, integrator, spring_force, python = _build(network, start, physics, engine)
     excitations = ExcitationReporter(spring_force, timeline, physics.excitation, network.rest_lengths,
                                      physics.spring_constant, dt)
     guard = default_guard(network)
@@ -199,6 +206,45 @@ def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine:
     spent = {clock: read() - began[clock] for clock, read in CLOCKS.items()}
     times, areas, lengths = (np.array(x) for x in zip(*samples, strict=True)) if samples else (
         np.empty(0), np.empty(0), np.empty((0, springs.size)))
+    return Trace(times, areas, lengths.reshape(len(times), springs.size), positions, spent["wall"], spent["cpu"],
+                 error)
+
+
+def _simulate_native(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine,
+                     timeline: ExcitationTimeline, duration: float, sample_time: float,
+                     springs: np.ndarray | list[int]) -> Trace:
+    """:func:`simulate` on the native engine (the excitations as windows, the feedback in the force)."""
+    if engine.hydrostatic_every or engine.feedback_every:
+        raise ValueError("the native engine computes the pressure and the feedback in its force, not from Python")
+    feedback = None
+    if physics.feedback != "none":
+        feedback = PressureFeedback(physics.feedback, physics.pressure, network.total_area(start), physics.Amax)
+    platform, properties = make_platform(engine.platform, PRECISIONS[engine.platform][0])
+    native = ENGINES["native"](network, 1, platform, properties, mass=physics.mass,
+                               spring_constant=physics.spring_constant, friction=physics.friction, dt=engine.dt,
+                               pressure=physics.pressure, feedback=feedback, excitation=physics.excitation,
+                               timelines=[timeline])
+    native.set_state(start)
+    guard, springs = default_guard(network), np.asarray(springs, dtype=np.int64)
+    total, every = steps_of(duration, engine.dt), max(1, steps_of(sample_time, engine.dt))
+    samples: list[tuple[float, float, np.ndarray]] = []
+    positions, error = np.array(start, dtype=np.float64), None
+    began = {clock: read() for clock, read in CLOCKS.items()}
+    try:
+        while True:
+            step = native.step_count
+            if step % every == 0:  # as simulate() samples
+                area = network.total_area(positions)
+                guard(step, step * engine.dt, positions, area)
+                samples.append((step * engine.dt, area, spring_lengths(positions, network.springs[springs])))
+            if step >= total:
+                break
+            native.step(min(total, (step // every + 1) * every) - step)
+            positions = native.positions()[0]
+    except (BlowUpError, mm.OpenMMException) as exc:
+        error = str(exc).splitlines()[0]
+    spent = {clock: read() - began[clock] for clock, read in CLOCKS.items()}
+    times, areas, lengths = (np.array(x) for x in zip(*samples, strict=True))
     return Trace(times, areas, lengths.reshape(len(times), springs.size), positions, spent["wall"], spent["cpu"],
                  error)
 

@@ -34,6 +34,8 @@ import sys
 import time
 from pathlib import Path
 
+from openmm_shell import native
+from openmm_shell.engines.native import NATIVE_PLATFORMS
 from openmm_shell.model.network import fullerene
 from openmm_shell.run.schema import PLATFORMS, PRECISIONS
 from openmm_shell.tools.bench import present_platforms, relaxed_positions
@@ -108,7 +110,9 @@ def main(args: argparse.Namespace) -> int:
         print(f"openmm-shell: error: the gold run failed: {gold.error}", file=sys.stderr)
         return 3
     scatter = gold_scatter(network, gold, lengths)
-    engines = [(p, q) for p in platforms for q in PRECISIONS[p]]
+    engines = [("per-event", p, q) for p in platforms for q in PRECISIONS[p]]
+    if native.AVAILABLE:
+        engines += [("native", p, "double") for p in platforms if p in NATIVE_PLATFORMS]
     ladder = ladder_rows(network, gold, engines, args.dts, lengths, spring)
     hydro = hydrostatic_rows(network, gold, lengths, spring)
     feedback = feedback_rows(network, gold.steady, lengths)

@@ -39,7 +39,7 @@ LOG_INTERVALS = (0.01, 0.1, 1.0)
 #: Each cost is the median over this many timed runs, made in turn with those it is compared with.
 COST_REPEATS = 5
 #: The ladder rows' keys and their table headings.
-LADDER_COLUMNS = {"platform": "platform", "precision": "precision", "dt": "dt", "status": "status",
+LADDER_COLUMNS = {"engine": "engine", "platform": "platform", "precision": "precision", "dt": "dt", "status": "status",
                   "steady_error": "steady area rel. error", "trace_error": "l(t) max dev. (l_s)",
                   "area_trace_error": "A(t) max dev. (A_s)", "pdf_l1": "PDF L1", "tau": "tau",
                   "tau_error": "tau rel. error", "seconds_per_time": "wall s / time unit",
@@ -172,17 +172,18 @@ def costs_in_turn(network: ShellNetwork, start: np.ndarray, settings: dict[Any, 
                           strict=True)) for key, s in spent.items()}
 
 
-def ladder_rows(network: ShellNetwork, gold: Measured, engines: list[tuple[str, str]], dts: list[float],
+def ladder_rows(network: ShellNetwork, gold: Measured, engines: list[tuple[str, str, str]], dts: list[float],
                 lengths: Lengths, spring: int) -> list[dict[str, Any]]:
-    """One row per (platform, precision, dt), up to the first unstable dt of each engine."""
+    """One row per (engine, platform, precision, dt), up to the first unstable dt of each engine
+    (engine: :class:`~openmm_shell.tools.simulate.Engine`'s ``kind``)."""
     rows = []
     gold_tau = decay_time(gold.nonperiodic)
-    for platform, precision in engines:
+    for kind, platform, precision in engines:
         for dt in dts:
-            engine = Engine(dt, platform, precision)
+            engine = Engine(dt, platform, precision, kind=kind)
             m = gold if engine == Engine(GOLD_DT) else measure(network, Physics(), engine, lengths, spring)
             row: dict[str, Any] = dict.fromkeys(LADDER_COLUMNS, np.nan)
-            row.update(platform=platform, precision=precision, dt=dt, status=m.error or "stable",
+            row.update(engine=kind, platform=platform, precision=precision, dt=dt, status=m.error or "stable",
                        steady_error=abs(m.steady_area - gold.steady_area) / gold.steady_area)
             if m.error is None:
                 tau = decay_time(m.nonperiodic)
@@ -193,7 +194,8 @@ def ladder_rows(network: ShellNetwork, gold: Measured, engines: list[tuple[str, 
             rows.append(row)
             if m.error is not None:
                 break
-    stable = {i: Engine(r["dt"], r["platform"], r["precision"]) for i, r in enumerate(rows) if r["status"] == "stable"}
+    stable = {i: Engine(r["dt"], r["platform"], r["precision"], kind=r["engine"])
+              for i, r in enumerate(rows) if r["status"] == "stable"}
     costs = costs_in_turn(network, gold.steady, {i: (Physics(), e) for i, e in stable.items()}, lengths.timing)
     for i, cost in costs.items():
         rows[i].update(cost)

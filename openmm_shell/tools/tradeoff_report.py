@@ -25,7 +25,7 @@ def recommendations(ladder: list[dict[str, Any]], scatter: dict[str, float], hyd
     dt whose PDF and tau errors lie below the gold seed scatter and that is at most half the
     smallest unstable dt seen (a longer run meets more, and more extreme, excitation overlaps).
     """
-    reference = [r for r in ladder if r["platform"] == "Reference"]
+    reference = [r for r in ladder if r["platform"] == "Reference" and r.get("engine", "per-event") == "per-event"]
     stable = [r for r in reference if r["status"] == "stable"]
     unstable = [r for r in ladder if r["status"] != "stable"]
     limit = min((r["dt"] for r in unstable), default=float("inf"))
@@ -58,12 +58,12 @@ def recommendations(ladder: list[dict[str, Any]], scatter: dict[str, float], hyd
         first = min(unstable, key=lambda r: r["dt"])
         lines.append(f"dt = {first['dt']:g} is unstable ({first['status'].split(': ', 1)[0]}: "
                      f"{first['status'].split(': ', 1)[-1][:40]}...); see `openmm-shell tradeoff --stability`.")
-    engines = {(r["platform"], r["precision"]) for r in ladder}
+    engines = {(r.get("engine", "per-event"), r["platform"], r["precision"]) for r in ladder}
     if len(engines) > 1 and paper is not None:
-        costs = {f"{r['platform']} ({r['precision']})": r["seconds_per_time"] for r in ladder
-                 if r["dt"] == 0.01 and r["status"] == "stable"}
+        costs = {f"{r.get('engine', 'per-event')}, {r['platform']} ({r['precision']})": r["seconds_per_time"]
+                 for r in ladder if r["dt"] == 0.01 and r["status"] == "stable"}
         fastest = min(costs, key=costs.get)
-        lines.append("Platform: " + fastest + " is the fastest here at dt = 0.01 (" + ", ".join(
+        lines.append("Engine and platform: " + fastest + " is the fastest here at dt = 0.01 (" + ", ".join(
             f"{name} {cost:.3g}" for name, cost in costs.items()) + " s per time unit).")
     lines.append(_variant_line("Hydrostatic force", "the on-device -3pV form", hydro, "trace_error_vs_device",
                                "l_s", TRACE_TOLERANCE))
@@ -159,11 +159,11 @@ def plot_pareto(ladder: list[dict[str, Any]], scatter: dict[str, float], hydro: 
     fig, axes = plt.subplots(2, 3, figsize=(13, 7.5))
     floor = 1e-16
     for ax, (key, title, noise) in zip((axes[0, 0], axes[0, 1], axes[1, 0], axes[1, 1]), panels, strict=True):
-        for platform, precision in dict.fromkeys((r["platform"], r["precision"]) for r in ladder):
-            rows = [r for r in ladder if r["platform"] == platform and r["precision"] == precision
+        for engine in dict.fromkeys((r.get("engine", "per-event"), r["platform"], r["precision"]) for r in ladder):
+            rows = [r for r in ladder if (r.get("engine", "per-event"), r["platform"], r["precision"]) == engine
                     and r["status"] == "stable" and r["dt"] != GOLD_DT]
             ax.plot([r["cpu_seconds_per_time"] for r in rows], [max(r[key], floor) for r in rows], "o-",
-                    label=f"{platform} ({precision})")
+                    label=f"{engine[0]}, {engine[1]} ({engine[2]})")
             for r in rows:
                 ax.annotate(f"{r['dt']:g}", (r["cpu_seconds_per_time"], max(r[key], floor)), fontsize=7)
         if noise is not None:
