@@ -312,18 +312,22 @@ void CpuShellBatch::computeBlock(int block, int thread, const vector<Vec3>& posi
     const int L = LANES, N = numTemplateParticles, S = numTemplateSprings;
     double* x = scratchPositions[thread].data();
     double* f = scratchForces[thread].data();
-    int offset[LANES];
-    for (int l = 0; l < L; l++)
-        offset[l] = shellOffset[min(block*L+l, numShells-1)];
-    for (int i = 0; i < N; i++)
-        for (int l = 0; l < L; l++) {
-            const Vec3& position = positions[templateParticles[i]+offset[l]];
-            const Vec3& force = forces[templateParticles[i]+offset[l]];
-            for (int k = 0; k < 3; k++) {
-                x[(3*i+k)*L+l] = position[k];
-                f[(3*i+k)*L+l] = force[k];
+    // The block's coordinates as flat arrays: lane l reads shell (block*L+l)'s particles.
+    const double* from[LANES];
+    const double* fromForces[LANES];
+    for (int l = 0; l < L; l++) {
+        int first = templateParticles[0]+shellOffset[min(block*L+l, numShells-1)];
+        from[l] = reinterpret_cast<const double*>(&positions[first]); // Vec3 is three doubles
+        fromForces[l] = reinterpret_cast<const double*>(&forces[first]);
+    }
+    for (int i = 0; i < N; i++) {
+        const int at = 3*(templateParticles[i]-templateParticles[0]);
+        for (int k = 0; k < 3; k++)
+            for (int l = 0; l < L; l++) {
+                x[(3*i+k)*L+l] = from[l][at+k];
+                f[(3*i+k)*L+l] = fromForces[l][at+k];
             }
-        }
+    }
     double energy[LANES], area[LANES], pressure[LANES];
     Block b = {S, numTemplateTriangles, springParticles.data(), triangleParticles.data(), centerParticle,
                laneStiffness.data()+block*S*L, laneRestLength.data()+block*S*L, lanePressure.data()+block*L,
@@ -341,10 +345,12 @@ void CpuShellBatch::computeBlock(int block, int thread, const vector<Vec3>& posi
         shellPressureUsed[shell] = pressure[l];
     }
     if (includeForces)
-        for (int i = 0; i < N; i++)
-            for (int l = 0; l < lanes; l++) {
-                Vec3& force = forces[templateParticles[i]+offset[l]];
+        for (int l = 0; l < lanes; l++) {
+            double* to = reinterpret_cast<double*>(&forces[templateParticles[0]+shellOffset[block*L+l]]);
+            for (int i = 0; i < N; i++) {
+                const int at = 3*(templateParticles[i]-templateParticles[0]);
                 for (int k = 0; k < 3; k++)
-                    force[k] = f[(3*i+k)*L+l];
+                    to[at+k] = f[(3*i+k)*L+l];
             }
+        }
 }
