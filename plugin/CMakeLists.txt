@@ -1,4 +1,4 @@
-# The OpenMMShell plugin: three libraries and a SWIG module, laid out like openmmexampleplugin.
+# The OpenMMShell plugin: four libraries and a SWIG module, laid out like openmmexampleplugin.
 #   libOpenMMShell.so           API (ShellForce, FrictionLeapfrogIntegrator, kernel interfaces) + serialization proxies
 #   libOpenMMShellReference.so  Reference kernels (also used by the CPU platform where it has none of its own)
 #   libOpenMMShellCPU.so        CPU ShellForce kernel (vectorised over replica shells, threads over blocks of shells)
