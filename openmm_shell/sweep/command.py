@@ -1,0 +1,84 @@
+"""``openmm-shell sweep SWEEP.toml --out DIR``: a parameter sweep on a Dask cluster.
+
+The sweep file (:mod:`~openmm_shell.sweep.spec`) is read and every point validated first; a bad
+file is refused with one line naming the key before any worker starts. The points run as tasks on
+a ``LocalCluster`` (``--workers N``, default one per core) or on the cluster at ``--scheduler
+ADDRESS`` (:mod:`~openmm_shell.sweep.executor`), each in ``DIR/points/<name>``, an ordinary run
+directory. Running the command again on the same ``DIR`` runs only what is missing. At the end
+``DIR/results.csv``, ``DIR/timings.csv`` and ``DIR/plots/<key>.png`` are written
+(:mod:`~openmm_shell.sweep.results`).
+
+Exit status: 0 when every point completed, 3 when a point failed (its row says why), 2 for a bad
+sweep file or arguments, 1 when the cluster cannot be reached or the output cannot be written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+HELP = "run a parameter sweep (a sweep file or a built-in sweep) on a Dask cluster"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("sweep", help="a sweep TOML file, or a built-in sweep name (e.g. pressure-feedback)")
+    parser.add_argument("--out", help="sweep directory (default sweeps/<sweep name>)")
+    cluster = parser.add_mutually_exclusive_group()
+    cluster.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: one per core)")
+    cluster.add_argument("--scheduler", metavar="ADDRESS",
+                         help="run on an existing Dask cluster, e.g. tcp://10.0.0.1:8786 (or a scheduler file)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _error(message: str, status: int) -> int:
+    print(f"openmm-shell: error: {' '.join(message.splitlines())}", file=sys.stderr)
+    return status
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the sweep ``args.sweep`` into ``args.out``; returns the exit status."""
+    from openmm_shell.sweep.spec import SweepError, check_directories, read_sweep
+
+    if args.workers is not None and args.workers < 1:
+        return _error(f"--workers must be >= 1, got {args.workers}", 2)
+    try:
+        sweep = read_sweep(args.sweep)
+        out = Path(args.out) if args.out else Path("sweeps") / sweep.path.stem
+        check_directories(sweep, out)
+    except SweepError as exc:
+        return _error(str(exc), 2)
+    try:
+        import distributed  # noqa: F401 - refused here with one line rather than in a worker
+    except ImportError:
+        return _error("the sweep command needs dask.distributed: pip install 'dask[distributed]'", 2)
+    return run_sweep(sweep, out, args.workers, args.scheduler, progress=not args.quiet)
+
+
+def run_sweep(sweep, out: Path, workers: int | None = None, scheduler: str | None = None,
+              progress: bool = True) -> int:
+    """Run a read :class:`~openmm_shell.sweep.spec.Sweep` into ``out`` and write its results;
+    returns the exit status (0, 3 when a point failed, 1 for an unreachable cluster or disk)."""
+    from openmm_shell.sweep.executor import dask_client, run_points
+    from openmm_shell.sweep.results import write_plots, write_results, write_timings
+
+    try:
+        (out / "points").mkdir(parents=True, exist_ok=True)
+        (out / "sweep.toml").write_text(sweep.path.read_text())
+    except OSError as exc:
+        return _error(f"cannot write the sweep directory {out}: {exc.strerror or exc}", 1)
+    try:
+        with dask_client(workers, scheduler) as client:
+            outcomes = run_points(sweep, out, client, progress)
+    except (OSError, TimeoutError) as exc:
+        where = f"the Dask scheduler at {scheduler}" if scheduler else "a local Dask cluster"
+        return _error(f"cannot run on {where}: {exc}", 1)
+    except KeyboardInterrupt:
+        return _error(f"interrupted; finished points are kept, run the same command again to go on in {out}", 130)
+    results = write_results(sweep, out, outcomes)
+    write_timings(sweep, out, outcomes)
+    write_plots(sweep, out)
+    failed = [o for o in outcomes.values() if o["status"] != "completed"]
+    print(f"{len(sweep.points)} points: {len(sweep.points) - len(failed)} completed, {len(failed)} failed; "
+          f"results in {results}, plots in {out / 'plots'}")
+    return 3 if failed else 0

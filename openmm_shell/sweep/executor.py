@@ -1,0 +1,195 @@
+"""Running a sweep's points on a Dask cluster (``dask.distributed``).
+
+Each point is one task, :func:`run_point`, given the point's directory and validated scene. The task
+does what the directory needs: nothing for a finished run (``summary.json`` says completed or
+failed), :func:`~openmm_shell.run.runner.resumed_run` where a checkpoint exists,
+:func:`~openmm_shell.run.runner.start_run` otherwise. Dask reruns the task of a worker that dies
+(SIGKILL, lost node) on another worker, so the point goes on from its last checkpoint; finished
+points are files and are never lost. Run directories must be on a file system every worker and
+the client see (one machine, or a shared file system on a cluster).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from openmm_shell.sweep.results import point_observables
+from openmm_shell.sweep.spec import Point, Sweep
+
+#: Final states of a run directory (a failed run failed on its physics: rerunning it fails again).
+FINISHED = ("completed", "failed")
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).splitlines()) or type(exc).__name__
+    return text if isinstance(exc, (ValueError, RuntimeError, ArithmeticError)) else f"{type(exc).__name__}: {text}"
+
+
+def finished_summary(directory: Path) -> dict[str, Any] | None:
+    """The run's ``summary.json`` if it says completed or failed, else None (to run or resume)."""
+    try:
+        summary = json.loads((directory / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return summary if summary.get("status") in FINISHED else None
+
+
+def outcome_of(directory: Path, summary: dict[str, Any], discard: float, blocks: int) -> dict[str, Any]:
+    """A finished point's outcome: status, reason, observables (completed only) and timings."""
+    outcome = {"status": summary["status"], "reason": summary.get("error"), "observables": None,
+               "wall_seconds": summary.get("wall_seconds"), "steps_per_second": summary.get("steps_per_second")}
+    if summary["status"] == "completed":
+        outcome["observables"] = point_observables(directory, discard, blocks)
+    return outcome
+
+
+def run_point(directory: str, scene: dict[str, dict[str, Any]], discard: float, blocks: int) -> dict[str, Any]:
+    """The Dask task of one point: run, resume or leave the run in ``directory``; its outcome.
+
+    A run that fails (a guard trips, the scene cannot start, the disk is full) is an outcome with
+    ``status = "failed"`` and a one-line ``reason``, not an exception, so the other points go on.
+    """
+    from openmm_shell.run.guards import BlowUpError
+    from openmm_shell.run.runner import resumed_run, start_run
+
+    out = Path(directory)
+    started = time.perf_counter()
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    summary = finished_summary(out)
+    first_step = None
+    if summary is None:
+        try:
+            if (out / "checkpoint.json").is_file():
+                run = resumed_run(out, progress=False)
+            else:
+                run = start_run(scene, out, overwrite=True, progress=False)
+            first_step = run.engine.step_count
+            run.run()
+        except BlowUpError:  # the run recorded its failure in summary.json
+            pass
+        except Exception as exc:  # any failure of one point is its outcome (MemoryError included)
+            return {"status": "failed", "reason": _one_line(exc), "observables": None, "ran": "yes",
+                    "from_step": first_step, "session_seconds": time.perf_counter() - started, "worker": worker}
+        summary = finished_summary(out)
+    outcome = outcome_of(out, summary, discard, blocks)
+    outcome.update(ran="no" if first_step is None else "yes", from_step=first_step, worker=worker,
+                   session_seconds=time.perf_counter() - started if first_step is not None else None)
+    return outcome
+
+
+@contextmanager
+def dask_client(workers: int | None = None, scheduler: str | None = None) -> Iterator[Any]:
+    """A ``distributed.Client``: of the cluster at ``scheduler`` (an address or a scheduler file),
+    else of a ``LocalCluster`` of ``workers`` single-threaded worker processes (default: one per
+    core); closed on exit."""
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:  # an address, or the JSON file `dask scheduler --scheduler-file` writes
+        where = {"scheduler_file": scheduler} if Path(scheduler).is_file() else {"address": scheduler}
+        with Client(**where, timeout="20s") as client:
+            yield client
+        return
+    with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        yield client
+
+
+class SweepProgress:
+    """A tqdm bar over a sweep's points: done / running / failed in its postfix (stderr)."""
+
+    def __init__(self, total: int, done: int, failed: int, enabled: bool) -> None:
+        self.done, self.failed, self.running = done, failed, 0
+        self.bar = tqdm(total=total, initial=done + failed, unit="point", file=sys.stderr, disable=not enabled,
+                        desc="sweep", mininterval=0.5 if sys.stderr.isatty() else 30.0)
+        self._show()
+
+    def _show(self) -> None:
+        self.bar.set_postfix_str(f"done={self.done} running={self.running} failed={self.failed}", refresh=False)
+
+    def finish(self, status: str) -> None:
+        """One point ended with ``status``."""
+        if status == "completed":
+            self.done += 1
+        else:
+            self.failed += 1
+        self._show()
+        self.bar.update(1)
+
+    def set_running(self, running: int) -> None:
+        if running != self.running:
+            self.running = running
+            self._show()
+            self.bar.refresh()
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def _killed(exc: BaseException) -> dict[str, Any]:
+    """The outcome of a task that raised on the client's side (its workers died, a lost cluster)."""
+    from distributed import KilledWorker
+
+    reason = ("its workers died while running it (killed, or out of memory); rerun the sweep to resume it"
+              if isinstance(exc, KilledWorker) else _one_line(exc))
+    return {"status": "failed", "reason": reason, "observables": None, "ran": "yes"}
+
+
+def _running(client: Any, keys: set) -> int:
+    """How many of the tasks ``keys`` run now: on each worker, as many of those assigned to it as
+    it has threads (a worker may hold a queued task beside the one it runs)."""
+    threads = client.nthreads()
+    return sum(min(threads.get(worker, 1), sum(key in keys for key in tasks))
+               for worker, tasks in client.processing().items())
+
+
+def run_points(sweep: Sweep, out: Path, client: Any, progress: bool = True) -> dict[str, dict[str, Any]]:
+    """Run every point of ``sweep`` in ``out/points`` that is not finished, on ``client``'s cluster;
+    the outcome of every point (those finished before read from their directories)."""
+    from distributed import wait
+
+    outcomes: dict[str, dict[str, Any]] = {}
+    todo: list[Point] = []
+    for point in sweep.points:
+        directory = point.directory(out)
+        summary = finished_summary(directory)
+        if summary is None:
+            todo.append(point)
+        else:
+            outcomes[point.name] = {**outcome_of(directory, summary, sweep.discard, sweep.blocks), "ran": "no"}
+    failed = sum(o["status"] != "completed" for o in outcomes.values())
+    bar = SweepProgress(len(sweep.points), len(outcomes) - failed, failed, progress)
+    futures = {}
+    for point in todo:
+        directory = point.directory(out).resolve()
+        futures[client.submit(run_point, str(directory), point.scene, sweep.discard, sweep.blocks, pure=False,
+                              key=f"sweep-point-{point.name}-{os.urandom(4).hex()}")] = point
+    pending = set(futures)
+    try:
+        while pending:
+            try:
+                finished, pending = wait(list(pending), timeout=1.0, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                finished = set()
+            for future in finished:
+                try:
+                    outcome = future.result()
+                except Exception as exc:  # a lost task is that point's failure
+                    outcome = _killed(exc)
+                outcomes[futures[future].name] = outcome
+                bar.finish(outcome["status"])
+            bar.set_running(_running(client, {future.key for future in pending}))
+    finally:
+        bar.close()
+        for future in pending:
+            future.cancel()
+    return outcomes

@@ -1,0 +1,182 @@
+"""Sweeps on real Dask clusters (Reference platform, default engine): a LocalCluster of two
+workers through the command line, and a cluster that is not local (a ``dask scheduler`` and two
+``dask worker`` processes on loopback, started and ended here) with one worker SIGKILLed mid-sweep.
+
+Each point must be an ordinary run: its logs equal those of the same scene run directly, byte for
+byte, whether or not its worker was killed; a rerun runs nothing; results.csv equals that of the
+uninterrupted sweep byte for byte.
+"""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from openmm_shell import cli
+from openmm_shell.run.runner import run_scene
+from openmm_shell.sweep.command import run_sweep
+from openmm_shell.sweep.spec import read_sweep
+
+distributed = pytest.importorskip("distributed")
+DASK = Path(sys.executable).parent / "dask"
+#: 4 points of 300 time units, checkpointed every 20: long enough to kill a worker mid-point.
+SWEEP = """[sweep]
+scene = "nonperiodic"
+seeds = [1, 2]
+discard = 20.0
+blocks = 4
+[sweep.set]
+"integrator.platform" = "Reference"
+"run.duration" = 300.0
+"run.checkpoint_interval" = 20.0
+"output.interval" = 0.5
+[sweep.vary]
+"pressure.value" = [0.08, 0.1]
+"""
+
+
+def rows(path):
+    with open(path, newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def logs(point_dir):
+    return {name: (point_dir / name).read_bytes() for name in ("area.csv", "events.csv")}
+
+
+@pytest.fixture(scope="module")
+def sweep_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("sweep") / "sweep.toml"
+    path.write_text(SWEEP)
+    return path
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(sweep_file, tmp_path_factory):
+    """The sweep run on a LocalCluster of 2 workers through `openmm-shell sweep`, never interrupted."""
+    out = tmp_path_factory.mktemp("local") / "out"
+    assert cli.main(["sweep", str(sweep_file), "--out", str(out), "--workers", "2", "--quiet"]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def loopback_cluster(tmp_path_factory):
+    """A `dask scheduler` and two `dask worker` processes (no nanny: a killed worker stays dead) on
+    127.0.0.1; yields (scheduler address, {worker name: Popen}); ends them all afterwards."""
+    if not DASK.exists():
+        pytest.skip(f"no dask command beside {sys.executable}")
+    folder = tmp_path_factory.mktemp("cluster")
+    scheduler_file = folder / "scheduler.json"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "cwd": folder}
+    scheduler = subprocess.Popen([DASK, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                                  "--scheduler-file", scheduler_file], **quiet)
+    workers = {name: subprocess.Popen([DASK, "worker", "--scheduler-file", scheduler_file, "--host", "127.0.0.1",
+                                       "--nthreads", "1", "--no-nanny", "--no-dashboard", "--name", name,
+                                       "--death-timeout", "60"], **quiet) for name in ("w0", "w1")}
+    try:
+        deadline = time.monotonic() + 60
+        while not scheduler_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        address = json.loads(scheduler_file.read_text())["address"]
+        with distributed.Client(address, timeout="30s") as client:
+            client.wait_for_workers(2, timeout=60)
+        yield address, workers
+    finally:
+        for process in [*workers.values(), scheduler]:
+            if process.poll() is None:
+                process.terminate()
+        for process in [*workers.values(), scheduler]:
+            try:
+                process.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait(timeout=15)
+
+
+def test_local_cluster_points_are_ordinary_runs(uninterrupted):
+    """Every point's logs equal a direct run of its scene.toml; `resume` sees a finished run."""
+    table = rows(uninterrupted / "results.csv")
+    assert [(r["pressure.value"], r["seed"], r["status"]) for r in table] == [
+        ("0.08", "1", "completed"), ("0.08", "2", "completed"), ("0.1", "1", "completed"), ("0.1", "2", "completed")]
+    first = uninterrupted / table[0]["dir"]
+    direct = first.parent.parent / "direct"
+    run_scene(first / "scene.toml", direct, progress=False)
+    assert logs(direct) == logs(first)
+    summary = json.loads((first / "summary.json").read_text())
+    assert summary["platform"] == "Reference" and summary["final_time"] == 300.0
+    assert float(table[0]["steady_area"]) == summary["steady_area"]
+    assert 0.8 < float(table[2]["mean_A_bar"]) < 1.0 and float(table[2]["tau_c"]) > 1.0
+    assert table[0]["steady_area"] != table[2]["steady_area"]  # p0 changed between them
+    assert cli.main(["resume", str(first)]) == 2  # already completed: an ordinary run directory
+    assert sorted(p.name for p in (uninterrupted / "plots").iterdir()) == ["pressure.value.png"]
+
+
+def _point_to_kill(out, client):
+    """(point directory, worker name) of a point past its first checkpoint and unfinished, or None."""
+    for worker, keys in client.processing().items():
+        for key in keys:
+            name = str(key).removeprefix("sweep-point-").rsplit("-", 1)[0]
+            directory = out / "points" / name
+            try:
+                step = json.loads((directory / "checkpoint.json").read_text())["step"]
+            except (OSError, ValueError):
+                continue
+            if step > 0 and not (directory / "summary.json").exists():
+                return directory, client.scheduler_info()["workers"][worker]["name"]
+    return None
+
+
+def test_killed_worker_loses_nothing(loopback_cluster, sweep_file, uninterrupted, tmp_path):
+    address, workers = loopback_cluster
+    out = tmp_path / "out"
+    sweep = read_sweep(sweep_file)
+    status = {}
+    thread = threading.Thread(target=lambda: status.update(code=run_sweep(sweep, out, scheduler=address,
+                                                                          progress=False)))
+    thread.start()
+    killed = None
+    with distributed.Client(address, timeout="30s") as monitor:
+        deadline = time.monotonic() + 120
+        while killed is None and thread.is_alive() and time.monotonic() < deadline:
+            killed = _point_to_kill(out, monitor)
+            time.sleep(0.01)
+    assert killed is not None, "no point was seen between two checkpoints"
+    point, name = killed
+    os.kill(workers[name].pid, signal.SIGKILL)
+    workers[name].wait(timeout=30)
+    thread.join(timeout=300)
+    assert not thread.is_alive() and status["code"] == 0
+    timing = {r["point"]: r for r in rows(out / "timings.csv")}[point.name]
+    assert int(timing["from_step"]) > 0  # resumed from its checkpoint, not started over
+    assert timing["worker"] != "" and str(workers[name].pid) not in timing["worker"]
+    assert (out / "results.csv").read_bytes() == (uninterrupted / "results.csv").read_bytes()
+    for p in sweep.points:
+        assert logs(p.directory(out)) == logs(p.directory(uninterrupted)), p.name
+    before = (out / "results.csv").read_bytes()
+    assert run_sweep(sweep, out, scheduler=address, progress=False) == 0  # again: nothing left to run
+    assert {r["ran"] for r in rows(out / "timings.csv")} == {"no"}
+    assert (out / "results.csv").read_bytes() == before
+
+
+def test_failed_point_is_recorded_and_others_go_on(loopback_cluster, tmp_path, capsys):
+    """A guard that trips (area above 1.2 x the ground state while equilibrating) fails its point
+    with a one-line reason; the other point completes; the exit status is 3."""
+    address, _ = loopback_cluster
+    path = tmp_path / "fail.toml"
+    path.write_text('[sweep]\nscene = "nonperiodic"\n[sweep.set]\n"integrator.platform" = "Reference"\n'
+                    '"run.equilibrate" = 20.0\n"run.duration" = 20.0\n'
+                    '[sweep.vary]\n"guards.max_area_factor" = [20.0, 1.2]\n')
+    out = tmp_path / "out"
+    assert cli.main(["sweep", str(path), "--out", str(out), "--scheduler", address, "--quiet"]) == 3
+    ok, bad = rows(out / "results.csv")
+    assert (ok["guards.max_area_factor"], ok["status"], ok["reason"]) == ("20.0", "completed", "")
+    assert bad["status"] == "failed" and "while equilibrating" in bad["reason"] and "\n" not in bad["reason"]
+    assert bad["tau_c"] == "" and float(ok["steady_area"]) > 1.2 * 149.5
+    assert "2 points: 1 completed, 1 failed" in capsys.readouterr().out
