@@ -27,7 +27,7 @@ def pressure_rows(paper_dir: str | Path, gain_dir: str | Path) -> list[dict[str,
 def main(argv: list[str] | None = None) -> int:
     paper_dir, gain_dir, out = argv if argv is not None else sys.argv[1:]
     plot_against(pressure_rows(paper_dir, gain_dir), ["pressure.value", "pressure.feedback", "law"],
-                 "pressure.value", ["tau_c", "std_A_bar", "mean_A_bar"], Path(out))
+                 "pressure.value", ["tau_c", "std_A_bar", "mean_A_bar"], Path(out), log_scale=["tau_c"])
     print(out)
     return 0
 

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.ticker import ScalarFormatter
 
 from openmm_shell.analysis.plotting import COLORS, new_figure, save, style
 from openmm_shell.analysis.statistics import autocorrelation, decay_time_with_error, fit_decay_time
@@ -181,7 +182,7 @@ def _determined(rows: list[dict[str, str]], other: str, key: str) -> bool:
 
 
 def plot_against(rows: list[dict[str, str]], keys: Sequence[str], key: str, observables: Sequence[str],
-                 path: Path) -> Path:
+                 path: Path, log_scale: Sequence[str] = ()) -> Path:
     """Plot each of ``observables`` against the swept ``key``, one panel each, one curve per
     combination of the other swept keys (except those that ``key`` determines, as a key zipped
     with it); the mean over seeds, with error bars: for tau_c its
@@ -193,6 +194,7 @@ def plot_against(rows: list[dict[str, str]], keys: Sequence[str], key: str, obse
         :func:`read_results` rows (failed points are left out).
     keys : the swept keys; key : the one on the x axis; observables : names of :data:`OBSERVABLES`.
     path : the PNG to write.
+    log_scale : observables drawn on a logarithmic axis.
     """
     done = [r for r in rows if r["status"] == "completed"]
     others = [k for k in keys if k != key and not _determined(rows, k, key)]
@@ -222,10 +224,14 @@ def plot_against(rows: list[dict[str, str]], keys: Sequence[str], key: str, obse
                 ax.errorbar(at, mean, yerr=err, color=colour, marker="o", markersize=3, capsize=2, label=text or None)
             ax.set_xlabel(key)
             ax.set_ylabel(LABELS.get(name, name))
+            if name in log_scale:
+                ax.set_yscale("log")
+                ax.yaxis.set_major_formatter(ScalarFormatter())
+                ax.yaxis.set_minor_formatter(ScalarFormatter())
             if not numeric:
                 ax.set_xticks(range(len(xs)), xs)
         if others:
-            axes[0].legend()
+            fig.legend(*axes[0].get_legend_handles_labels(), loc="outside right upper")
         for ax in axes[len(observables):]:
             ax.set_visible(False)
         return save(fig, path)
