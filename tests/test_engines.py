@@ -16,7 +16,7 @@ from openmm_shell.engines import ENGINES, PerEventEngine
 from openmm_shell.model.excitations import Excitation, ExcitationTimeline, nonperiodic_onsets
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
-from openmm_shell.model.reference import BatchedReference
+from openmm_shell.model.reference import BatchedReference, feedback_pressure
 from openmm_shell.run.schema import default_engine
 
 NETWORK = fullerene()
@@ -56,7 +56,7 @@ def test_engine_matches_numpy_reference(reference_platform, relaxed_fullerene, n
     assert np.max(np.abs(x[0] - reference.positions)) / scale < 1e-10
     assert np.max(np.abs(engine.velocities()[0] - reference.velocities)) * DT / scale < 1e-10
     assert engine.areas()[0] == pytest.approx(reference.replica_areas()[0], rel=1e-12)
-    expected = 0.1 if feedback is None else feedback.pressure(reference.replica_areas()[0])
+    expected = 0.1 if feedback is None else feedback_pressure(reference.replica_areas()[0], feedback)
     assert engine.pressures()[0] == pytest.approx(expected, rel=1e-10)
     assert engine.step_count == STEPS
     excited = engine.n_excited(np.array([STEPS]))[0, 0]

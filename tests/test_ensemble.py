@@ -19,7 +19,7 @@ from openmm_shell.engines.windowed import WindowedEngine
 from openmm_shell.model.excitations import RESTORE, Excitation, ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
-from openmm_shell.model.reference import BatchedReference, ReferenceShell
+from openmm_shell.model.reference import BatchedReference, ReferenceShell, feedback_pressure
 from openmm_shell.model.windows import ExcitationWindows
 from openmm_shell.run.build import equilibrate
 from openmm_shell.run.log import RunLog
@@ -92,7 +92,7 @@ def test_replicas_match_per_replica_numpy_references(reference_platform, relaxed
         assert np.max(np.abs(v[r] - reference.velocities)) * DT / np.max(np.abs(reference.positions)) < 1e-10
         assert areas[r] == pytest.approx(reference.area(), rel=1e-10)
         # the device's feedback law, p(A) of the current area (the next step's pressure)
-        expected = 0.1 if feedback is None else feedback.pressure(reference.area())
+        expected = 0.1 if feedback is None else feedback_pressure(reference.area(), feedback)
         assert p[r] == pytest.approx(expected, rel=1e-10)
     if epoch_steps < steps:  # the clock restarted: every held window was rewritten
         assert ensemble.epoch > 0
@@ -219,8 +219,8 @@ def test_pooling_excludes_equilibration(tmp_path):
     assert pooled.stderr == pytest.approx(expected.stderr, rel=1e-9)
     assert 0 < pooled.tau < 40
     _, pressures = ensemble_series(tmp_path, "pressure", discard=10.0)
-    np.testing.assert_allclose(pressures, PressureFeedback("negative", 0.1, summary["A0"], AMAX).pressure(kept),
-                               rtol=1e-12)
+    law = PressureFeedback("negative", 0.1, summary["A0"], AMAX)
+    np.testing.assert_allclose(pressures, feedback_pressure(kept, law), rtol=1e-12)
 
 
 def test_benchmark_rows_agree_with_numpy():
@@ -344,7 +344,9 @@ def test_ensemble_sigkill_then_resume_is_byte_identical(tmp_path):
     out = tmp_path / "killed"
     proc = cli(*kill_run_args(out))
     for target in np.sort(np.random.default_rng(11).uniform(0.1, 0.9, size=2)) * total_lines:
+        deadline = time.monotonic() + 300  # a hung run fails the test instead of hanging it
         while proc.poll() is None and lines_written(out / "area.csv") < target:
+            assert time.monotonic() < deadline, "no progress towards the kill point in 300 s"
             time.sleep(0.005)
         assert proc.poll() is None, "the run ended before its kill point"
         proc.send_signal(signal.SIGKILL)
@@ -367,7 +369,8 @@ def test_ensemble_disk_full_trims_rows_and_resumes(tmp_path, capsys, monkeypatch
     from openmm_shell.cli import main
 
     args = ["--set", "run.replicas=3", "--set", "run.equilibrate=5.0", "--set", "run.duration=4.0",
-            "--set", "run.checkpoint_interval=1.0", "--set", "excitations.mode=\"nonperiodic\"",
+            "--set", "run.checkpoint_interval=1.0", "--set", "run.checkpoint_wall=0.0",
+            "--set", "excitations.mode=\"nonperiodic\"",
             "--set", "output.springs=[3]", "--quiet"]
     assert main(["run", "feedback-negative", "--out", str(tmp_path / "whole")] + args) == 0
     row = RunLog.row

@@ -24,7 +24,7 @@ from openmm_shell.model.excitations import (
 )
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene, spring_lengths
-from openmm_shell.model.reference import ReferenceShell
+from openmm_shell.model.reference import ReferenceShell, feedback_pressure
 from openmm_shell.run.build import steps_of
 from openmm_shell.run.runner import Run
 from openmm_shell.run.scenes import load_scene, scene_network
@@ -328,5 +328,5 @@ def test_run_with_excitations_and_feedback_matches_reference(feedback_runs, mode
     logged_lengths = np.column_stack([area[f"l_{j}"] for j in range(N_SPRINGS)])
     np.testing.assert_allclose(logged_lengths, lengths, rtol=1e-9, atol=0)
     feedback = PressureFeedback(mode, 0.1, A0, 1100.0)
-    np.testing.assert_allclose(area["pressure"], feedback.pressure(areas), rtol=1e-9, atol=0)
+    np.testing.assert_allclose(area["pressure"], feedback_pressure(areas, feedback), rtol=1e-9, atol=0)
     assert np.ptp(area["pressure"]) > 1e-3  # the feedback moved the pressure by more than 1 % of p0

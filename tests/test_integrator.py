@@ -11,6 +11,7 @@ from openmm import unit
 from openmm_shell.model.forces import AREA_GROUP, PRESSURE, shell_system
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
 from openmm_shell.model.network import fullerene
+from openmm_shell.model.reference import feedback_pressure
 
 # Two independent particles, each tied to its own anchor by a linear (Hookean) force
 # F = -k (x - anchor): a damped harmonic oscillator per coordinate.
@@ -181,3 +182,32 @@ def test_feedback_sets_pressure_from_current_area(reference_platform, mode):
         assert context.getParameter(PRESSURE) == pytest.approx(feedback.pressure(area), rel=1e-13)
     area_readout = context.getState(getEnergy=True, groups={AREA_GROUP}).getPotentialEnergy()
     assert area_readout.value_in_unit(unit.kilojoule_per_mole) > network.total_area()  # the shell inflated
+
+
+def test_feedback_none_holds_p0():
+    """Mode "none" (equilibration before t = 0): p = p0 at every area, gain 0."""
+    off = PressureFeedback("none", 0.1, 651.36, 1100.0)
+    assert off.gain == 0.0
+    np.testing.assert_array_equal(off.pressure(np.array([100.0, 651.36, 1100.0, 5000.0])), 0.1)
+
+
+def test_set_feedback_changes_the_law_on_the_device(reference_platform):
+    """setFeedback takes effect from the next step: the pressure parameter follows the new p0,
+    sign and A0 (checked against the reference's own Eqs. 12-13); an integrator built without
+    feedback refuses it."""
+    network = fullerene()
+    first, second = PressureFeedback("negative", 0.1, 120.0, 400.0), PressureFeedback("positive", 0.3, 100.0, 500.0)
+    integrator = FrictionLeapfrogIntegrator(0.01, 6.0, feedback=first)
+    context = mm.Context(shell_system(network, pressure=0.0, with_area=True), integrator, reference_platform)
+    context.setPositions(network.positions)
+    integrator.step(5)
+    integrator.setFeedback(second)
+    assert integrator.getFeedback() is second
+    assert [integrator.getGlobalVariableByName(f"feedback_{k}") for k in ("p0", "gain", "A0", "Amax")] == \
+        [0.3, 1.0, 100.0, 500.0]
+    x = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+    integrator.step(1)
+    assert context.getParameter(PRESSURE) == pytest.approx(feedback_pressure(network.total_area(np.array(x)), second),
+                                                           rel=1e-13)
+    with pytest.raises(ValueError, match="built without feedback"):
+        FrictionLeapfrogIntegrator(0.01, 6.0).setFeedback(second)

@@ -1,6 +1,8 @@
 """OpenMM (Reference platform) against the independent NumPy implementation
 (:class:`openmm_shell.model.reference.ReferenceShell`) over 10^4 steps of the full model."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import openmm as mm
 import pytest
@@ -9,7 +11,7 @@ from openmm import unit
 from openmm_shell.model.forces import PRESSURE, shell_system
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
 from openmm_shell.model.network import fullerene
-from openmm_shell.model.reference import ReferenceShell
+from openmm_shell.model.reference import ReferenceShell, feedback_pressure
 
 NETWORK = fullerene()
 DT, FRICTION, MASS, P0 = 0.01, 6.0, 1.0, 0.1
@@ -73,7 +75,8 @@ def test_feedback_from_relaxed_state(reference_platform, relaxed_fullerene, mode
     assert_agree(context, reference)
     pressure = context.getParameter(PRESSURE)
     # The pressure of the last step is p(A) of the positions it started from ...
-    assert pressure == pytest.approx(feedback.pressure(area_before_last), rel=1e-12)
+    assert pressure == pytest.approx(feedback_pressure(area_before_last, feedback), rel=1e-12)
+    assert pressure == pytest.approx(reference.pressure, rel=1e-12)  # the reference's own law at its own area
     # ... and has moved away from p0 in the direction the feedback's sign says: the relaxed
     # area (about 651.08) lies below A0, which raises p for negative and lowers it for positive.
     if mode == "negative":
@@ -112,3 +115,20 @@ def test_spring_excitation_mid_run(reference_platform, relaxed_fullerene):
             assert length < 0.5 * length_at_excitation
             assert_agree(context, reference)
     assert_agree(context, reference)
+
+
+def test_reference_feedback_law_eqs_12_13():
+    """The reference's own law at the points where Eqs. (12)-(13) are known by hand, and equal
+    to the package's PressureFeedback (a different code path) over a range of areas."""
+    neg, pos, off = (PressureFeedback(mode, P0, A0, AMAX) for mode in ("negative", "positive", "none"))
+    midway = 0.5 * (A0 + AMAX)
+    assert [feedback_pressure(A0, f) for f in (neg, pos, off)] == [P0, P0, P0]
+    assert feedback_pressure(AMAX, neg) == 0.0 and feedback_pressure(AMAX, pos) == pytest.approx(2 * P0, rel=1e-15)
+    assert feedback_pressure(midway, neg) == pytest.approx(0.5 * P0, rel=1e-15)
+    assert feedback_pressure(midway, pos) == pytest.approx(1.5 * P0, rel=1e-15)
+    assert feedback_pressure(2 * A0 - AMAX, pos) == pytest.approx(0.0, abs=1e-15)  # where Eq. (13) reaches 0
+    areas = np.linspace(100.0, 1500.0, 57)
+    for f in (neg, pos, off):
+        np.testing.assert_allclose(feedback_pressure(areas, f), f.pressure(areas) + 0 * areas, rtol=1e-15, atol=1e-17)
+    with pytest.raises(ValueError, match="unknown feedback mode 'sideways'"):
+        feedback_pressure(A0, SimpleNamespace(mode="sideways", p0=P0, A0=A0, Amax=AMAX))

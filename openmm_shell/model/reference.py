@@ -2,20 +2,51 @@
 
 Written from the paper's force formulas, not from the OpenMM energy expressions: the spring
 force is Eq. (8) (or Eq. 3), the hydrostatic force Eq. (1) summed over the triangles at each
-vertex, the update Eqs. (5)-(6), the feedback Eqs. (12)-(13). It shares nothing with
-:mod:`openmm_shell.model.forces` or :mod:`openmm_shell.model.integrator` but the network's arrays.
+vertex, the update Eqs. (5)-(6), the feedback Eqs. (12)-(13) (:func:`feedback_pressure`). It
+shares nothing with :mod:`openmm_shell.model.forces` or :mod:`openmm_shell.model.integrator`: a
+feedback is read only for its four numbers (mode, p0, A0, Amax), never for its law.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from types import SimpleNamespace
+from typing import Protocol
 
 import numpy as np
 
 from openmm_shell.model.excitations import PAPER_EXCITATION, RESTORE, Excitation, ExcitationTimeline, merged_events
-from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork, stack_indices, triangle_areas
+
+
+class FeedbackParameters(Protocol):
+    """The numbers of an area-pressure feedback (e.g. a
+    :class:`~openmm_shell.model.integrator.PressureFeedback`): ``mode`` ("negative", "positive" or
+    "none"), ``p0`` (energy / length^3), ``A0`` and ``Amax`` (length^2)."""
+
+    mode: str
+    p0: float
+    A0: float
+    Amax: float
+
+
+def feedback_pressure(area: float | np.ndarray, feedback: FeedbackParameters) -> float | np.ndarray:
+    """The pressure of Eq. (12) or Eq. (13) at total area ``area`` (float or (R,) float64, length^2).
+
+    Eq. (12), negative feedback: p = p0 (1 - (A - A0) / (Amax - A0)).
+    Eq. (13), positive feedback: p = p0 (1 + (A - A0) / (Amax - A0)).
+    Mode "none": p = p0. Returns a float or an (R,) float64 array, energy / length^3.
+    """
+    growth = (np.asarray(area, dtype=np.float64) - feedback.A0) / (feedback.Amax - feedback.A0)
+    if feedback.mode == "negative":
+        p = feedback.p0 * (1.0 - growth)  # Eq. (12)
+    elif feedback.mode == "positive":
+        p = feedback.p0 * (1.0 + growth)  # Eq. (13)
+    elif feedback.mode == "none":
+        p = np.full_like(growth, feedback.p0)
+    else:
+        raise ValueError(f"unknown feedback mode {feedback.mode!r}")
+    return float(p) if p.ndim == 0 else p
 
 
 def spring_forces(positions: np.ndarray, springs: np.ndarray, stiffness: np.ndarray,
@@ -89,8 +120,8 @@ class ReferenceShell:
         m, zeta and Delta; gamma = zeta / m.
     pressure : float
         Constant pressure p (ignored when ``feedback`` is given).
-    feedback : PressureFeedback, optional
-        Pressure from the current area each step, Eqs. (12)-(13).
+    feedback : FeedbackParameters, optional
+        Pressure from the current area each step, Eqs. (12)-(13), by :func:`feedback_pressure`.
 
     Attributes
     ----------
@@ -103,7 +134,7 @@ class ReferenceShell:
 
     def __init__(self, network: ShellNetwork, spring_law: str = "cubic", spring_constant: float = 1.0,
                  mass: float = 1.0, friction: float = 6.0, dt: float = 0.01, pressure: float = 0.0,
-                 feedback: PressureFeedback | None = None) -> None:
+                 feedback: FeedbackParameters | None = None) -> None:
         self.springs = np.asarray(network.springs)
         self.triangles = np.asarray(network.triangles)
         self.spring_law = spring_law
@@ -124,7 +155,7 @@ class ReferenceShell:
         """Springs + hydrostatic force at the current positions, (N, 3) float64; with feedback
         it first sets ``pressure`` from the current area."""
         if self.feedback is not None:
-            self.pressure = float(self.feedback.pressure(self.area()))
+            self.pressure = float(feedback_pressure(self.area(), self.feedback))
         return (spring_forces(self.positions, self.springs, self.stiffness, self.rest_lengths, self.spring_law)
                 + hydrostatic_forces(self.positions, self.triangles, self.pressure))
 
@@ -186,7 +217,7 @@ class BatchedReference(ReferenceShell):
     def forces(self) -> np.ndarray:
         if self.feedback is None:
             return super().forces()
-        self.pressure = self.feedback.pressure(self.replica_areas())
+        self.pressure = feedback_pressure(self.replica_areas(), self.feedback)
         per_vertex = np.repeat(self.pressure, len(self.positions) // self.replicas)[:, None]
         return (spring_forces(self.positions, self.springs, self.stiffness, self.rest_lengths, self.spring_law)
                 + hydrostatic_forces(self.positions, self.triangles, per_vertex))
