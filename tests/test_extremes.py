@@ -3,6 +3,7 @@ stability limit, very stiff and very short excitations, a spring at zero length,
 triangle, zero and huge pressure, Hookean runaway, a feedback that drives the pressure negative,
 energy bookkeeping, and a long run on the CPU platform against Reference."""
 
+import re
 import tempfile
 from pathlib import Path
 
@@ -15,7 +16,7 @@ from openmm_shell.model.excitations import Excitation
 from openmm_shell.model.forces import AREA_GROUP, PRESSURE, REST_LENGTH, SPRING_ENERGIES, STIFFNESS, shell_system
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
 from openmm_shell.model.network import enclosed_volume, fullerene, spring_lengths, triangle_area_vectors
-from openmm_shell.model.reference import ReferenceShell, spring_forces
+from openmm_shell.model.reference import ReferenceShell, feedback_pressure, spring_forces
 from openmm_shell.run.guards import BlowUpError, ShellGuard
 from openmm_shell.run.runner import Run
 from openmm_shell.run.scenes import load_scene
@@ -370,19 +371,47 @@ def test_positive_feedback_drives_pressure_negative_and_collapses(reference_plat
     context.setPositions(NETWORK.positions)
     pressures, areas = [], []
     for _ in range(40):
-        integrator.step(100)
-        pressures.append(context.getParameter(PRESSURE))
+        integrator.step(99)
         energy = context.getState(getEnergy=True, groups={AREA_GROUP}).getPotentialEnergy()
         areas.append(energy.value_in_unit(unit.kilojoule_per_mole))
+        integrator.step(1)
+        pressures.append(context.getParameter(PRESSURE))  # p(A) of the positions this step started from
     assert pressures[0] < 0 and np.all(np.diff(pressures) < 0)
     assert np.all(np.diff(areas) < 0) and areas[-1] < 0.85 * GROUND_AREA
-    assert pressures[-1] == pytest.approx(feedback.pressure(areas[-1]), rel=1e-2)  # p(A) of the last step
+    np.testing.assert_allclose(pressures, feedback_pressure(np.array(areas), feedback), rtol=1e-12)
 
 
-@pytest.mark.parametrize("case", list(POSITIVE_COLLAPSE))
-def test_positive_feedback_collapse_trips_naming_amax(case):
-    _, message, _ = run_scene("pressure-step", [*POSITIVE_COLLAPSE[case], "run.duration=100"])
-    assert message is not None and ("pressure.Amax" in message or "pressure.A0" in message)
+@pytest.mark.parametrize(("case", "area"), [("from the ground state", GROUND_AREA), ("A0 above the steady area", None)])
+def test_positive_feedback_collapse_trips_naming_amax(case, area):
+    """Both start below A = 2 A0 - Amax, where Eq. (13) is negative: the negative-pressure check
+    trips at t = 0, with p = p0 (1 + (A - A0) / (Amax - A0)) of the area at t = 0."""
+    _, message, rows = run_scene("pressure-step", [*POSITIVE_COLLAPSE[case], "run.duration=100"])
+    found = re.fullmatch(r"step 0 \(t = 0\): pressure (\S+) < 0 at area (\S+) - the area feedback drove it negative "
+                         r".*; raise pressure\.Amax or check pressure\.A0", message)
+    assert found, message
+    pressure, at = float(found[1]), float(found[2])
+    A0 = float(POSITIVE_COLLAPSE[case][1].split("=")[1])
+    assert at == pytest.approx(area or 651.08, rel=1e-5)  # the relaxed area after 150 time units: 651.08
+    assert pressure == pytest.approx(P0 * (1 + (at - A0) / (1100.0 - A0)), rel=1e-5)
+    assert len(rows) == 0  # nothing logged: it stopped before writing t = 0
+
+
+def test_contracted_shell_trips_the_min_area_guard():
+    """A real collapse at p = 0: every spring excited at t = 0 (rest length halved, K = 10) pulls
+    the shell in; the area falls monotonically and passes half the ground state's
+    (guards.min_area_factor = 0.5) at t = 2.9 (measured). The pressure never goes negative, so the
+    minimum-area check itself trips."""
+    events = [[0.0, s] for s in range(NETWORK.n_springs)]
+    _, message, rows = run_scene("pressure-step", ["pressure.value=0", 'excitations.mode="explicit"',
+                                                   f"excitations.events={events}", "excitations.lifetime=50",
+                                                   "run.duration=20"])
+    found = re.fullmatch(r"step 290 \(t = 2.9\): area (\S+) below (\S+) - the shell collapsed .*"
+                         r"lower guards\.min_area_factor", message or "")
+    assert found, message
+    assert float(found[2]) == pytest.approx(0.5 * GROUND_AREA, rel=1e-5) and float(found[1]) < 0.5 * GROUND_AREA
+    assert len(rows) == 29 and np.all(rows[:, 2] == 0.0)  # rows 0 .. 2.8, p = 0 throughout
+    assert np.all(np.diff(rows[:, 1]) < 0) and rows[-1, 1] >= 0.5 * GROUND_AREA
+    assert np.all(rows[:, 3] == NETWORK.n_springs)  # every spring excited in every row
 
 
 # --- precision ------------------------------------------------------------------------------------
@@ -390,7 +419,7 @@ def test_cpu_platform_against_reference_long_run(relaxed_fullerene):
     """200 time units (20,000 steps) of non-periodic excitations on the CPU platform (labelled
     "mixed": single-precision forces in general) against Reference double. Measured here: the mean
     areas agree exactly (relative drift 0: OpenMM 8.6's CPU platform evaluates these custom forces
-    and the CustomIntegrator in double); the assertion is only the physical bound 1e-3."""
+    and the CustomIntegrator in double), so the areas are asserted equal, bit for bit."""
     try:
         mm.Platform.getPlatformByName("CPU")
     except mm.OpenMMException:
@@ -403,5 +432,4 @@ def test_cpu_platform_against_reference_long_run(relaxed_fullerene):
     largest = np.max(np.abs(cpu - reference)) / reference.mean()
     print(f"\nCPU (mixed) vs Reference (double), 200 time units: relative drift of the mean area {drift:.3g}, "
           f"largest relative area difference {largest:.3g}")
-    assert drift < 1e-3
-    assert largest < 1e-2
+    np.testing.assert_array_equal(cpu, reference)  # bit for bit, as measured

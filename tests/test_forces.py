@@ -11,6 +11,7 @@ from openmm_shell.model.forces import (
     AREA_GROUP,
     DYNAMICS_GROUP,
     PRESSURE,
+    SPRING_ENERGIES,
     area_force,
     hydrostatic_force,
     shell_system,
@@ -159,10 +160,22 @@ def test_shell_system_contents():
     a, b, (k, rest) = springs.getBondParameters(17)
     assert (a, b) == tuple(NETWORK.springs[17]) and k == 3.0 and rest == NETWORK.rest_lengths[17]
     assert shell_system(NETWORK, with_area=True).getNumForces() == 3
-    with pytest.raises(ValueError):
-        shell_system(NETWORK, mass=0.0)
+    for mass in (0.0, -1.0):
+        with pytest.raises(ValueError, match="mass must be positive"):
+            shell_system(NETWORK, mass=mass)
     with pytest.raises(ValueError):
         spring_force(NETWORK, "quadratic")
+
+
+def test_shell_system_defaults():
+    """m = 1, K = 1, the cubic law and p = 0 unless told (the pressure parameter and the
+    hydrostatic force alone both default to 0)."""
+    system = shell_system(NETWORK)
+    assert all(system.getParticleMass(i).value_in_unit(unit.dalton) == 1.0 for i in range(92))
+    springs, pressure = system.getForce(0), system.getForce(1)
+    assert springs.getEnergyFunction() == SPRING_ENERGIES["cubic"] and springs.getBondParameters(0)[2][0] == 1.0
+    assert pressure.getGlobalParameterName(0) == PRESSURE and pressure.getGlobalParameterDefaultValue(0) == 0.0
+    assert hydrostatic_force(NETWORK).getGlobalParameterDefaultValue(0) == 0.0
 
 
 @pytest.mark.parametrize("law", ["cubic", "linear"])

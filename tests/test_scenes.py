@@ -78,6 +78,11 @@ REFUSED = [
     (["network.kind=file", f"network.path=\"{BUILTIN_DIR / 'periodic.toml'}\""], "network.path"),
     (["network.kind=file", f"network.path=\"{BUILTIN_DIR}\""], "network.path"),
     (["network.path=\udcff"], "network.path"),  # a surrogate-escaped byte of the command line
+    (["network.kind=file"], "network.path"),  # a file network without a path
+    (["guards.min_area_factor=20.0"], "guards.min_area_factor"),  # equal to the maximum (20)
+    (["guards.min_area_factor=3.0", "guards.max_area_factor=2.0"], "guards.max_area_factor"),
+    (["output.trajectory_interval=0.005"], "output.trajectory_interval"),  # below integrator.dt = 0.01
+    (["integrator.dt=0.02", "output.interval=0.1", "output.trajectory_interval=0.01"], "output.trajectory_interval"),
 ]
 
 
