@@ -48,7 +48,7 @@ def hookean_run(tmp_path_factory) -> tuple[Path, int, str, str]:
     with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
         status = main(["run", "periodic", "--out", str(out), "--set", "model.spring_law=linear",
                        "--set", "run.equilibrate=0", "--set", "run.duration=300", "--set", "output.springs=[5, 9]",
-                       "--set", "output.triangles=[0]", "--quiet"])
+                       "--set", "output.triangles=[0]", "--set", "run.checkpoint_wall=0", "--quiet"])
     return out, status, stdout.getvalue(), stderr.getvalue()
 
 
@@ -82,7 +82,7 @@ def test_files_stay_valid_after_a_stop(hookean_run):
     assert times == sorted(times) and times[-1] <= step * 0.01
     assert len([row for row in events if row["action"] == "excite"]) == int(step * 0.01 // 3) + 1  # every 3
     checkpoint = json.loads((out / "checkpoint.json").read_text())
-    assert 0 <= checkpoint["step"] <= step
+    assert checkpoint["step"] == 0  # the only checkpoint before the stop: t = 0 (interval 1000, no wall clock)
     assert all(size <= (out / name).stat().st_size for name, size in checkpoint["sizes"].items())
     assert load_scene(out / "scene.toml")["model"]["spring_law"] == "linear"
 

@@ -65,7 +65,9 @@ def test_sigkill_then_resume_is_bit_for_bit(uninterrupted, tmp_path):
     out = tmp_path / "killed"
     proc = cli(*run_args(out, engine))
     for target in targets:
+        deadline = time.monotonic() + 300  # a hung run fails the test instead of hanging it
         while proc.poll() is None and rows_written(out / "area.csv") < target:
+            assert time.monotonic() < deadline, "no progress towards the kill point in 300 s"
             time.sleep(0.005)
         assert proc.poll() is None, "the run ended before its kill point"
         proc.send_signal(signal.SIGKILL)
@@ -87,18 +89,36 @@ def rows_written(path: Path) -> int:
 
 
 def assert_valid(path: Path) -> None:
+    """Every complete record of a killed run's file parses, and the parse holds exactly the
+    records on disk: area.csv one row per 0.5 time units from 0, events.csv in time order, the
+    DCD's header count, its whole frames and mdtraj's frames all equal (a frame per 2 time units)."""
     if not path.exists():
         return
     if path.suffix == ".csv":
         text = path.read_text()
-        rows = [line.split(",") for line in text.splitlines()]
-        assert all(len(r) == len(rows[0]) for r in rows[: -1]), path
-        if len(rows) > 1 and text.endswith("\n"):
-            np.genfromtxt(path, delimiter=",", skip_header=1, dtype=None, encoding=None)
+        lines = text.splitlines()
+        complete = text.count("\n") - 1  # rows after the header that end in a newline
+        assert all(len(line.split(",")) == len(lines[0].split(",")) for line in lines[1:complete + 1]), path
+        if complete < 1:
+            return
+        rows = np.atleast_1d(np.genfromtxt(path, delimiter=",", names=True, max_rows=complete, dtype=None,
+                                           encoding=None))
+        assert len(rows) == complete, path
+        if path.name == "area.csv":
+            np.testing.assert_allclose(rows["time"], 0.5 * np.arange(complete), atol=1e-9)
+            assert np.all(np.isfinite(rows["area"])) and np.all(rows["area"] > 0)
+        else:
+            assert np.all(np.diff(rows["time"]) >= 0) and set(rows["action"]) <= {"excite", "extend", "restore"}
     else:
         top = path.parent / "topology.pdb"
-        if top.exists() and path.stat().st_size > 300:
-            assert mdtraj.load(str(path), top=str(top)).n_frames >= 0
+        data = path.read_bytes()
+        frame_bytes = 3 * (4 + 4 * 92 + 4)  # x, y, z of 92 atoms as float32, each a Fortran record
+        whole = (len(data) - DCDWriter._HEADER) // frame_bytes
+        header_count = int(np.frombuffer(data[8:12], "<i4")[0])
+        assert header_count == whole, (header_count, whole)  # the count is raised only after a whole frame
+        if whole:
+            frames = mdtraj.load(str(path), top=str(top))
+            assert frames.n_frames == whole and np.all(np.isfinite(frames.xyz))
 
 
 def test_resume_truncates_partial_records(uninterrupted, tmp_path):
@@ -213,18 +233,45 @@ def test_disk_full_simulated(tmp_path, capsys, monkeypatch):
     assert len(rows) == 300 and rows["time"][-1] == pytest.approx(29.9)
 
 
-def test_read_only_output(tmp_path, capsys):
+def test_read_only_output(tmp_path, capsys, monkeypatch):
     disk = tmp_path / "ro"
     if not mount_tmpfs(disk, "ro,size=64k"):
         pytest.skip("cannot mount a read-only tmpfs here (needs root)")
     try:
-        t0 = time.perf_counter()
-        code = main(["run", "pressure-step", "--out", str(disk / "run"), "--quiet"])
-        err = capsys.readouterr().err.strip().splitlines()
-        assert code == 1 and len(err) == 1 and "Read-only file system" in err[0]
-        assert time.perf_counter() - t0 < 30  # refused at the start, not after the run
+        assert_refused_before_running(disk / "run", capsys, monkeypatch)
     finally:
         subprocess.run(["umount", str(disk)], check=False)
+
+
+def assert_refused_before_running(out: Path, capsys, monkeypatch) -> None:
+    """A read-only output is refused with one line and exit status 1 before any step."""
+    from openmm_shell.run import runner
+
+    def no_equilibration(*args, **kwargs):
+        raise AssertionError("the run started equilibrating before its directory was checked")
+
+    monkeypatch.setattr(runner, "equilibrate", no_equilibration)
+    code = main(["run", "pressure-step", "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and len(err) == 1 and "Read-only file system" in err[0], err
+    assert "Traceback" not in err[0] and "AssertionError" not in err[0]
+
+
+def test_read_only_output_simulated(tmp_path, capsys, monkeypatch):
+    """EROFS raised by the first write into the run directory, as a read-only mount raises it."""
+    import errno
+    from pathlib import Path as RealPath
+
+    real_mkdir = RealPath.mkdir
+
+    def read_only_mkdir(self, *args, **kwargs):
+        if self == tmp_path / "run" or tmp_path / "run" in self.parents:
+            raise OSError(errno.EROFS, "Read-only file system", str(self))
+        return real_mkdir(self, *args, **kwargs)
+
+    monkeypatch.setattr(RealPath, "mkdir", read_only_mkdir)
+    assert_refused_before_running(tmp_path / "run", capsys, monkeypatch)
+    assert not (tmp_path / "run").exists()
 
 
 def test_dcd_count_never_exceeds_frames(tmp_path):
