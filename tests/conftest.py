@@ -32,3 +32,13 @@ def relaxed_fullerene(reference_platform) -> np.ndarray:
     positions = np.array(state.getPositions(asNumpy=True).value_in_unit(unit.nanometer), dtype=np.float64)
     positions.setflags(write=False)
     return positions
+
+
+def pytest_report_header(config) -> list[str]:
+    """Say at the top of every run whether the paper's decay-time checks are in it."""
+    from openmm_shell import native
+
+    if native.AVAILABLE:
+        return ["native plugin: built; the paper's decay times (tests/test_statistics_slow.py) run by default"]
+    return [f"native plugin: not built ({native.UNAVAILABLE_REASON}); the paper's decay times "
+            "(tests/test_statistics_slow.py) are marked slow: run them with -m slow"]

@@ -17,7 +17,9 @@ from openmm_shell import native
 from openmm_shell.analysis.statistics import decay_time_with_error
 from openmm_shell.run.runner import run_scene
 
-pytestmark = [] if native.AVAILABLE else [pytest.mark.slow]
+#: Without the plugin the checks take about 6 minutes on the Custom* engines: marked slow, with the
+#: reason (the run's header says it too, tests/conftest.py; .ci/run then runs them as a step of their own).
+pytestmark = [] if native.AVAILABLE else [pytest.mark.slow(reason=f"no native plugin: {native.UNAVAILABLE_REASON}")]
 DURATION = 10_000.0
 SAMPLE = 0.1
 
