@@ -211,3 +211,13 @@ def test_set_feedback_changes_the_law_on_the_device(reference_platform):
                                                            rel=1e-13)
     with pytest.raises(ValueError, match="built without feedback"):
         FrictionLeapfrogIntegrator(0.01, 6.0).setFeedback(second)
+
+
+def test_feedback_is_immutable():
+    """A PressureFeedback handed to an integrator cannot change behind its back (frozen)."""
+    import dataclasses
+
+    feedback = PressureFeedback("negative", 0.1, 651.36, 1100.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        feedback.A0 = 600.0
+    assert hash(feedback) == hash(PressureFeedback("negative", 0.1, 651.36, 1100.0))
