@@ -330,3 +330,33 @@ def test_run_with_excitations_and_feedback_matches_reference(feedback_runs, mode
     feedback = PressureFeedback(mode, 0.1, A0, 1100.0)
     np.testing.assert_allclose(area["pressure"], feedback_pressure(areas, feedback), rtol=1e-9, atol=0)
     assert np.ptp(area["pressure"]) > 1e-3  # the feedback moved the pressure by more than 1 % of p0
+
+
+# --- K, m and the excitation's parameters, Fig. S4 ---------------------------------------------
+S4_VARIANTS = {"K2": ("single-K2",), "m2": ("single-m2",), "m2-zeta12": ("single-m2", "model.friction=12.0"),
+               "Kex25-f0.7": ("single-tr1", "excitations.stiffness=25.0", "excitations.length_factor=0.7",
+                              "excitations.spring=2")}
+
+
+@pytest.mark.parametrize("engine", ["per-event", "windowed", "native"])
+@pytest.mark.parametrize("variant", list(S4_VARIANTS))
+def test_model_and_excitation_parameters_against_the_reference(tmp_path, variant, engine):
+    """K = 2, m = 2 (zeta 6 and 12), K_ex = 25 with l -> 0.7 l: a single excitation on every
+    engine against the NumPy reference driven by the logged events, every spring to 1e-9."""
+    from openmm_shell import native
+
+    if engine == "native" and not native.AVAILABLE:
+        pytest.skip(native.UNAVAILABLE_REASON)
+    name, *overrides = S4_VARIANTS[variant]
+    scene = load_scene(name, [REFERENCE, *overrides, f'integrator.engine="{engine}"', "run.equilibrate=20.0",
+                              "run.duration=3.0"])
+    Run.start(scene, tmp_path, progress=False).run()
+    events = read_events(tmp_path)
+    assert [a for _, _, a in events] == [EXCITE, RESTORE]
+    _, areas, lengths = reference_run(scene, events)
+    area = read_area(tmp_path)
+    np.testing.assert_allclose(area["area"], areas, rtol=1e-9, atol=0)
+    logged = np.column_stack([area[f"l_{j}"] for j in range(N_SPRINGS)])
+    np.testing.assert_allclose(logged, lengths, rtol=1e-9, atol=0)
+    spring = events[0][1]
+    assert logged[:, spring].min() < 0.9 * logged[0, spring]  # the excited spring did contract
