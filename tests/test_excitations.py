@@ -16,8 +16,11 @@ import pytest
 from openmm_shell.model.excitations import (
     EXCITE,
     EXTEND,
+    PAPER_EXCITATION,
     RESTORE,
+    Excitation,
     ExcitationTimeline,
+    merged_events,
     nonperiodic_onsets,
     periodic_onsets,
     single_onsets,
@@ -139,6 +142,45 @@ def test_timeline_rounds_onsets_to_the_step_grid():
     timeline = ExcitationTimeline.from_onsets(np.array([[0.304, 1], [0.996, 2]]), lifetime=3.0, dt=0.01)
     assert timeline.steps.tolist() == [30, 100, 330, 400]
     assert timeline.actions.tolist() == [EXCITE, EXCITE, RESTORE, RESTORE]
+
+
+def test_timeline_orders_restore_then_excite_then_extend_at_one_step():
+    """At one step: restores first, then fresh excitations, then extensions, whatever the spring
+    numbers (here in the opposite order): a restore frees its spring before anything is applied."""
+    onsets = np.array([[0.0, 20], [0.5, 3], [1.0, 3], [1.0, 5]])  # at 1.0: 20 restored, 5 excited, 3 extended
+    timeline = ExcitationTimeline.from_onsets(onsets, lifetime=1.0, dt=0.01)
+    got = list(zip(timeline.steps.tolist(), timeline.springs.tolist(), timeline.actions.tolist(), strict=True))
+    assert got == [(0, 20, EXCITE), (50, 3, EXCITE), (100, 20, RESTORE), (100, 5, EXCITE), (100, 3, EXTEND),
+                   (200, 3, RESTORE), (200, 5, RESTORE)]  # then by spring
+
+
+def test_timeline_lifetime_below_half_a_step_lasts_one_step():
+    timeline = ExcitationTimeline.from_onsets(np.array([[0.2, 4]]), lifetime=0.004, dt=0.01)
+    assert timeline.steps.tolist() == [20, 21] and timeline.actions.tolist() == [EXCITE, RESTORE]
+
+
+def test_merged_events_of_two_timelines():
+    """Replicas' actions in step order, replica order within a step; no timelines: empty arrays
+    of the right kinds."""
+    first = ExcitationTimeline.from_onsets(np.array([[0.1, 7], [0.3, 2]]), lifetime=0.1, dt=0.01)
+    second = ExcitationTimeline.from_onsets(np.array([[0.1, 1], [0.25, 9]]), lifetime=0.1, dt=0.01)
+    steps, replicas, springs, actions = merged_events([first, second])
+    assert list(zip(steps.tolist(), replicas.tolist(), springs.tolist(), actions.tolist(), strict=True)) == [
+        (10, 0, 7, EXCITE), (10, 1, 1, EXCITE), (20, 0, 7, RESTORE), (20, 1, 1, RESTORE), (25, 1, 9, EXCITE),
+        (30, 0, 2, EXCITE), (35, 1, 9, RESTORE), (40, 0, 2, RESTORE)]
+    empty = merged_events([])
+    assert [len(a) for a in empty] == [0, 0, 0, 0]
+    assert [a.dtype.kind for a in empty] == ["i", "i", "i", "U"]
+
+
+def test_schedule_excitation_defaults_and_frozen():
+    """The paper's excitation (l_eq -> 0.5 l_eq, K_ex = 10, t_r = 1) is the default, and frozen."""
+    import dataclasses
+
+    assert Excitation() == PAPER_EXCITATION == Excitation(length_factor=0.5, stiffness=10.0, lifetime=1.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        PAPER_EXCITATION.lifetime = 3.0
+    assert hash(Excitation()) == hash(PAPER_EXCITATION)
 
 
 # --- single excitation, Fig. 2a ----------------------------------------------------------------
