@@ -90,28 +90,27 @@ def test_figure_script(name, smoke):
 
 
 def check_values(name: str, t: dict[str, dict[str, np.ndarray]], out: Path) -> None:
-    """Plausible numbers: normalised values start at 1, PDFs integrate to 1, correlations in [-1, 1]."""
+    """Physics each figure must show (what holds by construction, a series normalised to start at 1
+    or a density integrating to 1, is not asserted: the figures' data are compared with their runs'
+    data in test_area_figures_hold_the_runs_data and test_series_figures_hold_the_runs_data)."""
     if name == "fig1":
         assert len(t["fig1"]["spring"]) == 270 and 0.3 < t["fig1"]["near"].mean() < 0.7
     elif name == "fig2":
         f = t["fig2"]
-        assert all(f[k][0] == pytest.approx(1.0, abs=1e-12) for k in f if k != "time")
         assert f["lbar_tr1"].min() < 0.1  # the excited spring collapses (paper: below 0.05)
         assert 0.99 < f["Abar_tr1"].min() < 1.0 and f["lbar_nn"].max() > 1.05
     elif name in ("fig3", "fig4"):
         a, b, c = (t[f"{name}{k}"] for k in "abc")
         labels = [k.removeprefix("Abar_") for k in a if k != "time"]
         for label in labels:
-            assert a[f"Abar_{label}"][0] == pytest.approx(1.0)
             assert 0.75 < a[f"Abar_{label}"].min() < 1.0 and a[f"Abar_{label}"].max() < 1.01  # contractile
-            assert integral(b[f"Abar_{label}"], b[f"pdf_{label}"]) == pytest.approx(1.0, rel=1e-4)  # CSV rounding
-            assert c[f"CAA_{label}"][0] == pytest.approx(1.0) and np.all(np.abs(c[f"CAA_{label}"]) <= 1.0 + 1e-9)
+            assert np.all(np.abs(c[f"CAA_{label}"]) <= 1.0 + 1e-7)  # |C| <= 1 (Cauchy-Schwarz, up to n/(n-k))
         if name == "fig4":
             s = t["fig4_stability"]
             assert s["As_over_A0"][np.argmin(np.abs(s["pressure"] - 0.1))] == pytest.approx(1.0, abs=1e-3)
             assert np.all(np.diff(s["As_over_A0"]) > 0)  # the steady area grows with the pressure
     elif name == "fig5":
-        assert all(0 < v.min() and v.max() < 2 for k, v in t["fig5"].items() if k != "time")
+        assert all(v.min() < 0.5 for k, v in t["fig5"].items() if k != "time")  # triangle 0 dips when excited
     elif name == "fig6":
         assert abs(np.median(t["fig6"]["lbar"]) - 1) < 0.05
         assert set(np.unique(t["fig6_events"]["kind_self0_nn1_nnn2"])) <= {0, 1, 2}
@@ -127,7 +126,6 @@ def check_values(name: str, t: dict[str, dict[str, np.ndarray]], out: Path) -> N
         assert area[-1] == pytest.approx(651.08, abs=0.05)  # relaxed at p0 = 0.1 (paper's A0 = 651.36)
     elif name in ("figS3", "figS4"):
         f = t[name]
-        assert all(f[k][0] == pytest.approx(1.0, abs=1e-12) for k in f if k != "time")
         assert all(0.98 < f[k].min() < 1.0 for k in f if k.startswith("Abar"))
     elif name == "figS5":
         f = t["figS5"]
@@ -248,3 +246,78 @@ def test_run_cache_key_covers_model_engines_and_run():
     assert {f.split("/")[0] for f in files} == {"model", "engines", "run"}
     assert {"model/network.py", "engines/__init__.py", "run/runner.py", "run/scenes/nonperiodic.toml"} <= set(files)
     assert files == sorted(files) and code_digest() == code_digest()
+
+
+# --- the figure data against the runs they come from --------------------------------------------
+#: The figure CSVs hold 8 significant digits (%.8g).
+CSV_RTOL = 1e-7
+
+
+def raw_area(run) -> np.ndarray:
+    """The run's area.csv read here (not through RunData): (rows,) float64 area column."""
+    return np.genfromtxt(run.dir / "area.csv", delimiter=",", names=True)["area"]
+
+
+def direct_autocorrelation(x: np.ndarray, max_lag: int) -> np.ndarray:
+    """Eq. (11) by its definition, a plain sum per lag (the package uses an FFT)."""
+    d = x - x.mean()
+    return np.array([np.dot(d[k:], d[: d.size - k]) / (d.size - k) for k in range(max_lag + 1)]) / np.mean(d * d)
+
+
+@pytest.mark.parametrize(("name", "scenes"), [("fig3", {"periodic": "periodic", "non-periodic": "nonperiodic"}),
+                                              ("fig4", {"negative": "feedback-negative",
+                                                        "positive": "feedback-positive"})])
+def test_area_figures_hold_the_runs_data(smoke, name, scenes):
+    """After the scripts above: (a) is seed 1's area.csv over its t = 0 area, (b)'s density has
+    the pooled series' mean and spread, (c) is Eq. (11) summed directly and averaged over the
+    seeds."""
+    ctx = FigureContext(MODES["smoke"], smoke["out"], RunCache(smoke["cache"], log=lambda line: None))
+    a, b, c = (read_csv(smoke["out"] / f"{name}{k}.csv") for k in "abc")
+    for label, scene in scenes.items():
+        runs = ctx.ensemble(scene)
+        area = raw_area(runs[0])
+        n = len(a["time"])
+        np.testing.assert_allclose(a[f"Abar_{label}"], area[:n] / area[0], rtol=CSV_RTOL)
+        dt = runs[0].scene["output"]["interval"]
+        burn = int(round(ctx.burn_in(scene) / dt))
+        series = [raw_area(r)[burn:] / raw_area(r)[0] for r in runs]
+        pooled = np.concatenate(series)
+        width = b[f"Abar_{label}"][1] - b[f"Abar_{label}"][0]
+        density = b[f"pdf_{label}"]
+        mean = np.sum(b[f"Abar_{label}"] * density) * width
+        # each seed's histogram weighs its samples by 1/n_r; the seeds' series have equal lengths here
+        assert len({len(s) for s in series}) == 1
+        assert mean == pytest.approx(pooled.mean(), abs=width / 2)
+        spread = np.sqrt(np.sum((b[f"Abar_{label}"] - mean) ** 2 * density) * width)
+        assert spread == pytest.approx(pooled.std(), abs=width)
+        max_lag = len(c["tau"]) - 1
+        expected = np.mean([direct_autocorrelation(s, max_lag) for s in series], axis=0)
+        np.testing.assert_allclose(c[f"CAA_{label}"], expected, rtol=1e-6, atol=1e-7)
+
+
+def raw_rows(run) -> np.ndarray:
+    return np.genfromtxt(run.dir / "area.csv", delimiter=",", names=True)
+
+
+def test_series_figures_hold_the_runs_data(smoke):
+    """Fig. 2's bar-l of the excited spring (the one events.csv names) and bar-A are the single
+    run's area.csv over its t = 0 values; Fig. 5's bar-a_0 is seed 1's triangle 0 over its t = 0
+    area, at the same times, for both feedbacks."""
+    ctx = FigureContext(MODES["smoke"], smoke["out"], RunCache(smoke["cache"], log=lambda line: None))
+    fig2 = read_csv(smoke["out"] / "fig2.csv")
+    for tr, scene in ((1, "single-tr1"), (3, "single-tr3")):
+        run = ctx.single(scene)[0]
+        rows = raw_rows(run)
+        with open(run.dir / "events.csv") as handle:
+            spring = int(handle.read().splitlines()[1].split(",")[1])  # the first action: its excitation
+        n = len(fig2["time"])
+        np.testing.assert_allclose(fig2["time"], rows["time"][:n], atol=1e-9)
+        length = rows[f"l_{spring}"]
+        np.testing.assert_allclose(fig2[f"lbar_tr{tr}"], length[:n] / length[0], rtol=CSV_RTOL)
+        np.testing.assert_allclose(fig2[f"Abar_tr{tr}"], rows["area"][:n] / rows["area"][0], rtol=CSV_RTOL)
+    fig5 = read_csv(smoke["out"] / "fig5.csv")
+    for mode in ("negative", "positive"):
+        rows = raw_rows(ctx.ensemble(f"feedback-{mode}")[0])
+        at = np.searchsorted(rows["time"], fig5["time"] - 1e-9)
+        np.testing.assert_allclose(rows["time"][at], fig5["time"], atol=1e-6)
+        np.testing.assert_allclose(fig5[f"abar0_{mode}"], rows["a_0"][at] / rows["a_0"][0], rtol=CSV_RTOL)
