@@ -173,6 +173,22 @@ def test_merged_events_of_two_timelines():
     assert [a.dtype.kind for a in empty] == ["i", "i", "i", "U"]
 
 
+def test_nonperiodic_onset_at_the_duration_is_left_out():
+    """Gaps of exactly 1 (a = b): onsets at 0, 1, ..., 4; the one at t = duration = 5 is not in the run."""
+    onsets = nonperiodic_onsets(0.0, (1.0, 1.0), 5.0, N_SPRINGS, np.random.default_rng(0))
+    np.testing.assert_array_equal(onsets[:, 0], [0.0, 1.0, 2.0, 3.0, 4.0])
+
+
+@pytest.mark.parametrize("count", [4095, 4096, 4097, 8193])
+def test_onsets_across_the_spring_blocks(count):
+    """Spring draws come in blocks of 4096: counts around a block's end get one spring per onset,
+    the same prefix as a longer schedule."""
+    onsets = periodic_onsets(0.0, 1.0, float(count), N_SPRINGS, np.random.default_rng(4))
+    assert onsets.shape == (count, 2)
+    longer = periodic_onsets(0.0, 1.0, 9000.0, N_SPRINGS, np.random.default_rng(4))
+    np.testing.assert_array_equal(onsets, longer[:count])
+
+
 def test_schedule_excitation_defaults_and_frozen():
     """The paper's excitation (l_eq -> 0.5 l_eq, K_ex = 10, t_r = 1) is the default, and frozen."""
     import dataclasses
@@ -181,6 +197,9 @@ def test_schedule_excitation_defaults_and_frozen():
     with pytest.raises(dataclasses.FrozenInstanceError):
         PAPER_EXCITATION.lifetime = 3.0
     assert hash(Excitation()) == hash(PAPER_EXCITATION)
+    timeline = ExcitationTimeline.from_onsets(np.array([[0.0, 1]]), 1.0, 0.01)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        timeline.steps = np.array([5, 105])
 
 
 # --- single excitation, Fig. 2a ----------------------------------------------------------------
