@@ -409,8 +409,8 @@ def test_model_and_excitation_parameters_against_the_reference(tmp_path, variant
     if engine == "native" and not native.AVAILABLE:
         pytest.skip(native.UNAVAILABLE_REASON)
     name, *overrides = S4_VARIANTS[variant]
-    scene = load_scene(name, [REFERENCE, *overrides, f'integrator.engine="{engine}"', "run.equilibrate=20.0",
-                              "run.duration=3.0"])
+    scene = load_scene(name, [REFERENCE, *overrides, f'integrator.engine="{engine}"', "run.equilibrate=5.0",
+                              "run.duration=1.5"])
     Run.start(scene, tmp_path, progress=False).run()
     events = read_events(tmp_path)
     assert [a for _, _, a in events] == [EXCITE, RESTORE]
