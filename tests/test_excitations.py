@@ -154,6 +154,14 @@ def test_timeline_orders_restore_then_excite_then_extend_at_one_step():
                    (200, 3, RESTORE), (200, 5, RESTORE)]  # then by spring
 
 
+def test_timeline_merges_redraws_of_any_spring():
+    """A redraw is merged for every spring, not only the lowest-numbered one drawn: spring 8
+    redrawn while excited extends; spring 1 beside it is unaffected."""
+    timeline = ExcitationTimeline.from_onsets(np.array([[0.0, 1], [0.0, 8], [0.5, 8]]), lifetime=1.0, dt=0.01)
+    got = list(zip(timeline.steps.tolist(), timeline.springs.tolist(), timeline.actions.tolist(), strict=True))
+    assert got == [(0, 1, EXCITE), (0, 8, EXCITE), (50, 8, EXTEND), (100, 1, RESTORE), (150, 8, RESTORE)]
+
+
 def test_timeline_lifetime_below_half_a_step_lasts_one_step():
     timeline = ExcitationTimeline.from_onsets(np.array([[0.2, 4]]), lifetime=0.004, dt=0.01)
     assert timeline.steps.tolist() == [20, 21] and timeline.actions.tolist() == [EXCITE, RESTORE]
