@@ -4,9 +4,8 @@
 # Usage: mutation/run.sh [--survivors] [module ...]   (default: forces integrator excitations), from
 # any directory, with the package's venv active (python and cosmic-ray on PATH). --survivors tests
 # again only the mutants that survived the last session of each module (after adding tests). The
-# tracked files are
-# copied to a scratch folder and mutated there, so the working tree is never touched; the
-# sessions (SQLite) and reports come back to mutation/sessions/ (ignored by git).
+# tracked files are copied to a scratch folder and mutated there, so the working tree is never
+# touched; the sessions (SQLite) and reports come back to mutation/sessions/ (ignored by git).
 set -euo pipefail
 survivors=0
 if [[ "${1:-}" == "--survivors" ]]; then survivors=1; shift; fi
