@@ -16,15 +16,18 @@ import pytest
 from openmm_shell.model.excitations import (
     EXCITE,
     EXTEND,
+    PAPER_EXCITATION,
     RESTORE,
+    Excitation,
     ExcitationTimeline,
+    merged_events,
     nonperiodic_onsets,
     periodic_onsets,
     single_onsets,
 )
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene, spring_lengths
-from openmm_shell.model.reference import ReferenceShell
+from openmm_shell.model.reference import ReferenceShell, feedback_pressure
 from openmm_shell.run.build import steps_of
 from openmm_shell.run.runner import Run
 from openmm_shell.run.scenes import load_scene, scene_network
@@ -139,6 +142,72 @@ def test_timeline_rounds_onsets_to_the_step_grid():
     timeline = ExcitationTimeline.from_onsets(np.array([[0.304, 1], [0.996, 2]]), lifetime=3.0, dt=0.01)
     assert timeline.steps.tolist() == [30, 100, 330, 400]
     assert timeline.actions.tolist() == [EXCITE, EXCITE, RESTORE, RESTORE]
+
+
+def test_timeline_orders_restore_then_excite_then_extend_at_one_step():
+    """At one step: restores first, then fresh excitations, then extensions, whatever the spring
+    numbers (here in the opposite order): a restore frees its spring before anything is applied."""
+    onsets = np.array([[0.0, 20], [0.5, 3], [1.0, 3], [1.0, 5]])  # at 1.0: 20 restored, 5 excited, 3 extended
+    timeline = ExcitationTimeline.from_onsets(onsets, lifetime=1.0, dt=0.01)
+    got = list(zip(timeline.steps.tolist(), timeline.springs.tolist(), timeline.actions.tolist(), strict=True))
+    assert got == [(0, 20, EXCITE), (50, 3, EXCITE), (100, 20, RESTORE), (100, 5, EXCITE), (100, 3, EXTEND),
+                   (200, 3, RESTORE), (200, 5, RESTORE)]  # then by spring
+
+
+def test_timeline_merges_redraws_of_any_spring():
+    """A redraw is merged for every spring, not only the lowest-numbered one drawn: spring 8
+    redrawn while excited extends; spring 1 beside it is unaffected."""
+    timeline = ExcitationTimeline.from_onsets(np.array([[0.0, 1], [0.0, 8], [0.5, 8]]), lifetime=1.0, dt=0.01)
+    got = list(zip(timeline.steps.tolist(), timeline.springs.tolist(), timeline.actions.tolist(), strict=True))
+    assert got == [(0, 1, EXCITE), (0, 8, EXCITE), (50, 8, EXTEND), (100, 1, RESTORE), (150, 8, RESTORE)]
+
+
+def test_timeline_lifetime_below_half_a_step_lasts_one_step():
+    timeline = ExcitationTimeline.from_onsets(np.array([[0.2, 4]]), lifetime=0.004, dt=0.01)
+    assert timeline.steps.tolist() == [20, 21] and timeline.actions.tolist() == [EXCITE, RESTORE]
+
+
+def test_merged_events_of_two_timelines():
+    """Replicas' actions in step order, replica order within a step; no timelines: empty arrays
+    of the right kinds."""
+    first = ExcitationTimeline.from_onsets(np.array([[0.1, 7], [0.3, 2]]), lifetime=0.1, dt=0.01)
+    second = ExcitationTimeline.from_onsets(np.array([[0.1, 1], [0.25, 9]]), lifetime=0.1, dt=0.01)
+    steps, replicas, springs, actions = merged_events([first, second])
+    assert list(zip(steps.tolist(), replicas.tolist(), springs.tolist(), actions.tolist(), strict=True)) == [
+        (10, 0, 7, EXCITE), (10, 1, 1, EXCITE), (20, 0, 7, RESTORE), (20, 1, 1, RESTORE), (25, 1, 9, EXCITE),
+        (30, 0, 2, EXCITE), (35, 1, 9, RESTORE), (40, 0, 2, RESTORE)]
+    empty = merged_events([])
+    assert [len(a) for a in empty] == [0, 0, 0, 0]
+    assert [a.dtype.kind for a in empty] == ["i", "i", "i", "U"]
+
+
+def test_nonperiodic_onset_at_the_duration_is_left_out():
+    """Gaps of exactly 1 (a = b): onsets at 0, 1, ..., 4; the one at t = duration = 5 is not in the run."""
+    onsets = nonperiodic_onsets(0.0, (1.0, 1.0), 5.0, N_SPRINGS, np.random.default_rng(0))
+    np.testing.assert_array_equal(onsets[:, 0], [0.0, 1.0, 2.0, 3.0, 4.0])
+
+
+@pytest.mark.parametrize("count", [4095, 4096, 4097, 8193])
+def test_onsets_across_the_spring_blocks(count):
+    """Spring draws come in blocks of 4096: counts around a block's end get one spring per onset,
+    the same prefix as a longer schedule."""
+    onsets = periodic_onsets(0.0, 1.0, float(count), N_SPRINGS, np.random.default_rng(4))
+    assert onsets.shape == (count, 2)
+    longer = periodic_onsets(0.0, 1.0, 9000.0, N_SPRINGS, np.random.default_rng(4))
+    np.testing.assert_array_equal(onsets, longer[:count])
+
+
+def test_schedule_excitation_defaults_and_frozen():
+    """The paper's excitation (l_eq -> 0.5 l_eq, K_ex = 10, t_r = 1) is the default, and frozen."""
+    import dataclasses
+
+    assert Excitation() == PAPER_EXCITATION == Excitation(length_factor=0.5, stiffness=10.0, lifetime=1.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        PAPER_EXCITATION.lifetime = 3.0
+    assert hash(Excitation()) == hash(PAPER_EXCITATION)
+    timeline = ExcitationTimeline.from_onsets(np.array([[0.0, 1]]), 1.0, 0.01)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        timeline.steps = np.array([5, 105])
 
 
 # --- single excitation, Fig. 2a ----------------------------------------------------------------
@@ -328,5 +397,35 @@ def test_run_with_excitations_and_feedback_matches_reference(feedback_runs, mode
     logged_lengths = np.column_stack([area[f"l_{j}"] for j in range(N_SPRINGS)])
     np.testing.assert_allclose(logged_lengths, lengths, rtol=1e-9, atol=0)
     feedback = PressureFeedback(mode, 0.1, A0, 1100.0)
-    np.testing.assert_allclose(area["pressure"], feedback.pressure(areas), rtol=1e-9, atol=0)
+    np.testing.assert_allclose(area["pressure"], feedback_pressure(areas, feedback), rtol=1e-9, atol=0)
     assert np.ptp(area["pressure"]) > 1e-3  # the feedback moved the pressure by more than 1 % of p0
+
+
+# --- K, m and the excitation's parameters, Fig. S4 ---------------------------------------------
+S4_VARIANTS = {"K2": ("single-K2",), "m2": ("single-m2",), "m2-zeta12": ("single-m2", "model.friction=12.0"),
+               "Kex25-f0.7": ("single-tr1", "excitations.stiffness=25.0", "excitations.length_factor=0.7",
+                              "excitations.spring=2")}
+
+
+@pytest.mark.parametrize("engine", ["per-event", "windowed", "native"])
+@pytest.mark.parametrize("variant", list(S4_VARIANTS))
+def test_model_and_excitation_parameters_against_the_reference(tmp_path, variant, engine):
+    """K = 2, m = 2 (zeta 6 and 12), K_ex = 25 with l -> 0.7 l: a single excitation on every
+    engine against the NumPy reference driven by the logged events, every spring to 1e-9."""
+    from openmm_shell import native
+
+    if engine == "native" and not native.AVAILABLE:
+        pytest.skip(native.UNAVAILABLE_REASON)
+    name, *overrides = S4_VARIANTS[variant]
+    scene = load_scene(name, [REFERENCE, *overrides, f'integrator.engine="{engine}"', "run.equilibrate=5.0",
+                              "run.duration=1.5"])
+    Run.start(scene, tmp_path, progress=False).run()
+    events = read_events(tmp_path)
+    assert [a for _, _, a in events] == [EXCITE, RESTORE]
+    _, areas, lengths = reference_run(scene, events)
+    area = read_area(tmp_path)
+    np.testing.assert_allclose(area["area"], areas, rtol=1e-9, atol=0)
+    logged = np.column_stack([area[f"l_{j}"] for j in range(N_SPRINGS)])
+    np.testing.assert_allclose(logged, lengths, rtol=1e-9, atol=0)
+    spring = events[0][1]
+    assert logged[:, spring].min() < 0.9 * logged[0, spring]  # the excited spring did contract
