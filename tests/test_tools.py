@@ -9,6 +9,7 @@ import csv
 import numpy as np
 import pytest
 
+from openmm_shell import native
 from openmm_shell.cli import main
 from openmm_shell.model.network import fullerene
 from openmm_shell.tools.simulate import Engine, Physics, stiffest_spring
@@ -23,8 +24,11 @@ def test_bench_table_on_tiny_settings(tmp_path, capsys):
                  "--platforms", "Reference"]) == 0
     with open(tmp_path / "bench.csv") as handle:
         rows = list(csv.DictReader(handle))
+    engines = [("NumPy", "numpy"), ("per-event", "Reference")] + ([("native", "Reference")] if native.AVAILABLE else [])
+    plain = [("compiled loop", "none (C++)")] if native.AVAILABLE else []  # the yardstick: no excitations or logging
     assert [(r["workload"], r["engine"], r["platform"], r["precision"]) for r in rows] == \
-        [(w, e, p, "double") for w in WORKLOADS for e, p in (("NumPy", "numpy"), ("OpenMM", "Reference"))]
+        [(w, e, p, "double") for w in WORKLOADS
+         for e, p in engines + (plain if w in ("plain", "feedback") else [])]
     for r in rows:
         assert [r[k] == "True" for k in ("feedback", "excitations", "logging")] == \
             [k in r["workload"] for k in ("feedback", "excitations", "logging")]
@@ -33,7 +37,7 @@ def test_bench_table_on_tiny_settings(tmp_path, capsys):
         assert float(r["ratio"]) == pytest.approx(rate / numpy_rate, rel=1e-12)
         if r["engine"] == "NumPy":
             assert rate == numpy_rate and float(r["ratio"]) == 1.0 and float(r["cpu_ratio"]) == 1.0
-    assert "| feedback + excitations + logging | OpenMM | Reference | double |" in capsys.readouterr().out
+    assert "| feedback + excitations + logging | per-event | Reference | double |" in capsys.readouterr().out
 
 
 def test_dt_ladder_error_grows_with_dt():
@@ -45,7 +49,8 @@ def test_dt_ladder_error_grows_with_dt():
     spring = stiffest_spring(network, positions)
     gold = measure(network, Physics(), Engine(GOLD_DT), lengths, spring)
     assert gold.error is None
-    rows = ladder_rows(network, gold, [("Reference", "double")], [0.005, 0.01, 0.02, 0.04], lengths, spring)
+    rows = ladder_rows(network, gold, [("per-event", "Reference", "double")], [0.005, 0.01, 0.02, 0.04], lengths,
+                       spring)
     assert [r["dt"] for r in rows] == [0.005, 0.01, 0.02, 0.04] and {r["status"] for r in rows} == {"stable"}
     for key in ("trace_error", "area_trace_error", "steady_error"):
         errors = np.array([r[key] for r in rows])
