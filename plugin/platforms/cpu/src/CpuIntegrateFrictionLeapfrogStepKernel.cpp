@@ -3,17 +3,12 @@
  * -------------------------------------------------------------------------- */
 
 #include "CpuIntegrateFrictionLeapfrogStepKernel.h"
+#include "CpuShellTargetClones.h"
 #include "openmm/internal/ContextImpl.h"
 
 using namespace OpenMMShell;
 using namespace OpenMM;
 using namespace std;
-
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
-#define SHELL_TARGET_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
-#else
-#define SHELL_TARGET_CLONES
-#endif
 
 namespace {
 

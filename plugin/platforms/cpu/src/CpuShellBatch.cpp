@@ -3,6 +3,7 @@
  * -------------------------------------------------------------------------- */
 
 #include "CpuShellBatch.h"
+#include "CpuShellTargetClones.h"
 #include <algorithm>
 #include <climits>
 #include <cmath>
@@ -11,13 +12,6 @@
 using namespace OpenMMShell;
 using namespace OpenMM;
 using namespace std;
-
-// One clone of the lane arithmetic per instruction set, chosen by the loader (GCC's ifunc).
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
-#define SHELL_TARGET_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
-#else
-#define SHELL_TARGET_CLONES
-#endif
 
 namespace {
 
