@@ -42,6 +42,8 @@ PARTS = (("computeLanes", "springs, area, volume, pressure forces (vectorised la
          ("CpuCalcForcesAndEnergyKernel::beginComputation", "CPU platform: before the forces"),
          ("CpuCalcForcesAndEnergyKernel::finishComputation", "CPU platform: after the forces"))
 STEP = "FrictionLeapfrogIntegrator::step"
+#: Parts that run on the CPU platform's thread pool, outside the calling thread's step.
+POOL_PARTS = ("CpuCalcForcesAndEnergyKernel::beginComputation", "CpuCalcForcesAndEnergyKernel::finishComputation")
 
 
 def workload_engine(replicas: int, platform: str, steps: int, with_force: bool = True) -> NativeEngine:
@@ -121,9 +123,13 @@ def profile_report(replicas: int, steps: int, platforms: tuple[str, ...] = ("Ref
         if "skipped" in split:
             lines += [f"Instructions on {p}: skipped, {split['skipped']}.", ""]
             continue
-        rows = [[label, split["parts"][fragment], 100 * split["parts"][fragment] / split["step"]]
-                for fragment, label in PARTS if fragment in split["parts"]]
-        rows.append(["the whole step (inclusive)", split["step"], 100.0])
-        lines += [f"Instructions per shell-step on {p} (callgrind, 1 thread):", "",
+        parts = {fragment: n for fragment, n in split["parts"].items() if n >= 1.0}  # drop mere symbol matches
+        pool = sum(n for fragment, n in parts.items() if fragment in POOL_PARTS)
+        total = split["step"] + pool
+        rows = [[label, parts[fragment], 100 * parts[fragment] / total]
+                for fragment, label in PARTS if fragment in parts]
+        rows.append(["the whole step", total, 100.0])
+        lines += [f"Instructions per shell-step on {p} (callgrind, 1 thread; the platform's own work before and after "
+                  "the forces runs on its thread pool, counted beside the calling thread's step):", "",
                   markdown_table(["part", "instructions / shell-step", "% of the step"], rows), ""]
     return "\n".join(lines)
