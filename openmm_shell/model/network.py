@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from openmm_shell.model.surface import check_closed_oriented, edges_of, unique_sorted
+
 #: C60's two bond lengths used by :func:`fullerene` (reduced length units = Angstrom values).
 #: Measured values lie in 1.45-1.458 (5:6, pentagon edge) and 1.39-1.401 (6:6): gas-phase
 #: electron diffraction gives 1.458/1.401 (Hedberg et al., Science 254, 410, 1991), solid-state
@@ -117,7 +119,7 @@ class ShellNetwork:
             raise NetworkError("the network has no triangles")
         if triangles.min() < 0 or triangles.max() >= len(positions):
             raise NetworkError("triangles refer to a vertex index out of range")
-        edges = _edges_of(triangles)
+        edges = edges_of(triangles, len(positions))
         springs = edges if self.springs is None else np.array(self.springs, dtype=np.int64)
         if springs.ndim != 2 or springs.shape[1] != 2:
             raise NetworkError(f"springs must have shape (M, 2), got {springs.shape}")
@@ -134,34 +136,9 @@ class ShellNetwork:
         self._validate(edges)
 
     def _validate(self, edges: np.ndarray) -> None:
+        """The checks of the class docstring, each a sort or a linear pass (O(T log T))."""
         n, t = len(self.positions), len(self.triangles)
-        if np.any(self.triangles[:, 0] == self.triangles[:, 1]) or np.any(
-            self.triangles[:, 1] == self.triangles[:, 2]) or np.any(self.triangles[:, 0] == self.triangles[:, 2]):
-            raise NetworkError("a triangle repeats a vertex")
-        directed = np.concatenate([self.triangles[:, [0, 1]], self.triangles[:, [1, 2]], self.triangles[:, [2, 0]]])
-        unique_directed, counts = np.unique(directed, axis=0, return_counts=True)
-        if np.any(counts > 1):
-            raise NetworkError(f"inconsistent orientation: directed edge {tuple(unique_directed[counts > 1][0])} "
-                               "appears in two triangles (a flipped or duplicated triangle)")
-        reverse = {tuple(e) for e in unique_directed[:, ::-1]}
-        lonely = [tuple(e) for e in unique_directed if tuple(e) not in reverse]
-        if lonely:
-            raise NetworkError(f"the surface is not closed: edge {lonely[0]} belongs to one triangle only")
-        used = np.unique(self.triangles)
-        if len(used) != n:
-            raise NetworkError(f"{n - len(used)} vertices belong to no triangle")
-        for vertex in range(n):  # each vertex link must be one cycle (2-manifold)
-            fan = self.triangles[np.any(self.triangles == vertex, axis=1)]
-            nxt = {}
-            for tri in fan:
-                k = int(np.flatnonzero(tri == vertex)[0])
-                nxt[int(tri[(k + 1) % 3])] = int(tri[(k + 2) % 3])
-            start = next(iter(nxt))
-            walk, steps = nxt[start], 1
-            while walk != start:
-                walk, steps = nxt[walk], steps + 1
-            if steps != len(fan):
-                raise NetworkError(f"vertex {vertex} is not a manifold vertex (its triangles form several fans)")
+        check_closed_oriented(self.triangles, n, NetworkError)
         euler = n - len(edges) + t
         if euler != 2:
             raise NetworkError(f"Euler characteristic is {euler}, a closed shell needs 2")
@@ -171,9 +148,10 @@ class ShellNetwork:
         if enclosed_volume(self.positions, self.triangles) <= 0:
             raise NetworkError("triangles are oriented inward: (b - a) x (c - a) must point outward")
         springs = np.sort(self.springs, axis=1)
-        if len(np.unique(springs, axis=0)) != len(springs):
+        keys = unique_sorted(springs[:, 0] * n + springs[:, 1])
+        if len(keys) != len(springs):
             raise NetworkError("a spring is listed twice")
-        if len(springs) != len(edges) or np.any(np.unique(springs, axis=0) != edges):
+        if len(springs) != len(edges) or np.any(keys != edges[:, 0] * n + edges[:, 1]):
             raise NetworkError("springs must be exactly the edges of the triangles")
         if self.rest_lengths.shape != (len(springs),) or np.any(self.rest_lengths <= 0):
             raise NetworkError("rest_lengths must be positive, one per spring")
@@ -196,7 +174,10 @@ class ShellNetwork:
     # --- neighbourhoods the paper uses -----------------------------------------------------
     @cached_property
     def _springs_at_vertex(self) -> list[np.ndarray]:
-        return [np.flatnonzero(np.any(self.springs == v, axis=1)) for v in range(self.n_vertices)]
+        """Per vertex, the sorted indices of its springs (one argsort, O(M log M))."""
+        ends = self.springs.T.ravel()
+        order = np.argsort(ends, kind="stable") % self.n_springs
+        return np.split(order, np.cumsum(np.bincount(ends, minlength=self.n_vertices))[:-1])
 
     def spring_neighbors(self, spring: int) -> np.ndarray:
         """Nearest-neighbour (nn) springs: those sharing a vertex with ``spring``, sorted (int64)."""
@@ -257,14 +238,9 @@ class ShellNetwork:
                           if k in ("positions", "triangles", "springs", "rest_lengths", "vertex_kinds")})
 
 
-def _edges_of(triangles: np.ndarray) -> np.ndarray:
-    """The unique undirected edges of triangles, (E, 2) int64, each row sorted, rows sorted."""
-    pairs = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
-    return np.unique(np.sort(pairs, axis=1), axis=0)
-
-
-def _orient_outward(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """Flip triangles whose normal points toward the origin (valid for star-shaped surfaces)."""
+def orient_outward(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Triangles (T, 3) int64 with those whose normal points toward the origin flipped (valid
+    for surfaces star-shaped about the origin), for positions (N, 3) float64."""
     normals = triangle_area_vectors(positions, triangles)
     inward = np.einsum("ij,ij->i", normals, positions[triangles].mean(axis=1)) < 0
     triangles = triangles.copy()
@@ -284,7 +260,7 @@ def _icosahedron() -> tuple[np.ndarray, np.ndarray]:
     adjacent = np.isclose(dist, 2.0)
     faces = [(i, j, k) for i in range(12) for j in range(i + 1, 12) for k in range(j + 1, 12)
              if adjacent[i, j] and adjacent[j, k] and adjacent[i, k]]
-    return vertices, _orient_outward(vertices, np.array(faces))
+    return vertices, orient_outward(vertices, np.array(faces))
 
 
 def fullerene(bond_5_6: float = BOND_5_6, bond_6_6: float = BOND_6_6) -> ShellNetwork:
@@ -329,15 +305,9 @@ def fullerene(bond_5_6: float = BOND_5_6, bond_6_6: float = BOND_6_6) -> ShellNe
         polygons.append(ring)
     for a, b, c in faces:  # hexagon on each icosahedron face
         polygons.append([atom[a, b], atom[b, a], atom[b, c], atom[c, b], atom[c, a], atom[a, c]])
-    positions = list(atoms)
-    triangles = []
-    for ring in polygons:
-        centre = len(positions)
-        positions.append(np.mean([atoms[i] for i in ring], axis=0))
-        triangles += [(centre, ring[i], ring[(i + 1) % len(ring)]) for i in range(len(ring))]
-    positions = np.array(positions)
-    kinds = ["C60"] * 60 + ["PEN"] * 12 + ["HEX"] * 20
-    return ShellNetwork(positions, _orient_outward(positions, np.array(triangles)), vertex_kinds=kinds)
+    from openmm_shell.model.polygons import polygon_network
+
+    return polygon_network(np.array(atoms), polygons, ["C60"] * 60, ["PEN"] * 12 + ["HEX"] * 20)
 
 
 def icosphere(subdivisions: int = 1, radius: float = 4.0) -> ShellNetwork:
@@ -351,22 +321,26 @@ def icosphere(subdivisions: int = 1, radius: float = 4.0) -> ShellNetwork:
     if not radius > 0:
         raise NetworkError(f"radius must be positive, got {radius!r}")
     vertices, faces = _icosahedron()
-    vertices = list(vertices / np.linalg.norm(vertices, axis=1, keepdims=True))
+    vertices = vertices / np.linalg.norm(vertices, axis=1, keepdims=True)
     for _ in range(int(subdivisions)):
-        midpoint: dict[tuple[int, int], int] = {}
-        new = []
-        for a, b, c in faces:
-            ab, bc, ca = (_midpoint(vertices, midpoint, i, j) for i, j in ((a, b), (b, c), (c, a)))
-            new += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
-        faces = np.array(new)
-    return ShellNetwork(np.array(vertices) * radius, faces)
+        vertices, faces = _subdivide(vertices, faces)
+    return ShellNetwork(vertices * radius, faces)
 
 
-def _midpoint(vertices: list, cache: dict[tuple[int, int], int], i: int, j: int) -> int:
-    """Index of the unit-sphere midpoint of edge i-j, appending it to ``vertices`` once."""
-    key = (min(i, j), max(i, j))
-    if key not in cache:
-        m = vertices[i] + vertices[j]
-        cache[key] = len(vertices)
-        vertices.append(m / np.linalg.norm(m))
-    return cache[key]
+def _subdivide(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Split each face (a, b, c) into (a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca), with
+    the unit-sphere midpoints of the edges appended in the order the faces first meet them:
+    (N, 3), (F, 3) -> (N + F * 3 / 2, 3), (4F, 3)."""
+    n, f = len(vertices), len(faces)
+    sides = np.stack([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]], axis=1).reshape(-1, 2)  # ab, bc, ca
+    sides = np.sort(sides, axis=1)
+    keys, first, inverse = np.unique(sides[:, 0] * n + sides[:, 1], return_index=True, return_inverse=True)
+    rank = np.empty(len(keys), dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(keys))  # order of first appearance
+    ends = np.column_stack([keys // n, keys % n])[np.argsort(rank)]
+    mid = vertices[ends[:, 0]] + vertices[ends[:, 1]]
+    mid /= np.sqrt(np.einsum("ij,ij->i", mid, mid))[:, None]
+    ab, bc, ca = (n + rank[inverse.reshape(f, 3)[:, k]] for k in range(3))
+    a, b, c = faces.T
+    new = np.stack([np.column_stack(x) for x in ((a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca))], axis=1)
+    return np.concatenate([vertices, mid]), new.reshape(-1, 3)

@@ -64,8 +64,8 @@ def network_size(network: dict[str, Any]) -> NetworkSize:
     """The size of the network a [network] section describes, without building it.
 
     Icosphere: 10 * 4**s + 2 vertices, 30 * 4**s springs, 20 * 4**s triangles; fullerene: 92,
-    270, 180; file: the array shapes in the ``.npz`` headers (springs default to the 3T/2 edges
-    of a closed surface).
+    270, 180; voronoi of C cells: 3C - 4, 9C - 18, 6C - 12; file: the array shapes in the ``.npz``
+    headers (springs default to the 3T/2 edges of a closed surface), or a mesh file's triangles.
 
     Raises
     ------
@@ -77,6 +77,13 @@ def network_size(network: dict[str, Any]) -> NetworkSize:
     if network["kind"] == "icosphere":
         scale = 4.0 ** min(network["subdivisions"], 32)
         return NetworkSize(10 * scale + 2, 30 * scale, 20 * scale)
+    if network["kind"] == "voronoi":
+        cells = float(min(network["cells"], _HUGE))
+        return NetworkSize(3 * cells - 4, 9 * cells - 18, 6 * cells - 12)
+    if Path(network["path"]).suffix.lower() != ".npz":
+        from openmm_shell.model.meshes import mesh_size
+
+        return NetworkSize(*mesh_size(network["path"]))
     shapes = npz_shapes(network["path"])
     triangles = _rows(shapes["triangles"])
     return NetworkSize(_rows(shapes["positions"]), _rows(shapes.get("springs", (1.5 * triangles,))), triangles)

@@ -17,11 +17,16 @@ from typing import Any
 import numpy as np
 import tomli_w
 
+from openmm_shell.model.meshes import read_mesh
 from openmm_shell.model.network import ShellNetwork, fullerene, icosphere
+from openmm_shell.model.voronoi import voronoi_shell
 from openmm_shell.run import resources
 from openmm_shell.run.schema import (
+    ICOSPHERE_RADIUS,
     INDEX_LIST,
+    KIND_ONLY_KEYS,
     MAX_STEPS,
+    NETWORK_KIND_KEYS,
     PRECISIONS,
     SCHEMA,
     STEP_TIMES,
@@ -42,7 +47,12 @@ NETWORK_ERRORS = (ValueError, ArithmeticError, LookupError, OSError, EOFError, z
 
 #: The keys a network that cannot be built (or does not fit) is blamed on, by network.kind.
 NETWORK_KEYS = {"fullerene": "network.bond_5_6, network.bond_6_6", "icosphere": "network.radius",
-                "file": "network.path"}
+                "voronoi": "network.cells, network.lloyd_iterations, network.seed", "file": "network.path"}
+#: The key to lower when a network does not fit in memory, by network.kind.
+SIZE_KEYS = {"fullerene": "network.kind", "icosphere": "network.subdivisions", "voronoi": "network.cells",
+             "file": "network.path"}
+
+
 def builtin_scenes() -> dict[str, str]:
     """Built-in scene names -> their one-line description (the file's first comment)."""
     scenes = {}
@@ -88,7 +98,7 @@ def _read_toml(scene: str | Path) -> dict:
     if not _is_file(path):
         raise SceneError(f"scene {show(str(scene))}: no such file or built-in scene (see `openmm-shell scenes`)")
     try:
-        return tomllib.loads(path.read_bytes().decode("utf-8-sig"))
+        data = tomllib.loads(path.read_bytes().decode("utf-8-sig"))
     except OSError as exc:
         raise SceneError(f"{path}: cannot read: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
@@ -97,6 +107,10 @@ def _read_toml(scene: str | Path) -> dict:
         raise SceneError(f"{path}: invalid TOML: {exc}") from None
     except (ValueError, RecursionError):  # tomllib lets these through
         raise SceneError(f"{path}: invalid TOML: an integer of too many digits or arrays nested too deeply") from None
+    network = data.get("network")
+    if path.parent == BUILTIN_DIR and isinstance(network, dict) and isinstance(network.get("path"), str):
+        network["path"] = str(BUILTIN_DIR / network["path"])  # a built-in scene's mesh ships beside it
+    return data
 
 
 def _is_file(path: Path) -> bool:
@@ -135,6 +149,7 @@ def validate(data: dict) -> dict[str, dict[str, Any]]:
         for key in body:
             if key not in SCHEMA[section]:
                 raise SceneError(f"unknown key {key_name(section, key)} (known: {', '.join(SCHEMA[section])})")
+    _check_kind_keys(data.get("network", {}))
     resolved: dict[str, dict[str, Any]] = {}
     for section, keys in SCHEMA.items():
         resolved[section] = {}
@@ -145,6 +160,16 @@ def validate(data: dict) -> dict[str, dict[str, Any]]:
             resolved[section][key] = value
     _check_relations(resolved)
     return resolved
+
+
+def _check_kind_keys(network: dict) -> None:
+    """Refuse a key of :data:`~openmm_shell.run.schema.KIND_ONLY_KEYS` that the scene's network.kind
+    does not read (``cells`` with kind = "icosphere", say)."""
+    kind = network.get("kind", SCHEMA["network"]["kind"][0])
+    for key in KIND_ONLY_KEYS:
+        if key in network and kind in NETWORK_KIND_KEYS and key not in NETWORK_KIND_KEYS[kind]:
+            users = " or ".join(f'"{k}"' for k, keys in NETWORK_KIND_KEYS.items() if key in keys)
+            raise SceneError(f"network.{key} applies to network.kind = {users}, not {show(kind)}")
 
 
 def _index_list(name: str, value: Any, count: int | None = None) -> list[int] | str:
@@ -163,6 +188,8 @@ def _check_relations(s: dict[str, dict[str, Any]]) -> None:
     """Checks between keys, those of list elements, memory, and those that need the network."""
     net, integ, p, ex, out = s["network"], s["integrator"], s["pressure"], s["excitations"], s["output"]
     replicas = s["run"]["replicas"]
+    if net["kind"] == "voronoi" and net["radius"] is not None and net["scale"] is not None:
+        raise SceneError("network.radius and network.scale both set: give one length scale for kind = \"voronoi\"")
     if net["kind"] == "file" and not net["path"]:
         raise SceneError("network.path is required when network.kind = \"file\"")
     if net["kind"] == "file" and not _is_file(Path(net["path"])):
@@ -252,14 +279,14 @@ def _check_memory(s: dict[str, dict[str, Any]]) -> None:
     try:
         size = resources.network_size(net)
     except NETWORK_ERRORS as exc:
-        raise SceneError(f"network.path {show(net['path'])}: not a network .npz file ({exc})") from None
+        raise SceneError(f"network.path {show(net['path'])}: not a network .npz or mesh file ({exc})") from None
     available, need = resources.available_bytes(), resources.run_bytes(s, size)
     if need <= available:
         return
     has = f"this machine has {resources.gib(available)} available"
     one_shell = resources.run_bytes(s, size, replicas=1, with_schedule=False)
     if one_shell > available:
-        key = {"fullerene": "network.kind", "icosphere": "network.subdivisions", "file": "network.path"}[net["kind"]]
+        key = SIZE_KEYS[net["kind"]]
         value = net["path"] if net["kind"] == "file" else net[key.split(".")[1]]
         raise SceneError(f"{key} = {show(value)}: a network of {size.vertices:.3g} vertices and {size.springs:.3g} "
                          f"springs needs about {resources.gib(one_shell)} for one shell, {has}")
@@ -279,12 +306,19 @@ def scene_network(scene: dict[str, dict[str, Any]]) -> ShellNetwork:
     if net["kind"] == "fullerene":
         return fullerene(net["bond_5_6"], net["bond_6_6"])
     if net["kind"] == "icosphere":
-        return icosphere(net["subdivisions"], net["radius"])
-    return ShellNetwork.load(net["path"])
+        return icosphere(net["subdivisions"], ICOSPHERE_RADIUS if net["radius"] is None else net["radius"])
+    if net["kind"] == "voronoi":
+        return voronoi_shell(net["cells"], net["lloyd_iterations"], net["seed"], net["radius"], net["scale"])
+    if Path(net["path"]).suffix.lower() == ".npz":
+        return ShellNetwork.load(net["path"])
+    return read_mesh(net["path"], 1.0 if net["scale"] is None else net["scale"])
 
 
 def dump_scene(scene: dict[str, dict[str, Any]]) -> str:
     """The resolved scene as TOML text (absent values omitted); :func:`load_scene` reads it back
     to the same scene."""
-    return tomli_w.dumps({section: {key: value for key, value in body.items() if value is not None}
+    kind = scene["network"]["kind"]
+    foreign = {("network", key) for key in KIND_ONLY_KEYS if key not in NETWORK_KIND_KEYS[kind]}
+    return tomli_w.dumps({section: {key: value for key, value in body.items()
+                                    if value is not None and (section, key) not in foreign}
                           for section, body in scene.items()})

@@ -19,6 +19,15 @@ PRECISIONS = {"Reference": ("double",), "CPU": ("mixed",), "OpenCL": ("mixed", "
 #: C++ plugin. Default: native where the plugin is built, else per-event for run.replicas = 1 and
 #: windowed above (:func:`default_engine`).
 ENGINES = ("per-event", "windowed", "native")
+#: Networks a scene can build (``network.kind``) and the [network] keys each one reads besides
+#: ``kind``. A key of :data:`KIND_ONLY_KEYS` given for another kind is refused.
+NETWORK_KINDS = ("fullerene", "icosphere", "voronoi", "file")
+NETWORK_KIND_KEYS = {"fullerene": ("bond_5_6", "bond_6_6"), "icosphere": ("subdivisions", "radius"),
+                     "voronoi": ("cells", "lloyd_iterations", "seed", "radius", "scale"), "file": ("path", "scale")}
+#: Keys added with the voronoi and file kinds: older scenes never hold them for another kind.
+KIND_ONLY_KEYS = ("cells", "lloyd_iterations", "seed", "scale")
+#: The icosphere's radius when network.radius is absent.
+ICOSPHERE_RADIUS = 4.0
 
 
 def default_engine(replicas: int) -> str:
@@ -58,12 +67,16 @@ def _non_negative(x: float) -> bool:
 #: "absent": random spring, measured A0, no network file, the engine that run.replicas implies.
 SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
     "network": {
-        "kind": ("fullerene", str, ("fullerene", "icosphere", "file"), "fullerene | icosphere | file"),
+        "kind": ("fullerene", str, NETWORK_KINDS, " | ".join(NETWORK_KINDS)),
         "subdivisions": (2, int, _non_negative, "icosphere subdivisions"),
-        "radius": (4.0, NUMBER, _positive, "icosphere radius"),
-        "path": (None, str, None, "npz file for kind = \"file\""),
+        "radius": (None, NUMBER, _positive, "icosphere radius (default 4); voronoi corners' sphere radius"),
+        "path": (None, str, None, "network .npz or mesh file (PLY, OBJ, STL, OFF, VTK, VTU, Gmsh) for kind = \"file\""),
         "bond_5_6": (1.455, NUMBER, _positive, "C60 pentagon-edge bond length"),
         "bond_6_6": (1.40, NUMBER, _positive, "C60 bond shared by two hexagons"),
+        "cells": (32, int, lambda c: c >= 4, "voronoi cells (generator points), >= 4"),
+        "lloyd_iterations": (0, int, _non_negative, "voronoi Lloyd iterations of the random generators"),
+        "seed": (0, int, _non_negative, "voronoi generators' seed"),
+        "scale": (None, NUMBER, _positive, "length factor: voronoi (default: mean rest 1.388), file (default 1)"),
     },
     "model": {
         "spring_law": ("cubic", str, ("cubic", "linear"), "Eq. (8) cubic | Eq. (3) Hookean"),
