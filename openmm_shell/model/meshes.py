@@ -34,7 +34,7 @@ def read_triangles(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
 
     try:
         mesh = meshio.read(path)
-    except Exception as exc:  # meshio raises ReadError, KeyError, ValueError... by format
+    except (Exception, SystemExit) as exc:  # meshio raises ReadError, KeyError... by format; its PLY reader exits
         raise NetworkError(f"{path}: cannot read as a mesh: {type(exc).__name__}: {exc}") from None
     others = sorted({block.type for block in mesh.cells if block.type in POLYGON_CELLS})
     if others:
@@ -64,6 +64,7 @@ def check_mesh(points: np.ndarray, triangles: np.ndarray) -> bool:
         three vertices (duplicated), coincident points, an edge of one face only (open), an edge
         of three or more faces (non-manifold edge), two faces that run along their shared edge
         the same way (inconsistent orientation), a non-manifold vertex, Euler characteristic != 2.
+        Edges are checked before vertices: a non-manifold edge before an open one.
     """
     t = triangles
     repeats = np.flatnonzero((t[:, 0] == t[:, 1]) | (t[:, 1] == t[:, 2]) | (t[:, 0] == t[:, 2]))
@@ -84,20 +85,21 @@ def check_mesh(points: np.ndarray, triangles: np.ndarray) -> bool:
     starts = np.flatnonzero(np.concatenate([[True], keys_sorted[1:] != keys_sorted[:-1]]))
     counts = np.diff(np.append(starts, len(keys)))
     faces = order % len(t)
-    for count, problem in ((1, "the surface is open: edge {} belongs to face {} only"),
-                           (3, "non-manifold edge {}: shared by faces {}")):
+    for count, problem in ((3, "non-manifold edge {}: shared by faces {}"),
+                           (1, "the surface is open: edge {} belongs to face {} only")):
         hit = np.flatnonzero(counts == 1) if count == 1 else np.flatnonzero(counts >= 3)
         if hit.size:
             k = starts[hit[0]]
             edge = tuple(map(int, undirected[order[k]]))
-            shared = ", ".join(str(int(f)) for f in faces[k:k + counts[hit[0]]])
+            shared = ", ".join(str(int(f)) for f in np.sort(faces[k:k + counts[hit[0]]]))
             raise NetworkError(problem.format(edge, shared))
     directed = directed_edges(t)
     same_way = directed[order[starts], 0] == directed[order[starts + 1], 0]
     if same_way.any():
         k = starts[np.flatnonzero(same_way)[0]]
         edge = tuple(map(int, undirected[order[k]]))
-        raise NetworkError(f"inconsistent orientation: faces {faces[k]} and {faces[k + 1]} run along edge {edge} "
+        pair = sorted((int(faces[k]), int(faces[k + 1])))
+        raise NetworkError(f"inconsistent orientation: faces {pair[0]} and {pair[1]} run along edge {edge} "
                            "the same way")
     check_closed_oriented(t, n, NetworkError)
     euler = n - len(starts) + len(t)

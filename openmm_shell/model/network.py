@@ -175,8 +175,8 @@ class ShellNetwork:
     @cached_property
     def _springs_at_vertex(self) -> list[np.ndarray]:
         """Per vertex, the sorted indices of its springs (one argsort, O(M log M))."""
-        ends = self.springs.T.ravel()
-        order = np.argsort(ends, kind="stable") % self.n_springs
+        ends, index = self.springs.ravel(), np.repeat(np.arange(self.n_springs), 2)
+        order = index[np.lexsort((index, ends))]
         return np.split(order, np.cumsum(np.bincount(ends, minlength=self.n_vertices))[:-1])
 
     def spring_neighbors(self, spring: int) -> np.ndarray:
