@@ -13,11 +13,12 @@ from typing import Any
 import numpy as np
 import openmm as mm
 
+from openmm_shell.run.binlog import BINARY_FILES
 from openmm_shell.run.scenes import dump_scene
 
 #: Every file a run directory can hold.
 RUN_FILES = ("scene.toml", "area.csv", "events.csv", "summary.json", "checkpoint.json", "topology.pdb",
-             "trajectory.dcd")
+             "trajectory.dcd", *BINARY_FILES)
 
 
 class RunError(RuntimeError):

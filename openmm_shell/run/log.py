@@ -5,7 +5,9 @@ With one replica the columns are ``time,area,pressure,n_excited`` and ``time,spr
 with R > 1 a ``replica`` column follows ``time`` in both. Then come ``a_<i>`` for the logged
 triangles and ``l_<j>`` for the logged springs. Floats are written with ``repr`` (they
 round-trip exactly) and every record is flushed as it is written, so a killed run keeps valid
-files up to its last complete row.
+files up to its last complete row. A big shell's run that logs more than
+:data:`~openmm_shell.run.binlog.BINARY_VALUES` areas and lengths per row writes them to
+``triangle_areas.npy`` and ``spring_lengths.npy`` instead (:mod:`openmm_shell.run.binlog`).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np
 
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork, spring_lengths
+from openmm_shell.run.binlog import BINARY_FILES, BINARY_VALUES, BinaryLog
 from openmm_shell.run.guards import BlowUpError, ShellGuard
 
 
@@ -54,6 +57,11 @@ class RunLog:
         self.events_written = 0 if resume is None else resume["events_written"]
         self.last_areas: np.ndarray | None = None  # each replica's area in the last row written
         self.files: dict[str, IO[str]] = {}
+        self.binary: dict[str, BinaryLog] = {}
+        if len(pick["triangles"]) + len(pick["springs"]) > BINARY_VALUES:
+            for name, key in zip(BINARY_FILES, ("triangles", "springs"), strict=True):
+                self.binary[name] = BinaryLog(out / name, replicas, len(pick[key]),
+                                              None if resume is None else resume["sizes"][name])
         names = ["area.csv"] + ([] if events is None else ["events.csv"])
         for name in names:
             if resume is not None:
@@ -63,7 +71,8 @@ class RunLog:
         if resume is None:
             replica = ["replica"] if self.replica_column else []
             columns = ["time", *replica, "area", "pressure", "n_excited"]
-            columns += [f"a_{i}" for i in pick["triangles"]] + [f"l_{j}" for j in pick["springs"]]
+            if not self.binary:
+                columns += [f"a_{i}" for i in pick["triangles"]] + [f"l_{j}" for j in pick["springs"]]
             self._write("area.csv", ",".join(columns) + "\n")
             if events is not None:
                 self._write("events.csv", ",".join(["time", *replica, "spring", "action"]) + "\n")
@@ -98,8 +107,13 @@ class RunLog:
                 guard(step, t, positions[r], float(total[r]), float(pressure[r]), area_vectors[r])
             except BlowUpError as exc:
                 raise BlowUpError(f"replica {r}: {exc}" if self.replica_column else str(exc)) from None
-        values = np.column_stack([total, pressure, areas[:, self.pick["triangles"]],
-                                  spring_lengths(positions, self.network.springs[self.pick["springs"]])]).tolist()
+        springs = self.network.springs[self.pick["springs"]]
+        logged = [areas[:, self.pick["triangles"]], spring_lengths(positions, springs)]
+        if self.binary:
+            for log, block in zip(self.binary.values(), logged, strict=True):
+                log.append(t, block)
+            logged = []
+        values = np.column_stack([total, pressure, *logged]).tolist()
         excited = np.asarray(n_excited).tolist()
         self._write("area.csv", "".join(
             f"{t!r}," + (f"{r}," if self.replica_column else "") + f"{row[0]!r},{row[1]!r},{excited[r]}"
@@ -125,10 +139,11 @@ class RunLog:
         """Bytes of each log written so far (flushed)."""
         for handle in self.files.values():
             handle.flush()
-        return {name: handle.tell() for name, handle in self.files.items()}
+        return {name: handle.tell() for name, handle in self.files.items()} | {
+            name: log.size() for name, log in self.binary.items()}
 
     def close(self) -> None:
-        for handle in self.files.values():
+        for handle in [*self.files.values(), *self.binary.values()]:
             try:
                 handle.close()
             except OSError:  # a full disk can refuse the final flush; complete rows are on disk
