@@ -20,7 +20,7 @@ from openmm_shell.run.scenes import SceneError, builtin_scenes, load_scene
 #: Subcommands that live in their own module: each defines HELP, add_arguments(parser) and
 #: main(args) -> int.
 TOOLS = {"bench": "openmm_shell.tools.bench", "tradeoff": "openmm_shell.tools.tradeoff",
-         "figures": "openmm_shell.analysis.figures"}
+         "figures": "openmm_shell.analysis.figures", "export": "openmm_shell.tools.export"}
 
 
 def _parser() -> argparse.ArgumentParser:

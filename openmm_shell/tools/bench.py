@@ -43,6 +43,7 @@ from openmm_shell.model.topology import shell_topology
 from openmm_shell.run.build import create_platform, scene_guard
 from openmm_shell.run.guards import ShellGuard
 from openmm_shell.run.schema import PLATFORMS, PRECISIONS, SCHEMA
+from openmm_shell.tools import bench_sizes
 from openmm_shell.tools.bench_replicas import benchmark_replicas
 from openmm_shell.tools.bench_report import bench_table, guard_table, plot, replica_table
 from openmm_shell.tools.output import machine_line, write_csv
@@ -323,6 +324,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also time N shells in one Context on every engine (openmm_shell.tools.bench_replicas)")
     parser.add_argument("--engines", nargs="+", choices=sorted(ENGINES), default=sorted(ENGINES),
                         help="engines timed with --replicas (default: all; per-event runs R = 1 only)")
+    parser.add_argument("--sizes", type=float, metavar="N", help="instead: build cost and steps/s of shells of 92 to "
+                        "N vertices on every engine and platform (openmm_shell.tools.bench_sizes)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -331,6 +334,8 @@ def main(args: argparse.Namespace) -> int:
         print(f"{name}: not present here, skipped")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.sizes:
+        return bench_sizes.run(out, args.sizes, platforms, tuple(args.engines))
     rows, guard = benchmark(platforms, args.steps, args.repeats, args.warmup, args.log_interval)
     caption = (f"{machine_line()}; fullerene (92 vertices), dt {DT}, median of {args.repeats} x {args.steps} steps "
                f"after {args.warmup}; logging every {args.log_interval} steps")

@@ -1,0 +1,109 @@
+"""Export a run for ParaView and OVITO: the network and its trajectory as a VTU time series.
+
+:func:`export_run` reads a run directory's ``scene.toml`` (the network) and ``trajectory.dcd``
+and writes, beside them, ``network.vtu`` (the ground state, with each spring's rest length),
+one ``frames/frame_<k>.vtu`` per DCD frame and ``trajectory.pvd``, the collection that gives
+each frame its time. Every file holds the shell's triangles and its springs (as line cells) with
+the fields ``area`` (per triangle, length^2), ``length`` and ``rest_length`` (per spring, length
+units); a field is NaN on the cells it does not describe.
+
+Why VTU + PVD rather than XDMF: meshio writes XDMF time series with their data in HDF5 (h5py,
+one more dependency) and one file that a killed export leaves half-written; a VTU file per
+frame is self-contained, each written to a temporary name and renamed, so every frame on disk is
+whole. ParaView opens the ``.pvd`` as a time series; OVITO opens the numbered ``.vtu`` files as a
+sequence (its file-pattern import), and meshio reads each back.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from openmm_shell.model.network import ShellNetwork, spring_lengths, triangle_areas
+from openmm_shell.run.scenes import load_scene, scene_network
+from openmm_shell.run.trajectory import DCDWriter
+
+
+def shell_mesh(network: ShellNetwork, positions: np.ndarray):
+    """The shell at ``positions`` (N, 3), length units, as a ``meshio.Mesh``: a triangle block
+    (T cells) and a line block (the M springs), cell fields area, length and rest_length."""
+    import meshio
+
+    t, m = network.n_triangles, network.n_springs
+    nan_t, nan_m = np.full(t, np.nan), np.full(m, np.nan)
+    return meshio.Mesh(np.asarray(positions, dtype=np.float64),
+                       [("triangle", network.triangles.astype(np.int32)), ("line", network.springs.astype(np.int32))],
+                       cell_data={"area": [triangle_areas(positions, network.triangles), nan_m],
+                                  "length": [nan_t, spring_lengths(positions, network.springs)],
+                                  "rest_length": [nan_t, network.rest_lengths]})
+
+
+def _write_atomic(mesh, path: Path) -> None:
+    import meshio
+
+    tmp = path.with_name(path.name + ".tmp.vtu")
+    meshio.write(tmp, mesh, file_format="vtu")
+    os.replace(tmp, path)
+
+
+def dcd_positions(path: str | Path, n_atoms: int) -> np.ndarray:
+    """Every complete frame of a DCD file written by
+    :class:`~openmm_shell.run.trajectory.DCDWriter` (no unit cell; float32 Angstrom), as
+    (F, N, 3) float64 nm. Frames are those the header counts and the file holds whole."""
+    frame_bytes = 3 * (4 + 4 * n_atoms + 4)
+    with open(path, "rb") as handle:
+        header = handle.read(DCDWriter._HEADER)
+        counted = struct.unpack("<i", header[8:12])[0]
+        atoms = struct.unpack("<i", header[-8:-4])[0]
+        if atoms != n_atoms:
+            raise ValueError(f"{path}: frames of {atoms} atoms, the network has {n_atoms} vertices")
+        data = np.fromfile(handle, dtype="<f4")
+    frames = min(counted, data.size * 4 // frame_bytes)
+    blocks = data[: frames * frame_bytes // 4].reshape(frames, 3, n_atoms + 2)[:, :, 1:-1]
+    return blocks.transpose(0, 2, 1).astype(np.float64) / 10.0
+
+
+def export_run(run_dir: str | Path, every: int = 1) -> Path:
+    """Write the VTU time series of the run in ``run_dir``; returns the path of ``trajectory.pvd``.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A run directory with ``scene.toml`` and (for frames) ``trajectory.dcd``.
+    every : int
+        Export every ``every``-th frame (1: all).
+
+    Raises
+    ------
+    FileNotFoundError
+        If the directory has no scene.toml or no trajectory.dcd (run with output.trajectory_interval > 0).
+    """
+    run = Path(run_dir)
+    if not (run / "scene.toml").exists():
+        raise FileNotFoundError(f"{run}: no scene.toml, not a run directory")
+    if not (run / "trajectory.dcd").exists():
+        raise FileNotFoundError(f"{run}: no trajectory.dcd (run with output.trajectory_interval > 0)")
+    if not (isinstance(every, int) and every >= 1):
+        raise ValueError(f"every must be an integer >= 1, got {every!r}")
+    scene = load_scene(run / "scene.toml")
+    network = scene_network(scene)
+    _write_atomic(shell_mesh(network, network.positions), run / "network.vtu")
+    frames = dcd_positions(run / "trajectory.dcd", network.n_vertices)
+    interval = scene["output"]["trajectory_interval"]
+    (run / "frames").mkdir(exist_ok=True)
+    entries = []
+    for k in range(0, len(frames), every):
+        name = f"frames/frame_{k:06d}.vtu"
+        _write_atomic(shell_mesh(network, frames[k]), run / name)
+        entries.append(f'    <DataSet timestep="{(k + 1) * interval!r}" part="0" file={quoteattr(name)}/>')
+    pvd = run / "trajectory.pvd"
+    text = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
+            + "".join(e + "\n" for e in entries) + "  </Collection>\n</VTKFile>\n")
+    tmp = pvd.with_name(pvd.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, pvd)
+    return pvd
