@@ -105,7 +105,10 @@ PLAUSIBLE: dict[str, st.SearchStrategy] = {
     # 5 to 9 subdivisions fit in memory but take from seconds to hours to build: not drawn
     "network.subdivisions": st.sampled_from([0, 1, 2, 3, 12, 13, 40, 10**6, 2**62, -1]),
     "network.path": st.sampled_from([f"@{name}" for name in FILES] + ["", "x" * 5000, "\udcff"]),
-    "network.kind": st.sampled_from(["fullerene", "icosphere", "file"]),
+    "network.kind": st.sampled_from(["fullerene", "icosphere", "voronoi", "file"]),
+    "network.radius": st.sampled_from([4.0, 1.0, 1e-9, 1e300]),
+    "network.scale": st.sampled_from([1.0, 2.0, 1e-9, 1e300]),
+    "network.cells": st.sampled_from([4, 32, 100, 3, 10**12]),
     "run.replicas": st.sampled_from([1, 1, 2, 3, 10**4, 10**5, 10**7, 2**62, 0]),
     "run.seed": st.sampled_from([0, 1, 2**32, 2**63 - 1, 2**63, 2**100]),
     "excitations.interval_range": st.lists(st.one_of(small_float, scalars), min_size=0, max_size=3),

@@ -167,7 +167,7 @@ def _check_kind_keys(network: dict) -> None:
     does not read (``cells`` with kind = "icosphere", say)."""
     kind = network.get("kind", SCHEMA["network"]["kind"][0])
     for key in KIND_ONLY_KEYS:
-        if key in network and kind in NETWORK_KIND_KEYS and key not in NETWORK_KIND_KEYS[kind]:
+        if key in network and isinstance(kind, str) and key not in NETWORK_KIND_KEYS.get(kind, (key,)):
             users = " or ".join(f'"{k}"' for k, keys in NETWORK_KIND_KEYS.items() if key in keys)
             raise SceneError(f"network.{key} applies to network.kind = {users}, not {show(kind)}")
 

@@ -1,0 +1,150 @@
+"""The size study (issue 13): does the area's decay time grow with N while a spring's stays put?
+
+For icosphere and Voronoi shells of N = 92 ... 10^4 vertices, matched to the paper's fullerene:
+
+- mean rest length 1.388 (the fullerene's): icosphere radius = 1.388 / (mean edge of the unit
+  icosphere); Voronoi shells are scaled so by default;
+- mean spring tension at p0: the Laplace law gives a membrane tension p R / 2, so the pressure
+  is scaled with the shell's mean ground-state radius, p0(N) = 0.1 x R_C60 / R_N;
+- excitations per spring and time: non-periodic intervals uniform in [0, 2 x 270 / M] (the
+  paper's [0, 2] for its M = 270 springs), t_r = 1.
+
+Measured per shell, with error bars from replicas (native engine, Reference platform, double):
+
+- tau_A: the decay time of C_AA (Eq. 11) of each replica's area series (R_A replicas of
+  ``DURATION`` after ``EQUILIBRATE``), fitted to e^-1 (:func:`openmm_shell.analysis.fit_decay_time`);
+  mean +- standard error over replicas;
+- the single excited spring: R_S replicas, each exciting one random spring once (t_r = 1); the
+  spring's recovery time t_0.9 (its length back above 0.9 of its steady length after the minimum)
+  and the decay time of the area dip it causes; mean +- standard error over replicas.
+
+Writes ``size_study.csv`` and ``size_study.png`` into the output folder (default
+``examples/size_study``). ``--quick`` runs the smallest sizes only (a smoke test).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from openmm_shell import analysis
+from openmm_shell.analysis.ensembles import ensemble_series
+from openmm_shell.model.network import ShellNetwork, fullerene, icosphere
+from openmm_shell.model.voronoi import fullerene_mean_rest_length, voronoi_shell
+from openmm_shell.run.runner import run_scene
+from openmm_shell.run.scenes import load_scene
+from openmm_shell.run.schedules import replica_onsets
+from openmm_shell.tools.output import pyplot, write_csv
+
+EQUILIBRATE, DURATION, R_AREA, R_SPRING = 100.0, 300.0, 4, 4
+ICOSPHERE_SUBDIVISIONS = (2, 3, 4, 5)  # 162, 642, 2562, 10242 vertices
+VORONOI_CELLS = (55, 215, 855, 3415)  # 3C - 4 = 161, 641, 2561, 10241 vertices
+LLOYD_ITERATIONS, VORONOI_SEED = 5, 1
+
+
+def mean_radius(network: ShellNetwork) -> float:
+    return float(np.linalg.norm(network.positions - network.positions.mean(axis=0), axis=1).mean())
+
+
+def shells(quick: bool) -> list[tuple[str, dict, ShellNetwork]]:
+    """(topology, [network] section, network) of every shell of the study."""
+    out = [("fullerene", {"kind": "fullerene"}, fullerene())]
+    for s in ICOSPHERE_SUBDIVISIONS[: 1 if quick else None]:
+        radius = fullerene_mean_rest_length() / float(icosphere(s, 1.0).rest_lengths.mean())
+        out.append(("icosphere", {"kind": "icosphere", "subdivisions": s, "radius": radius}, icosphere(s, radius)))
+    for cells in VORONOI_CELLS[: 1 if quick else None]:
+        section = {"kind": "voronoi", "cells": cells, "lloyd_iterations": LLOYD_ITERATIONS, "seed": VORONOI_SEED}
+        out.append(("voronoi", section, voronoi_shell(cells, LLOYD_ITERATIONS, VORONOI_SEED)))
+    return out
+
+
+def matched(section: dict, network: ShellNetwork, pressure: float) -> dict:
+    """The scene common to both measurements: the network, p0(N), the matched excitation rate."""
+    return {"network": section, "pressure": {"value": pressure},
+            "integrator": {"platform": "Reference", "engine": "native"},
+            "run": {"equilibrate": EQUILIBRATE, "checkpoint_interval": 0.0, "checkpoint_wall": 0.0},
+            "excitations": {"mode": "nonperiodic", "interval_range": [0.0, 2.0 * 270 / network.n_springs]}}
+
+
+def area_decay(scene: dict, out: Path) -> tuple[float, float, float]:
+    """tau_A mean, its standard error over replicas, and the mean area / steady area."""
+    scene = {**scene, "run": {**scene["run"], "duration": DURATION, "replicas": R_AREA, "seed": 11}}
+    run_scene(scene, out, overwrite=True, progress=False)
+    times, areas = ensemble_series(out, "area")
+    fit, _ = analysis.decay_time_with_error(list(areas), float(times[1] - times[0]), max_lag=int(60 / 0.1))
+    return fit.tau, fit.stderr, float((areas.mean(axis=1) / areas[:, 0]).mean())
+
+
+def single_spring(scene: dict, network: ShellNetwork, out: Path) -> dict[str, float]:
+    """Recovery time t_0.9 of a singly excited spring and decay time of its area dip, mean +- error."""
+    scene = {**scene, "excitations": {"mode": "single", "start": 0.0},
+             "run": {**scene["run"], "duration": 15.0, "replicas": R_SPRING, "seed": 21},
+             "output": {"interval": 0.01}}
+    springs = [int(o[0, 1]) for o in replica_onsets(load_scene(scene), network.n_springs)]
+    scene["output"]["springs"] = sorted(set(springs))
+    run_scene(scene, out, overwrite=True, progress=False)
+    recovery, dip_tau = [], []
+    for r, spring in enumerate(springs):
+        t, lengths = ensemble_series(out, f"l_{spring}")
+        lbar = lengths[r] / lengths[r, 0]
+        i = int(np.argmin(lbar))
+        back = np.flatnonzero((t > t[i]) & (lbar > 0.9))
+        recovery.append(t[back[0]] if back.size else np.nan)
+        _, areas = ensemble_series(out, "area")
+        dip = 1 - areas[r] / areas[r, 0]
+        j = int(np.argmax(dip))
+        dip_tau.append(analysis.fit_decay_time(t[j:] - t[j], dip[j:] / dip[j], threshold=0.1).tau)
+    err = lambda x: float(np.std(x, ddof=1) / np.sqrt(len(x)))  # noqa: E731
+    return {"t09": float(np.mean(recovery)), "t09_err": err(recovery),
+            "dip_tau": float(np.mean(dip_tau)), "dip_tau_err": err(dip_tau)}
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    plt = pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(8, 3.2), constrained_layout=True)
+    for topology, marker in (("icosphere", "o"), ("voronoi", "s"), ("fullerene", "*")):
+        sel = [r for r in rows if r["topology"] == topology]
+        n = [r["vertices"] for r in sel]
+        axes[0].errorbar(n, [r["tau_A"] for r in sel], [r["tau_A_err"] for r in sel], marker=marker, label=topology,
+                         capsize=3)
+        axes[1].errorbar(n, [r["t09"] for r in sel], [r["t09_err"] for r in sel], marker=marker, label=topology,
+                         capsize=3)
+    axes[0].set(xscale="log", xlabel="vertices N", ylabel=r"$\tau_A$ (decay of $C_{AA}$)")
+    axes[1].set(xscale="log", xlabel="vertices N", ylabel=r"excited spring: $t_{0.9}$")
+    axes[0].legend()
+    fig.savefig(path, dpi=150)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="examples/size_study")
+    parser.add_argument("--quick", action="store_true", help="smallest sizes only")
+    parser.add_argument("--runs", help="folder for the run directories (default: a temporary one)")
+    args = parser.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = Path(args.runs or tempfile.mkdtemp(prefix="size_study_"))
+    radius_c60 = mean_radius(fullerene())
+    rows = []
+    for topology, section, network in shells(args.quick):
+        began = time.process_time()
+        pressure = 0.1 * radius_c60 / mean_radius(network)
+        scene = matched(section, network, pressure)
+        tau, tau_err, mean_area = area_decay(scene, runs / "area")
+        spring = single_spring(scene, network, runs / "spring")
+        rows.append({"topology": topology, "vertices": network.n_vertices, "springs": network.n_springs,
+                     "p0": pressure, "interval_mean": 270 / network.n_springs, "tau_A": tau, "tau_A_err": tau_err,
+                     "mean_area_over_A0": mean_area, **spring, "cpu_seconds": time.process_time() - began})
+        print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in rows[-1].items()}, flush=True)
+        write_csv(out / "size_study.csv", rows)  # each shell's row as soon as it is measured
+    write_csv(out / "size_study.csv", rows)
+    plot(rows, out / "size_study.png")
+    print(f"wrote {out / 'size_study.csv'}, {out / 'size_study.png'}")
+
+
+if __name__ == "__main__":
+    main()
