@@ -19,7 +19,7 @@ Measured per shell, with error bars from replicas (native engine, Reference plat
   and the decay time of the area dip it causes; mean +- standard error over replicas.
 
 Writes ``size_study.csv`` and ``size_study.png`` into the output folder (default
-``examples/size_study``). ``--quick`` runs the smallest sizes only (a smoke test).
+``docs/figures``). ``--quick`` runs the smallest sizes only (a smoke test).
 """
 
 from __future__ import annotations
@@ -97,10 +97,20 @@ def single_spring(scene: dict, network: ShellNetwork, out: Path) -> dict[str, fl
         _, areas = ensemble_series(out, "area")
         dip = 1 - areas[r] / areas[r, 0]
         j = int(np.argmax(dip))
-        dip_tau.append(analysis.fit_decay_time(t[j:] - t[j], dip[j:] / dip[j], threshold=0.1).tau)
-    err = lambda x: float(np.std(x, ddof=1) / np.sqrt(len(x)))  # noqa: E731
-    return {"t09": float(np.mean(recovery)), "t09_err": err(recovery),
-            "dip_tau": float(np.mean(dip_tau)), "dip_tau_err": err(dip_tau)}
+        try:
+            dip_tau.append(analysis.fit_decay_time(t[j:] - t[j], dip[j:] / dip[j], threshold=0.1).tau)
+        except ValueError:  # no dip that decays (the area drifts more than the excitation moves it)
+            dip_tau.append(np.nan)
+    return {"t09": float(np.nanmean(recovery)), "t09_err": _stderr(recovery),
+            "dip_tau": float(np.nanmean(dip_tau)) if np.isfinite(dip_tau).any() else np.nan,
+            "dip_tau_err": _stderr(dip_tau)}
+
+
+def _stderr(values: list[float]) -> float:
+    """Standard error of the mean of the finite values (nan below two)."""
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
+    return float(np.std(x, ddof=1) / np.sqrt(len(x))) if len(x) > 1 else float("nan")
 
 
 def plot(rows: list[dict], path: Path) -> None:
@@ -121,7 +131,7 @@ def plot(rows: list[dict], path: Path) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default="examples/size_study")
+    parser.add_argument("--out", default="docs/figures")
     parser.add_argument("--quick", action="store_true", help="smallest sizes only")
     parser.add_argument("--runs", help="folder for the run directories (default: a temporary one)")
     args = parser.parse_args()

@@ -99,3 +99,17 @@ def test_springs_at_vertex_match_the_brute_force():
     net = icosphere(3)
     for v in range(0, net.n_vertices, 11):
         np.testing.assert_array_equal(net._springs_at_vertex[v], np.flatnonzero(np.any(net.springs == v, axis=1)))
+
+
+def test_bench_sizes_tables_count_what_they_build():
+    """bench --sizes: the build row of icosphere(2) has the formula's counts; the steps rows name
+    every engine on Reference for the fullerene (rates are not asserted: wall clock)."""
+    from openmm_shell.tools.bench_sizes import build_costs, step_rates
+
+    (row,) = build_costs([("icosphere", 2)])
+    assert (row["vertices"], row["springs"], row["triangles"]) == (162, 480, 320)
+    assert row["peak_bytes"] > 162 * 8 * 3  # at least the positions
+    rows = step_rates([], ["Reference"], engines=("per-event", "windowed"), seconds=0.01)
+    assert [(r["engine"], r["platform"], r["vertices"]) for r in rows] == [("per-event", "Reference", 92),
+                                                                           ("windowed", "Reference", 92)]
+    assert all(r["steps"] >= 1 for r in rows)

@@ -13,7 +13,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from openmm_shell.model.network import NetworkError, ShellNetwork, orient_outward
+from openmm_shell.model.network import NetworkError, ShellNetwork, orient_outward, spring_lengths
+from openmm_shell.model.surface import edges_of
 
 
 def fan_triangles(polygons: Sequence[Sequence[int]], first_centre: int) -> tuple[np.ndarray, np.ndarray]:
@@ -60,7 +61,7 @@ def polygon_centroids(points: np.ndarray, polygons: Sequence[Sequence[int]]) -> 
 
 
 def polygon_network(points: np.ndarray, polygons: Sequence[Sequence[int]], vertex_kinds: Sequence[str] | None = None,
-                    centre_kinds: Sequence[str] | None = None) -> ShellNetwork:
+                    centre_kinds: Sequence[str] | None = None, mean_rest_length: float | None = None) -> ShellNetwork:
     """The network of a closed polygonal surface: its corners, one centre per polygon at the
     centroid of its corners, and each polygon fanned into triangles around its centre.
 
@@ -76,6 +77,9 @@ def polygon_network(points: np.ndarray, polygons: Sequence[Sequence[int]], verte
     polygons : P sequences of indices into ``points``, each ring in boundary order
     vertex_kinds : V labels, optional (default "V")
     centre_kinds : P labels, optional (default "CEN")
+    mean_rest_length : float, optional
+        Scale the built shell (about the origin) so that its springs' mean rest length is this
+        (length units); default: the lengths of ``points``.
 
     Returns
     -------
@@ -85,6 +89,9 @@ def polygon_network(points: np.ndarray, polygons: Sequence[Sequence[int]], verte
     points = np.asarray(points, dtype=np.float64)
     triangles, _ = fan_triangles(polygons, len(points))
     positions = np.concatenate([points, polygon_centroids(points, polygons)])
+    if mean_rest_length is not None:
+        edges = edges_of(triangles, len(positions))
+        positions = positions * (mean_rest_length / float(spring_lengths(positions, edges).mean()))
     kinds = list(vertex_kinds) if vertex_kinds is not None else ["V"] * len(points)
     kinds += list(centre_kinds) if centre_kinds is not None else ["CEN"] * len(polygons)
     return ShellNetwork(positions, orient_outward(positions, triangles), vertex_kinds=kinds)

@@ -94,11 +94,10 @@ def tessellation_network(generators: np.ndarray, radius: float | None = None,
     corners, cells = tessellation(generators)
     names = {5: "PEN", 6: "HEX"}
     centre_kinds = [names.get(len(cell), f"P{len(cell)}") for cell in cells]
-    unit = polygon_network(corners, cells, centre_kinds=centre_kinds)
     factor = radius if radius is not None else scale
-    if factor is None:
-        factor = fullerene_mean_rest_length() / float(unit.rest_lengths.mean())
-    return ShellNetwork(unit.positions * factor, unit.triangles, vertex_kinds=unit.vertex_kinds)
+    mean = fullerene_mean_rest_length() if factor is None else None
+    return polygon_network(corners * (1.0 if factor is None else factor), cells, centre_kinds=centre_kinds,
+                           mean_rest_length=mean)
 
 
 def voronoi_shell(cells: int, lloyd_iterations: int = 0, seed: int = 0, radius: float | None = None,
