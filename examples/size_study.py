@@ -9,11 +9,16 @@ For icosphere and Voronoi shells of N = 92 ... 10^4 vertices, matched to the pap
 - excitations per spring and time: non-periodic intervals uniform in [0, 2 x 270 / M] (the
   paper's [0, 2] for its M = 270 springs), t_r = 1.
 
+Times scale with the shell: the overdamped inflation of a shell of radius R (friction zeta per
+vertex against a pressure force of order p l^2) takes a time proportional to R^2 (the paper's
+fullerene reaches its plateau in 40-50 time units; a 642-vertex shell after 100 had not: its
+area then grew by 70 % during the run). So equilibration and run length are multiples of
+T_N = (R_N / R_C60)^2: ``EQUILIBRATE`` x T_N, then ``DURATION`` x T_N.
+
 Measured per shell, with error bars from replicas (native engine, Reference platform, double):
 
-- tau_A: the decay time of C_AA (Eq. 11) of each replica's area series (R_A replicas of
-  ``DURATION`` after ``EQUILIBRATE``), fitted to e^-1 (:func:`openmm_shell.analysis.fit_decay_time`);
-  mean +- standard error over replicas;
+- tau_A: the decay time of C_AA (Eq. 11) of each replica's area series (R_A replicas), fitted
+  to e^-1 (:func:`openmm_shell.analysis.fit_decay_time`); mean +- standard error over replicas;
 - the single excited spring: R_S replicas, each exciting one random spring once (t_r = 1); the
   spring's recovery time t_0.9 (its length back above 0.9 of its steady length after the minimum)
   and the decay time of the area dip it causes; mean +- standard error over replicas.
@@ -36,13 +41,15 @@ from openmm_shell.analysis.ensembles import ensemble_series
 from openmm_shell.model.network import ShellNetwork, fullerene, icosphere
 from openmm_shell.model.voronoi import fullerene_mean_rest_length, voronoi_shell
 from openmm_shell.run.runner import run_scene
-from openmm_shell.run.scenes import load_scene
+from openmm_shell.run.scenes import load_scene, scene_network
 from openmm_shell.run.schedules import replica_onsets
 from openmm_shell.tools.output import pyplot, write_csv
 
-EQUILIBRATE, DURATION, R_AREA, R_SPRING = 100.0, 300.0, 4, 4
-ICOSPHERE_SUBDIVISIONS = (2, 3, 4, 5)  # 162, 642, 2562, 10242 vertices
-VORONOI_CELLS = (55, 215, 855, 3415)  # 3C - 4 = 161, 641, 2561, 10241 vertices
+EQUILIBRATE, DURATION, R_AREA, R_SPRING = 150.0, 300.0, 4, 4
+#: The largest shells get fewer replicas and shorter runs (in units of T_N): what 2 shared cores allow.
+LARGE_VERTICES, LARGE_DURATION, LARGE_REPLICAS = 2000, 120.0, 3
+ICOSPHERE_SUBDIVISIONS = (2, 3, 4)  # 162, 642, 2562 vertices
+VORONOI_CELLS = (55, 215, 855)  # 3C - 4 = 161, 641, 2561 vertices
 LLOYD_ITERATIONS, VORONOI_SEED = 5, 1
 
 
@@ -62,39 +69,46 @@ def shells(quick: bool) -> list[tuple[str, dict, ShellNetwork]]:
     return out
 
 
-def matched(section: dict, network: ShellNetwork, pressure: float) -> dict:
-    """The scene common to both measurements: the network, p0(N), the matched excitation rate."""
+def matched(section: dict, network: ShellNetwork, pressure: float, scale: float) -> dict:
+    """The scene common to both measurements: the network, p0(N), the matched excitation rate,
+    equilibration EQUILIBRATE x T_N (``scale``)."""
     return {"network": section, "pressure": {"value": pressure},
             "integrator": {"platform": "Reference", "engine": "native"},
-            "run": {"equilibrate": EQUILIBRATE, "checkpoint_interval": 0.0, "checkpoint_wall": 0.0},
+            "run": {"equilibrate": EQUILIBRATE * scale, "checkpoint_interval": 0.0, "checkpoint_wall": 0.0},
             "excitations": {"mode": "nonperiodic", "interval_range": [0.0, 2.0 * 270 / network.n_springs]}}
 
 
-def area_decay(scene: dict, out: Path) -> tuple[float, float, float]:
-    """tau_A mean, its standard error over replicas, and the mean area / steady area."""
-    scene = {**scene, "run": {**scene["run"], "duration": DURATION, "replicas": R_AREA, "seed": 11}}
-    run_scene(scene, out, overwrite=True, progress=False)
+def area_decay(scene: dict, out: Path, scale: float, large: bool) -> dict[str, float]:
+    """tau_A mean and its standard error over replicas; the steady area (t = 0) over the ground
+    state's, and the mean area of the run over the steady area (excitations contract it)."""
+    duration, replicas = (LARGE_DURATION, LARGE_REPLICAS) if large else (DURATION, R_AREA)
+    scene = {**scene, "run": {**scene["run"], "duration": duration * scale, "replicas": replicas, "seed": 11}}
+    summary = run_scene(scene, out, overwrite=True, progress=False)
     times, areas = ensemble_series(out, "area")
-    fit, _ = analysis.decay_time_with_error(list(areas), float(times[1] - times[0]), max_lag=int(60 / 0.1))
-    return fit.tau, fit.stderr, float((areas.mean(axis=1) / areas[:, 0]).mean())
+    fit, _ = analysis.decay_time_with_error(list(areas), float(times[1] - times[0]), max_lag=int(40 * scale / 0.1))
+    ground = scene_network(load_scene(scene)).total_area()
+    return {"tau_A": fit.tau, "tau_A_err": fit.stderr, "replicas_A": replicas, "duration_A": duration * scale,
+            "steady_over_ground": float(np.mean(summary["steady_area"]) / ground),
+            "mean_over_steady": float((areas.mean(axis=1) / areas[:, 0]).mean())}
 
 
-def single_spring(scene: dict, network: ShellNetwork, out: Path) -> dict[str, float]:
-    """Recovery time t_0.9 of a singly excited spring and decay time of its area dip, mean +- error."""
+def single_spring(scene: dict, network: ShellNetwork, out: Path, scale: float) -> dict[str, float]:
+    """Recovery time t_0.9 of a singly excited spring and decay time of its area dip (a run of
+    max(15, 20 T_N)), mean +- error."""
     scene = {**scene, "excitations": {"mode": "single", "start": 0.0},
-             "run": {**scene["run"], "duration": 15.0, "replicas": R_SPRING, "seed": 21},
-             "output": {"interval": 0.01}}
+             "run": {**scene["run"], "duration": max(15.0, 20.0 * scale), "replicas": R_SPRING, "seed": 21},
+             "output": {"interval": 0.02}}
     springs = [int(o[0, 1]) for o in replica_onsets(load_scene(scene), network.n_springs)]
     scene["output"]["springs"] = sorted(set(springs))
     run_scene(scene, out, overwrite=True, progress=False)
     recovery, dip_tau = [], []
+    t, areas = ensemble_series(out, "area")
     for r, spring in enumerate(springs):
-        t, lengths = ensemble_series(out, f"l_{spring}")
+        _, lengths = ensemble_series(out, f"l_{spring}")
         lbar = lengths[r] / lengths[r, 0]
         i = int(np.argmin(lbar))
         back = np.flatnonzero((t > t[i]) & (lbar > 0.9))
         recovery.append(t[back[0]] if back.size else np.nan)
-        _, areas = ensemble_series(out, "area")
         dip = 1 - areas[r] / areas[r, 0]
         j = int(np.argmax(dip))
         try:
@@ -143,12 +157,13 @@ def main() -> None:
     for topology, section, network in shells(args.quick):
         began = time.process_time()
         pressure = 0.1 * radius_c60 / mean_radius(network)
-        scene = matched(section, network, pressure)
-        tau, tau_err, mean_area = area_decay(scene, runs / "area")
-        spring = single_spring(scene, network, runs / "spring")
+        scale = (mean_radius(network) / radius_c60) ** 2
+        scene = matched(section, network, pressure, scale)
+        area = area_decay(scene, runs / "area", scale, network.n_vertices > LARGE_VERTICES)
+        spring = single_spring(scene, network, runs / "spring", scale)
         rows.append({"topology": topology, "vertices": network.n_vertices, "springs": network.n_springs,
-                     "p0": pressure, "interval_mean": 270 / network.n_springs, "tau_A": tau, "tau_A_err": tau_err,
-                     "mean_area_over_A0": mean_area, **spring, "cpu_seconds": time.process_time() - began})
+                     "p0": pressure, "T_N": scale, "interval_mean": 270 / network.n_springs, **area, **spring,
+                     "cpu_seconds": time.process_time() - began})
         print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in rows[-1].items()}, flush=True)
         write_csv(out / "size_study.csv", rows)  # each shell's row as soon as it is measured
     write_csv(out / "size_study.csv", rows)
