@@ -69,11 +69,11 @@ def shells(quick: bool) -> list[tuple[str, dict, ShellNetwork]]:
     return out
 
 
-def matched(section: dict, network: ShellNetwork, pressure: float, scale: float) -> dict:
+def matched(section: dict, network: ShellNetwork, pressure: float, scale: float, dt: float = 0.01) -> dict:
     """The scene common to both measurements: the network, p0(N), the matched excitation rate,
-    equilibration EQUILIBRATE x T_N (``scale``)."""
+    equilibration EQUILIBRATE x T_N (``scale``), time step ``dt``."""
     return {"network": section, "pressure": {"value": pressure},
-            "integrator": {"platform": "Reference", "engine": "native"},
+            "integrator": {"platform": "Reference", "engine": "native", "dt": dt},
             "run": {"equilibrate": EQUILIBRATE * scale, "checkpoint_interval": 0.0, "checkpoint_wall": 0.0},
             "excitations": {"mode": "nonperiodic", "interval_range": [0.0, 2.0 * 270 / network.n_springs]}}
 
@@ -148,6 +148,11 @@ def main() -> None:
     parser.add_argument("--out", default="docs/figures")
     parser.add_argument("--quick", action="store_true", help="smallest sizes only")
     parser.add_argument("--runs", help="folder for the run directories (default: a temporary one)")
+    parser.add_argument("--dt", type=float, default=0.01,
+                        help="time step (0.005 for Voronoi shells: their sliver triangles diverged at 0.01)")
+    parser.add_argument("--max-vertices", type=int, default=10**9, help="leave out larger shells")
+    parser.add_argument("--topologies", nargs="+", default=["fullerene", "icosphere", "voronoi"],
+                        help="which shells to run (default all three)")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -155,14 +160,17 @@ def main() -> None:
     radius_c60 = mean_radius(fullerene())
     rows = []
     for topology, section, network in shells(args.quick):
+        if topology not in args.topologies or network.n_vertices > args.max_vertices:
+            continue
         began = time.process_time()
         pressure = 0.1 * radius_c60 / mean_radius(network)
         scale = (mean_radius(network) / radius_c60) ** 2
-        scene = matched(section, network, pressure, scale)
+        scene = matched(section, network, pressure, scale, args.dt)
         area = area_decay(scene, runs / "area", scale, network.n_vertices > LARGE_VERTICES)
         spring = single_spring(scene, network, runs / "spring", scale)
         rows.append({"topology": topology, "vertices": network.n_vertices, "springs": network.n_springs,
-                     "p0": pressure, "T_N": scale, "interval_mean": 270 / network.n_springs, **area, **spring,
+                     "p0": pressure, "T_N": scale, "dt": args.dt, "interval_mean": 270 / network.n_springs,
+                     **area, **spring,
                      "cpu_seconds": time.process_time() - began})
         print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in rows[-1].items()}, flush=True)
         write_csv(out / "size_study.csv", rows)  # each shell's row as soon as it is measured
