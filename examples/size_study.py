@@ -137,8 +137,8 @@ def plot(rows: list[dict], path: Path) -> None:
                          capsize=3)
         axes[1].errorbar(n, [r["t09"] for r in sel], [r["t09_err"] for r in sel], marker=marker, label=topology,
                          capsize=3)
-    axes[0].set(xscale="log", xlabel="vertices N", ylabel=r"$\tau_A$ (decay of $C_{AA}$)")
-    axes[1].set(xscale="log", xlabel="vertices N", ylabel=r"excited spring: $t_{0.9}$")
+    axes[0].set(xscale="log", yscale="log", xlabel="vertices N", ylabel=r"$\tau_A$ (decay of $C_{AA}$)")
+    axes[1].set(xscale="log", xlabel="vertices N", ylabel=r"excited spring: $t_{0.9}$", ylim=(0, 3))
     axes[0].legend()
     fig.savefig(path, dpi=150)
 
