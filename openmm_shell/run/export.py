@@ -10,8 +10,9 @@ units); a field is NaN on the cells it does not describe.
 Why VTU + PVD rather than XDMF: meshio writes XDMF time series with their data in HDF5 (h5py,
 one more dependency) and one file that a killed export leaves half-written; a VTU file per
 frame is self-contained, each written to a temporary name and renamed, so every frame on disk is
-whole. ParaView opens the ``.pvd`` as a time series; OVITO opens the numbered ``.vtu`` files as a
-sequence (its file-pattern import), and meshio reads each back.
+whole. ParaView opens the ``.pvd`` as a time series; OVITO can open the numbered ``.vtu`` files as a
+file sequence (its VTK XML reader; neither viewer is installed here: the tests read the files
+back with meshio).
 """
 
 from __future__ import annotations
