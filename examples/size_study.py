@@ -150,6 +150,7 @@ def main() -> None:
     parser.add_argument("--runs", help="folder for the run directories (default: a temporary one)")
     parser.add_argument("--dt", type=float, default=0.01,
                         help="time step (0.005 for Voronoi shells: their sliver triangles diverged at 0.01)")
+    parser.add_argument("--min-vertices", type=int, default=0, help="leave out smaller shells")
     parser.add_argument("--max-vertices", type=int, default=10**9, help="leave out larger shells")
     parser.add_argument("--topologies", nargs="+", default=["fullerene", "icosphere", "voronoi"],
                         help="which shells to run (default all three)")
@@ -160,7 +161,7 @@ def main() -> None:
     radius_c60 = mean_radius(fullerene())
     rows = []
     for topology, section, network in shells(args.quick):
-        if topology not in args.topologies or network.n_vertices > args.max_vertices:
+        if topology not in args.topologies or not args.min_vertices <= network.n_vertices <= args.max_vertices:
             continue
         began = time.process_time()
         pressure = 0.1 * radius_c60 / mean_radius(network)
