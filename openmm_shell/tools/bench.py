@@ -45,7 +45,7 @@ from openmm_shell.model.topology import shell_topology
 from openmm_shell.run.build import create_platform, scene_guard
 from openmm_shell.run.guards import ShellGuard
 from openmm_shell.run.schema import PLATFORMS, PRECISIONS, SCHEMA
-from openmm_shell.tools import yardstick
+from openmm_shell.tools import bench_sizes, yardstick
 from openmm_shell.tools.bench_profile import profile_report
 from openmm_shell.tools.bench_replicas import benchmark_replicas
 from openmm_shell.tools.bench_report import bench_table, guard_table, plot, replica_table
@@ -363,6 +363,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", action="store_true",
                         help="instead of the tables: a profile of one native step (time split, and callgrind "
                              "instruction counts where valgrind is installed)")
+    parser.add_argument("--sizes", type=float, metavar="N", help="instead: build cost and steps/s of shells of 92 to "
+                        "N vertices on every engine and platform (openmm_shell.tools.bench_sizes)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -380,6 +382,8 @@ def main(args: argparse.Namespace) -> int:
         print(f"{name}: not present here, skipped")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.sizes:
+        return bench_sizes.run(out, args.sizes, platforms, tuple(args.engines))
     rows, guard = benchmark(platforms, args.steps, args.repeats, args.warmup, args.log_interval)
     caption = (f"{machine_line()}; fullerene (92 vertices), dt {DT}, median of {args.repeats} x {args.steps} steps "
                f"after {args.warmup}; logging every {args.log_interval} steps")
