@@ -39,8 +39,8 @@ public:
     std::vector<double> getShellAreas() const;
     std::vector<double> getShellPressures() const;
     /**
-     * The default number of shells from which the thread pool is used: 32, the crossover measured
-     * with 92-vertex shells and 2 threads on a 2-core machine (plugin/README.md).
+     * The default number of shells from which the thread pool is used: 64, the crossover measured
+     * with 92-vertex shells vectorised over shells and 2 threads on a 2-core machine (plugin/README.md).
      */
     static int getDefaultMinShellsForThreads();
     /**

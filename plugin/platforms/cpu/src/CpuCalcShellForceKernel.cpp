@@ -44,7 +44,7 @@ void forEachItem(ThreadPool& threads, int numItems, bool threaded, const functio
 } // namespace
 
 int CpuCalcShellForceKernel::getDefaultMinShellsForThreads() {
-    return 32;
+    return 64;
 }
 
 int CpuCalcShellForceKernel::getMinShellsForBatch() {
