@@ -124,12 +124,35 @@ class _PythonSide:
             self.hydrostatic.updateParametersInContext(self.context)
 
 
+def _feedback(physics: Physics, network: ShellNetwork, start: np.ndarray) -> PressureFeedback | None:
+    """The feedback law of ``physics`` (Eqs. 12-13) with A0 = the area of ``start``; None without feedback."""
+    if physics.feedback == "none":
+        return None
+    return PressureFeedback(physics.feedback, physics.pressure, network.total_area(start), physics.Amax)
+
+
+def _sample(samples: list, guard, network: ShellNetwork, springs: np.ndarray, step: int, dt: float,
+            positions: np.ndarray) -> None:
+    """Guard the configuration at ``step`` and append its (time, area, spring lengths) sample."""
+    area = network.total_area(positions)
+    guard(step, step * dt, positions, area)
+    samples.append((step * dt, area, spring_lengths(positions, network.springs[springs])))
+
+
+def _trace(samples: list, springs: np.ndarray, positions: np.ndarray, began: dict[str, float],
+           error: str | None) -> Trace:
+    """The :class:`Trace` of a run's samples, its final positions and the clocks since ``began``."""
+    spent = {clock: read() - began[clock] for clock, read in CLOCKS.items()}
+    times, areas, lengths = (np.array(x) for x in zip(*samples, strict=True)) if samples else (
+        np.empty(0), np.empty(0), np.empty((0, springs.size)))
+    return Trace(times, areas, lengths.reshape(len(times), springs.size), positions, spent["wall"], spent["cpu"],
+                 error)
+
+
 def _build(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine
            ) -> tuple[mm.Context, mm.Integrator, mm.CustomBondForce, _PythonSide]:
     """Context, integrator, spring force and Python side of one run."""
-    feedback = None
-    if physics.feedback != "none":
-        feedback = PressureFeedback(physics.feedback, physics.pressure, network.total_area(start), physics.Amax)
+    feedback = _feedback(physics, network, start)
     on_device = feedback is not None and engine.feedback_every == 0
     system = shell_system(network, physics.mass, "cubic", physics.spring_constant, physics.pressure,
                           with_area=on_device)
@@ -186,9 +209,7 @@ def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine:
     try:
         while True:
             if step % every == 0:
-                area = network.total_area(positions)
-                guard(step, step * dt, positions, area)
-                samples.append((step * dt, area, spring_lengths(positions, network.springs[springs])))
+                _sample(samples, guard, network, springs, step, dt, positions)
             if step >= total:
                 break
             excitations.apply_due(context, step)
@@ -203,11 +224,7 @@ def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine:
                 positions = _positions(context)
     except (BlowUpError, mm.OpenMMException) as exc:
         error = str(exc).splitlines()[0]
-    spent = {clock: read() - began[clock] for clock, read in CLOCKS.items()}
-    times, areas, lengths = (np.array(x) for x in zip(*samples, strict=True)) if samples else (
-        np.empty(0), np.empty(0), np.empty((0, springs.size)))
-    return Trace(times, areas, lengths.reshape(len(times), springs.size), positions, spent["wall"], spent["cpu"],
-                 error)
+    return _trace(samples, springs, positions, began, error)
 
 
 def _simulate_native(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine,
@@ -216,9 +233,7 @@ def _simulate_native(network: ShellNetwork, start: np.ndarray, physics: Physics,
     """:func:`simulate` on the native engine (the excitations as windows, the feedback in the force)."""
     if engine.hydrostatic_every or engine.feedback_every:
         raise ValueError("the native engine computes the pressure and the feedback in its force, not from Python")
-    feedback = None
-    if physics.feedback != "none":
-        feedback = PressureFeedback(physics.feedback, physics.pressure, network.total_area(start), physics.Amax)
+    feedback = _feedback(physics, network, start)
     platform, properties = make_platform(engine.platform, PRECISIONS[engine.platform][0])
     native = ENGINES["native"](network, 1, platform, properties, mass=physics.mass,
                                spring_constant=physics.spring_constant, friction=physics.friction, dt=engine.dt,
@@ -234,19 +249,14 @@ def _simulate_native(network: ShellNetwork, start: np.ndarray, physics: Physics,
         while True:
             step = native.step_count
             if step % every == 0:  # as simulate() samples
-                area = network.total_area(positions)
-                guard(step, step * engine.dt, positions, area)
-                samples.append((step * engine.dt, area, spring_lengths(positions, network.springs[springs])))
+                _sample(samples, guard, network, springs, step, engine.dt, positions)
             if step >= total:
                 break
             native.step(min(total, (step // every + 1) * every) - step)
             positions = native.positions()[0]
     except (BlowUpError, mm.OpenMMException) as exc:
         error = str(exc).splitlines()[0]
-    spent = {clock: read() - began[clock] for clock, read in CLOCKS.items()}
-    times, areas, lengths = (np.array(x) for x in zip(*samples, strict=True))
-    return Trace(times, areas, lengths.reshape(len(times), springs.size), positions, spent["wall"], spent["cpu"],
-                 error)
+    return _trace(samples, springs, positions, began, error)
 
 
 def excitation_trace(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine, spring: int,

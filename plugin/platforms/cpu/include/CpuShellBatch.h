@@ -43,9 +43,11 @@ public:
      */
     bool initialize(const ShellForce& force, const ReferenceShellForce& grouped, int numThreads);
     /**
-     * Copy parameters after grouped.copyParameters() has copied them.
+     * Copy the pressures, feedback, law and excitation, and the windows if windowsChanged, after
+     * grouped.copyParameters() has copied them; every lane's spring parameters are then recomputed
+     * from grouped at the next evaluation.
      */
-    void copyParameters(const ShellForce& force, const std::vector<int>& changedSprings, bool windowsChanged);
+    void copyParameters(const ShellForce& force, bool windowsChanged);
     /**
      * Call once per evaluation before computeBlock(): applies the window transitions up to stepCount.
      */

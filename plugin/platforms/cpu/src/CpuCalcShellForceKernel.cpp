@@ -89,7 +89,7 @@ void CpuCalcShellForceKernel::copyParametersToContext(ContextImpl& context, cons
         const vector<int>& changedSprings, bool windowsChanged) {
     ReferenceCalcShellForceKernel::copyParametersToContext(context, force, changedSprings, windowsChanged);
     if (batched)
-        batch.copyParameters(force, changedSprings, windowsChanged);
+        batch.copyParameters(force, windowsChanged);
 }
 
 vector<double> CpuCalcShellForceKernel::getShellAreas() const {

@@ -233,7 +233,7 @@ bool CpuShellBatch::initialize(const ShellForce& force, const ReferenceShellForc
     return true;
 }
 
-void CpuShellBatch::copyParameters(const ShellForce& force, const vector<int>& /*changedSprings*/, bool windowsChanged) {
+void CpuShellBatch::copyParameters(const ShellForce& force, bool windowsChanged) {
     // The base parameters live in grouped (already updated); replaying recomputes every lane from them.
     copyPressures(force);
     if (windowsChanged)
