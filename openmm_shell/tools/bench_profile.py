@@ -14,15 +14,18 @@ excitation windows):
 
 from __future__ import annotations
 
+import functools
 import os
 import shutil
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import openmm as mm
 
 from openmm_shell.engines.native import NativeEngine
@@ -46,38 +49,52 @@ STEP = "FrictionLeapfrogIntegrator::step"
 POOL_PARTS = ("CpuCalcForcesAndEnergyKernel::beginComputation", "CpuCalcForcesAndEnergyKernel::finishComputation")
 
 
-def workload_engine(replicas: int, platform: str, steps: int, with_force: bool = True) -> NativeEngine:
-    """The native engine of the statistics workload (from the ground state), or its particles and
-    integrator alone (``with_force=False``)."""
+def _properties(platform: str) -> dict[str, str]:
+    return {"Threads": "1"} if platform == "CPU" else {}  # one thread: CPU time is the step's time
+
+
+def workload_engine(replicas: int, platform: str, steps: int) -> NativeEngine:
+    """The native engine of the statistics workload, from the ground state, with windows for ``steps``."""
     network = fullerene()
     scene = load_scene({"pressure": {"feedback": "negative"}, "excitations": {"mode": "nonperiodic"},
                         "run": {"duration": 2 * steps * 0.01 + 1.0, "seed": 1, "replicas": replicas}})
     feedback = PressureFeedback("negative", 0.1, network.total_area(network.positions), 1100.0)
     timelines = [ExcitationTimeline.from_onsets(o, 1.0, 0.01) for o in replica_onsets(scene, network.n_springs)]
-    properties = {"Threads": "1"} if platform == "CPU" else {}  # one thread: CPU time is the step's time
-    engine = NativeEngine(network, replicas, mm.Platform.getPlatformByName(platform), properties, feedback=feedback,
-                          timelines=timelines)
-    if not with_force:
-        system = mm.System()
-        for _ in range(replicas * network.n_vertices):
-            system.addParticle(1.0)
-        engine.context = mm.Context(system, engine.integrator.__class__(0.01, 6.0), engine.context.getPlatform(),
-                                    properties)
-        engine.integrator = engine.context.getIntegrator()
+    engine = NativeEngine(network, replicas, mm.Platform.getPlatformByName(platform), _properties(platform),
+                          feedback=feedback, timelines=timelines)
     engine.set_state(network.positions)
     return engine
+
+
+def bare_step(replicas: int, platform: str) -> Callable[[int], None]:
+    """``step(n)`` of the workload's particles and native integrator in a Context without any force."""
+    from openmm_shell import native
+
+    positions = np.tile(fullerene().positions, (replicas, 1))
+    system = mm.System()
+    for _ in range(len(positions)):
+        system.addParticle(1.0)
+    context = mm.Context(system, native.NativeFrictionLeapfrogIntegrator(0.01, 6.0),
+                         mm.Platform.getPlatformByName(platform), _properties(platform))
+    context.setPositions(positions)
+    return functools.partial(_step, context)  # holds the Context, which the integrator needs
+
+
+def _step(context: mm.Context, n: int) -> None:
+    context.getIntegrator().step(n)
 
 
 def time_split(replicas: int, platform: str, steps: int, repeats: int = 5) -> dict[str, float]:
     """CPU microseconds per shell-step of the whole step and of the step without the force."""
     result = {}
-    for key, with_force in (("step_us", True), ("without_force_us", False)):
-        engine = workload_engine(replicas, platform, steps * (repeats + 1), with_force)
-        engine.step(steps // 10 + 1)
+    for key, advance in (("step_us", lambda: workload_engine(replicas, platform, steps * (repeats + 1)).step),
+                         ("without_force_us", lambda: bare_step(replicas, platform))):
+        step = advance()
+        step(steps // 10 + 1)
         best = float("inf")
         for _ in range(repeats):
             began = time.process_time()
-            engine.step(steps)
+            step(steps)
             best = min(best, time.process_time() - began)
         result[key] = 1e6 * best / (steps * replicas)
     result["force_us"] = result["step_us"] - result["without_force_us"]
