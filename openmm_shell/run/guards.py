@@ -77,9 +77,7 @@ class ShellGuard:
                               "(positive feedback drove p toward 0?); raise pressure.Amax, check pressure.A0, "
                               "or lower guards.min_area_factor")
         normals = triangle_area_vectors(positions, self.network.triangles) if area_vectors is None else area_vectors
-        # n . (centroid - o) = n . (r_a - o): the normal is perpendicular to the triangle's plane
-        corner = positions[self.network.triangles[:, 0]]
-        inverted = np.einsum("ij,ij->i", normals, corner - positions.mean(axis=0)) < 0
+        inverted = inverted_triangles(positions[None], normals[None], self.network.triangles)[0]
         if not inverted.any() and not self.tracking:
             return
         self.inverted_since[~inverted] = np.nan
@@ -100,7 +98,7 @@ def replicas_to_check(guards: list[ShellGuard], positions: np.ndarray, areas: np
     A :class:`ShellGuard` passes a configuration without changing its state when every position is
     finite, the pressure is not negative, the area is within bounds and no triangle is inverted
     while none was before; this tests those conditions for every replica with the guard's own
-    arithmetic (so a replica left out is one its guard would have passed).
+    arithmetic (:func:`inverted_triangles`), so a replica left out is one its guard would have passed.
 
     Parameters
     ----------
@@ -118,9 +116,25 @@ def replicas_to_check(guards: list[ShellGuard], positions: np.ndarray, areas: np
     high = np.array([g.max_area for g in guards])
     flagged = ~np.isfinite(positions).all(axis=(1, 2)) | (pressures < 0) | (areas > high) | (areas < low)
     flagged |= np.array([g.tracking for g in guards], dtype=bool)
-    triangles = guards[0].network.triangles
-    # Each replica's centroid is summed row by row, as positions[r].mean(axis=0) in ShellGuard.
-    offsets = positions[:, triangles[:, 0]] - positions.mean(axis=1)[:, None, :]
-    inverted = np.einsum("ij,ij->i", area_vectors.reshape(-1, 3), offsets.reshape(-1, 3)) < 0
-    flagged |= inverted.reshape(len(guards), -1).any(axis=1)
+    flagged |= inverted_triangles(positions, area_vectors, guards[0].network.triangles).any(axis=1)
     return np.flatnonzero(flagged)
+
+
+def inverted_triangles(positions: np.ndarray, area_vectors: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Which triangles of each replica point inward: n . (r_a - o) < 0, o the replica's centroid
+    (n is perpendicular to the triangle's plane, so any corner r_a gives n . (centroid - o)).
+
+    Parameters
+    ----------
+    positions : (R, N, 3) float64 array, nm
+    area_vectors : (R, T, 3) float64 array, a_i n_i, nm^2
+    triangles : (T, 3) int array
+
+    Returns
+    -------
+    (R, T) bool array
+        Each row is computed alone (row-wise sums), so one replica's answer does not depend on R.
+    """
+    offsets = positions[:, triangles[:, 0]] - positions.mean(axis=1)[:, None, :]
+    dots = np.einsum("ij,ij->i", area_vectors.reshape(-1, 3), offsets.reshape(-1, 3))
+    return dots.reshape(len(positions), -1) < 0
