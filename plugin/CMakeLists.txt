@@ -2,6 +2,10 @@
 #   libOpenMMShell.so           API (ShellForce, FrictionLeapfrogIntegrator, kernel interfaces) + serialization proxies
 #   libOpenMMShellReference.so  Reference kernels (also used by the CPU platform where it has none of its own)
 #   libOpenMMShellCPU.so        CPU ShellForce kernel (vectorised over replica shells, threads over blocks of shells)
+#   libOpenMMShellOpenCL.so     OpenCL kernels (platforms/common, written once against OpenMM's common compute API),
+#                               where the wheel has its OpenCL platform and the OpenCL headers are installed
+#   libOpenMMShellCUDA.so       the same kernels on the CUDA platform, where OpenMM's CUDA platform (openmm-cuda-12/-13
+#                               in the build environment) and a CUDA toolkit are found
 #   libOpenMMShellYardstick.so  the benchmark's compiled scalar loop (no OpenMM)
 #   _shellplugin*.so + shellplugin.py   Python bindings
 # Everything is installed into openmm_shell/native with RUNPATH $ORIGIN and the openmm wheel's libraries
@@ -61,6 +65,56 @@ add_library(OpenMMShellYardstick SHARED benchmarks/ShellYardstick.cpp)
 install(TARGETS OpenMMShell OpenMMShellReference OpenMMShellCPU OpenMMShellYardstick
     LIBRARY DESTINATION "${SHELL_NATIVE_INSTALL_DIR}"
     RUNTIME DESTINATION "${SHELL_NATIVE_INSTALL_DIR}")
+
+# GPU kernels: platforms/common (the kernels, once) built into one library per GPU platform found.  Each is
+# optional: where it is not built, GPU_STATUS says why and the package runs without it.
+set(SHELL_KERNEL_SOURCES_DIR "${CMAKE_CURRENT_BINARY_DIR}/common")
+file(GLOB SHELL_COMMON_KERNELS CONFIGURE_DEPENDS platforms/common/src/kernels/*.cc)
+file(MAKE_DIRECTORY "${SHELL_KERNEL_SOURCES_DIR}")
+add_custom_command(
+    OUTPUT "${SHELL_KERNEL_SOURCES_DIR}/ShellCommonKernelSources.cpp" "${SHELL_KERNEL_SOURCES_DIR}/ShellCommonKernelSources.h"
+    COMMAND "${CMAKE_COMMAND}" "-DKERNEL_DIR=${CMAKE_CURRENT_SOURCE_DIR}/platforms/common/src/kernels"
+        "-DOUTPUT_DIR=${SHELL_KERNEL_SOURCES_DIR}" -P "${CMAKE_CURRENT_SOURCE_DIR}/platforms/common/EncodeKernelSources.cmake"
+    DEPENDS ${SHELL_COMMON_KERNELS} platforms/common/EncodeKernelSources.cmake
+    COMMENT "Encoding the GPU kernel sources")
+file(GLOB SHELL_COMMON_SOURCES CONFIGURE_DEPENDS platforms/common/src/*.cpp)
+
+# add_shell_gpu_library(<OpenCL|CUDA> <platforms/ subfolder> <OpenMM's platform library> <more link libraries...>)
+function(add_shell_gpu_library name folder openmm_library)
+    file(GLOB sources CONFIGURE_DEPENDS platforms/${folder}/src/*.cpp)
+    add_library(OpenMMShell${name} SHARED ${sources} ${SHELL_COMMON_SOURCES} "${SHELL_KERNEL_SOURCES_DIR}/ShellCommonKernelSources.cpp")
+    target_include_directories(OpenMMShell${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/platforms/${folder}/include"
+        "${CMAKE_CURRENT_SOURCE_DIR}/platforms/common/include" "${SHELL_KERNEL_SOURCES_DIR}")
+    add_library(OpenMM::${name} SHARED IMPORTED)
+    set_target_properties(OpenMM::${name} PROPERTIES IMPORTED_LOCATION "${openmm_library}")
+    target_link_libraries(OpenMMShell${name} PRIVATE OpenMMShell OpenMM::${name} ${ARGN})
+    install(TARGETS OpenMMShell${name} LIBRARY DESTINATION "${SHELL_NATIVE_INSTALL_DIR}")
+endfunction()
+
+set(SHELL_OPENCL_STATUS "not built: the openmm wheel has no OpenCL platform")
+if(EXISTS "${OPENMM_LIBRARY_DIR}/plugins/libOpenMMOpenCL.so" AND EXISTS "${OPENMM_INCLUDE_DIR}/openmm/opencl/OpenCLContext.h")
+    find_package(OpenCL QUIET)
+    if(OpenCL_FOUND)
+        add_shell_gpu_library(OpenCL opencl "${OPENMM_LIBRARY_DIR}/plugins/libOpenMMOpenCL.so" OpenCL::OpenCL)
+        set(SHELL_OPENCL_STATUS "built")
+    else()
+        set(SHELL_OPENCL_STATUS "not built: no OpenCL headers and library were found (Debian: opencl-headers ocl-icd-opencl-dev)")
+    endif()
+endif()
+
+set(SHELL_CUDA_STATUS "not built: OpenMM's CUDA platform is not installed in the build environment (openmm-cuda-12 or -13, with pip install --no-build-isolation)")
+if(EXISTS "${OPENMM_LIBRARY_DIR}/plugins/libOpenMMCUDA.so" AND EXISTS "${OPENMM_INCLUDE_DIR}/openmm/cuda/CudaContext.h")
+    find_package(CUDAToolkit QUIET)
+    if(CUDAToolkit_FOUND)
+        add_shell_gpu_library(CUDA cuda "${OPENMM_LIBRARY_DIR}/plugins/libOpenMMCUDA.so" CUDA::cuda_driver)
+        set(SHELL_CUDA_STATUS "built (CUDA toolkit ${CUDAToolkit_VERSION})")
+    else()
+        set(SHELL_CUDA_STATUS "not built: no CUDA toolkit was found")
+    endif()
+endif()
+message(STATUS "openmm-shell: OpenCL kernels ${SHELL_OPENCL_STATUS}; CUDA kernels ${SHELL_CUDA_STATUS}")
+file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/GPU_STATUS" "OpenCL: ${SHELL_OPENCL_STATUS}\nCUDA: ${SHELL_CUDA_STATUS}\n")
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/GPU_STATUS" DESTINATION "${SHELL_NATIVE_INSTALL_DIR}")
 
 # Python bindings.  The openmm wheel's wrapper was made by SWIG 4.5 (runtime version 5); a module made by
 # an older SWIG compiles but cannot pass its objects to openmm (System.addForce raises TypeError).

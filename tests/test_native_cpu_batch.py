@@ -14,76 +14,12 @@ import openmm as mm
 import pytest
 from openmm import unit
 
+from native_systems import build, run
 from openmm_shell import native
-from openmm_shell.model.network import fullerene, icosphere
 
 pytestmark = pytest.mark.skipif(not native.AVAILABLE, reason=f"native plugin not built: {native.UNAVAILABLE_REASON}")
 
 ShellForce = native.ShellForce
-NETWORKS = {"fullerene": fullerene(), "icosphere": icosphere(1)}
-
-
-def add_shell(force: ShellForce, network, offset: int, pressure: float, stiffness: float = 1.0) -> int:
-    shell = force.addShell(pressure)
-    for a, b, c in (network.triangles + offset).tolist():
-        force.addTriangle(shell, a, b, c)
-    for (a, b), length in zip((network.springs + offset).tolist(), network.rest_lengths.tolist(), strict=True):
-        force.addSpring(a, b, stiffness, length)
-    return shell
-
-
-def build(kinds: list[str], law=ShellForce.Cubic, gains: list[int] | None = None, loose_springs: int = 0,
-          harmonic: bool = False, windows: bool = True):
-    """A System of shells (one network per entry of ``kinds``), their start positions and the force."""
-    force = ShellForce()
-    force.setSpringLaw(law)
-    force.setExcitation(10.0, 0.5)
-    rng = np.random.default_rng(7)
-    positions, offset, spring_index = [], 0, 0
-    for s, kind in enumerate(kinds):
-        network = NETWORKS[kind]
-        add_shell(force, network, offset, pressure=0.05 + 0.01 * s, stiffness=1.0 + 0.1 * (s % 3))
-        if gains is not None and gains[s] != 0:
-            area = network.total_area(network.positions)
-            force.setShellFeedback(s, gains[s], 0.1, area, 1.6 * area)
-        if windows:
-            for w in range(3):  # three windows per shell, on springs and at steps that differ per shell
-                on = 20 + 37 * w + 5 * s
-                force.addWindow(spring_index + (11 * s + 53 * w) % network.n_springs, on, on + 60)
-        positions.append(network.positions * (1.0 + 0.02 * s) + 0.03 * rng.standard_normal(network.positions.shape)
-                         + [40.0 * s, 0.0, 0.0])
-        offset += network.n_vertices
-        spring_index += network.n_springs
-    system = mm.System()
-    for _ in range(offset + 2 * loose_springs):
-        system.addParticle(1.0)
-    for i in range(loose_springs):  # pairs of free particles joined by springs in no shell
-        a = offset + 2 * i
-        force.addSpring(a, a + 1, 0.5, 1.0)
-        positions.append(np.array([[-20.0, 3.0 * i, 0.0], [-18.7, 3.0 * i, 0.2]]))
-    system.addForce(force)
-    if harmonic:
-        bond = mm.HarmonicBondForce()
-        bond.addBond(0, offset - 1, 0.5, 50.0)
-        system.addForce(bond)
-    return system, np.concatenate(positions), force
-
-
-def run(system, x0, platform_name: str, steps: int, threads: str | None = None, change=None):
-    properties = {"Threads": threads} if threads else {}
-    integrator = native.NativeFrictionLeapfrogIntegrator(0.01, 6.0)
-    context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform_name), properties)
-    assert context.getPlatform().getName() == platform_name
-    context.setPositions(x0)
-    integrator.step(steps // 2)
-    if change is not None:
-        change(context)
-    integrator.step(steps - steps // 2)
-    state = context.getState(getPositions=True, getEnergy=True)
-    force = ShellForce.cast(system.getForce(0))
-    return (state.getPositions(asNumpy=True).value_in_unit(unit.nanometer),
-            state.getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole),
-            np.array(force.getShellAreas(context)), np.array(force.getShellPressures(context)))
 
 
 def assert_identical(a, b):
@@ -109,7 +45,7 @@ def test_cpu_trajectory_equals_reference(case):
     reference = run(system, x0, "Reference", 400)
     assert np.max(np.abs(reference[0] - x0)) > 1e-3  # it moved
     assert np.all(np.isfinite(reference[2]))
-    assert_identical(run(system, x0, "CPU", 400, threads="1"), reference)
+    assert_identical(run(system, x0, "CPU", 400, properties={"Threads": "1"}), reference)
 
 
 @pytest.mark.parametrize("min_shells", ["1", None])
@@ -117,8 +53,8 @@ def test_batched_cpu_does_not_depend_on_thread_count(monkeypatch, min_shells):
     if min_shells is not None:  # the threaded path whatever the default threshold
         monkeypatch.setenv("OPENMM_SHELL_CPU_MIN_SHELLS", min_shells)
     system, x0, _ = build(["fullerene"] * 40, gains=[-1] * 40)
-    one = run(system, x0, "CPU", 300, threads="1")
-    assert_identical(run(system, x0, "CPU", 300, threads="2"), one)
+    one = run(system, x0, "CPU", 300, properties={"Threads": "1"})
+    assert_identical(run(system, x0, "CPU", 300, properties={"Threads": "2"}), one)
     assert_identical(run(system, x0, "Reference", 300), one)
 
 
@@ -136,7 +72,7 @@ def test_batched_cpu_parameter_changes_mid_run_equal_reference():
     results = []
     for name in ("Reference", "CPU"):
         system, x0, _ = build(["fullerene"] * 10)
-        results.append(run(system, x0, name, 400, threads="1" if name == "CPU" else None, change=change))
+        results.append(run(system, x0, name, 400, properties={"Threads": "1"} if name == "CPU" else None, change=change))
     assert results[0][3][2] == 0.2
     assert_identical(results[1], results[0])
 

@@ -3,6 +3,10 @@
 pressure or area feedback (Eqs. 1, 8, 12-13) and excitation windows, and the native friction
 leapfrog (Eqs. 5-6). Nothing happens on the host between two records: the windows are
 evaluated from the Context's step counter and each shell's feedback from its own area.
+
+On a GPU platform (OpenCL, CUDA) the areas and pressures are read from the device (one force
+evaluation and two downloads of R values) instead of being computed from downloaded positions,
+and :attr:`NativeEngine.host_traffic` counts what crosses to the host.
 """
 
 from __future__ import annotations
@@ -16,8 +20,18 @@ import openmm as mm
 from openmm_shell.engines.base import Engine
 from openmm_shell.model.network import ShellNetwork, stack_indices
 
-#: The platforms the plugin has kernels for.
+#: The platforms the plugin has kernels for on every machine it builds on.
 NATIVE_PLATFORMS = ("Reference", "CPU")
+#: The GPU platforms it may have kernels for (:data:`openmm_shell.native.PLATFORMS` says which it has here).
+GPU_PLATFORMS = ("OpenCL", "CUDA")
+
+
+def native_platforms() -> tuple[str, ...]:
+    """The platforms the plugin has kernels for in this process ("Reference", "CPU", and the GPU
+    platforms whose kernels were built and loaded); empty when the plugin is not built."""
+    from openmm_shell import native
+
+    return native.PLATFORMS
 
 
 class NativeEngine(Engine):
@@ -57,21 +71,72 @@ class NativeEngine(Engine):
                                  strict=True):
             self.force.addWindow(bond, on, off)
         system.addForce(self.force)
+        if platform.getName() not in native.PLATFORMS:
+            raise RuntimeError(f"the native engine has no kernels for the {platform.getName()} platform here: "
+                               + native.GPU_UNAVAILABLE.get(platform.getName(), f"use one of {native.PLATFORMS}"))
         self.integrator = native.NativeFrictionLeapfrogIntegrator(self.dt, self.friction)
         self.context = mm.Context(system, self.integrator, platform, properties or {})
+        self.on_device = platform.getName() in GPU_PLATFORMS
+        #: Host <-> device transfers the engine asked for on a GPU platform: calls and bytes.
+        self.host_traffic = {"calls": 0, "bytes": 0}
+        self._readout: tuple[int, np.ndarray, np.ndarray] | None = None
         self.set_state(network.positions)
 
     @property
     def precision(self) -> str:
-        """The plugin's kernels compute and integrate in double precision on Reference and CPU."""
-        return "double"
+        """The plugin's kernels compute and integrate in double precision on Reference and CPU; on
+        a GPU platform, in the Context's ``Precision``."""
+        return super().precision if self.on_device else "double"
+
+    def _count(self, values: int, value_bytes: int) -> None:
+        self.host_traffic["calls"] += 1
+        self.host_traffic["bytes"] += values * value_bytes
+
+    def _real_bytes(self) -> int:
+        return 8 if self.precision == "double" else 4
+
+    def set_state(self, positions: np.ndarray, velocities: np.ndarray | None = None) -> None:
+        super().set_state(positions, velocities)
+        self._readout = None
+        if self.on_device:  # positions (x, y, z, charge) and velocities (vx, vy, vz, 1/m), uploaded
+            self._count(4 * self.context.getSystem().getNumParticles(), 2 * self._real_bytes())
+
+    def positions(self) -> np.ndarray:
+        if self.on_device:  # posq (and its correction in mixed precision)
+            copies = 2 if self.precision == "mixed" else 1
+            self._count(4 * self.context.getSystem().getNumParticles(), copies * self._real_bytes())
+        return super().positions()
+
+    def _device_readout(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each replica's area and pressure at the current positions, from the device: one force
+        evaluation (its energy comes back) and one download each of R areas and R pressures."""
+        if self._readout is None or self._readout[0] != self.step_count:
+            self.context.getState(getEnergy=True)
+            areas = np.array(self.force.getShellAreas(self.context))
+            pressures = np.array(self.force.getShellPressures(self.context))
+            mixed_bytes = 4 if self.precision == "single" else 8
+            self._count(1, mixed_bytes)
+            self._count(self.replicas, mixed_bytes)
+            self._count(self.replicas, mixed_bytes)
+            self._readout = (self.step_count, areas, pressures)
+        return self._readout[1], self._readout[2]
+
+    def areas(self) -> np.ndarray:
+        """Total area A_r of each replica now (Eq. 2): (R,) float64, length^2; from the device on a
+        GPU platform."""
+        return self._device_readout()[0] if self.on_device else super().areas()
+
+    def pressures(self) -> np.ndarray:
+        """p_r of each replica at the current positions, (R,) float64; from the device on a GPU platform."""
+        return self._device_readout()[1] if self.on_device else super().pressures()
 
     def step(self, n_steps: int) -> None:
         self.integrator.step(int(n_steps))
         self.step_count += int(n_steps)
 
     def counters(self) -> dict[str, Any]:
-        return {"excitation_windows": len(self.windows.on)}
+        traffic = {"host_transfer_calls": self.host_traffic["calls"], "host_transfer_bytes": self.host_traffic["bytes"]}
+        return {"excitation_windows": len(self.windows.on), **(traffic if self.on_device else {})}
 
     def save_state(self) -> dict[str, Any]:
         """The Context checkpoint (positions, velocities, time and step counter, which drives
@@ -82,3 +147,4 @@ class NativeEngine(Engine):
         self.context.loadCheckpoint(base64.b64decode(state["openmm"]))
         self.step_count = int(state["step"])
         self.context.setStepCount(self.step_count)
+        self._readout = None

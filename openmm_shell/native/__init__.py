@@ -3,8 +3,8 @@
 The plugin's sources are in ``plugin/`` at the top of the repository; ``pip install .`` builds them
 (scikit-build-core + CMake) against the OpenMM SDK inside the ``openmm`` wheel and installs the
 libraries and the SWIG module into this folder.  Importing this module imports ``openmm``, loads the
-kernel libraries with ``openmm.Platform.loadPluginLibrary`` (Reference, and CPU) and imports the
-bindings.
+kernel libraries with ``openmm.Platform.loadPluginLibrary`` (Reference and CPU; OpenCL and CUDA
+where they were built and the platform is present) and imports the bindings.
 
 Attributes
 ----------
@@ -21,6 +21,12 @@ NativeFrictionLeapfrogIntegrator : type or None
     of that name).  None when not AVAILABLE.
 LIBRARY_DIR : str
     The folder holding the compiled libraries ("" when not AVAILABLE).
+PLATFORMS : tuple of str
+    The OpenMM platforms the plugin has kernels for in this process: ("Reference", "CPU"), plus
+    "OpenCL" and "CUDA" where their kernel libraries were built and loaded (empty when not AVAILABLE).
+GPU_UNAVAILABLE : dict of str to str
+    For "OpenCL" and "CUDA" when not in PLATFORMS: why (not built, the platform is missing, or the
+    library failed to load).
 
 Use ``ShellForce.cast(system.getForce(i))`` and ``NativeFrictionLeapfrogIntegrator.cast(integrator)``
 to get the native class back from a plain ``openmm.Force`` / ``openmm.Integrator`` (e.g. after
@@ -35,19 +41,48 @@ import os
 
 import openmm
 
-__all__ = ["AVAILABLE", "UNAVAILABLE_REASON", "LIBRARY_DIR", "ShellForce", "NativeFrictionLeapfrogIntegrator"]
+__all__ = ["AVAILABLE", "UNAVAILABLE_REASON", "LIBRARY_DIR", "PLATFORMS", "GPU_UNAVAILABLE", "ShellForce",
+           "NativeFrictionLeapfrogIntegrator"]
 
 KERNEL_LIBRARIES = ("libOpenMMShellReference.so", "libOpenMMShellCPU.so")
+#: The optional GPU kernel libraries, by platform.
+GPU_LIBRARIES = {"OpenCL": "libOpenMMShellOpenCL.so", "CUDA": "libOpenMMShellCUDA.so"}
 
 
-def _build_status() -> str:
-    """The line the build wrote into BUILD_STATUS ("built: ..." or "unavailable: <reason>"), or ""."""
+def _status_file(name: str) -> str:
+    """The text the build wrote into BUILD_STATUS ("built: ..." or "unavailable: <reason>") or
+    GPU_STATUS (one "<platform>: built" or "<platform>: not built: <why>" line each), or ""."""
     for folder in __path__:
-        path = os.path.join(folder, "BUILD_STATUS")
+        path = os.path.join(folder, name)
         if os.path.isfile(path):
             with open(path, encoding="utf-8") as handle:
                 return handle.read().strip()
     return ""
+
+
+def _build_status() -> str:
+    return _status_file("BUILD_STATUS")
+
+
+def _load_gpu(folder: str) -> tuple[tuple[str, ...], dict[str, str]]:
+    """Load each GPU kernel library that was built and whose OpenMM platform is present: the
+    platforms loaded, and why each other one is not."""
+    built = dict(line.split(": ", 1) for line in _status_file("GPU_STATUS").splitlines() if ": " in line)
+    present = {openmm.Platform.getPlatform(i).getName() for i in range(openmm.Platform.getNumPlatforms())}
+    loaded, reasons = [], {}
+    for platform, name in GPU_LIBRARIES.items():
+        path = os.path.join(folder, name)
+        if not os.path.isfile(path):
+            reasons[platform] = f"the {platform} kernels were {built.get(platform, 'not built')}"
+        elif platform not in present:
+            reasons[platform] = f"OpenMM has no {platform} platform here ({openmm.Platform.getPluginLoadFailures()})"
+        else:
+            try:
+                openmm.Platform.loadPluginLibrary(path)
+                loaded.append(platform)
+            except Exception as exc:  # openmm.OpenMMException
+                reasons[platform] = f"openmm could not load the kernel library {path}: {exc}"
+    return tuple(loaded), reasons
 
 
 def _load():
@@ -78,7 +113,11 @@ if _module is not None:
     LIBRARY_DIR: str = os.path.dirname(os.path.abspath(_module.__file__))
     ShellForce = _module.ShellForce
     NativeFrictionLeapfrogIntegrator = _module.NativeFrictionLeapfrogIntegrator
+    _gpu, GPU_UNAVAILABLE = _load_gpu(LIBRARY_DIR)
+    PLATFORMS: tuple[str, ...] = ("Reference", "CPU", *_gpu)
 else:
     LIBRARY_DIR = ""
     ShellForce = None
     NativeFrictionLeapfrogIntegrator = None
+    PLATFORMS = ()
+    GPU_UNAVAILABLE = dict.fromkeys(GPU_LIBRARIES, UNAVAILABLE_REASON)

@@ -1,0 +1,40 @@
+#ifndef OPENMM_SHELL_COMMONINTEGRATEFRICTIONLEAPFROGSTEPKERNEL_H_
+#define OPENMM_SHELL_COMMONINTEGRATEFRICTIONLEAPFROGSTEPKERNEL_H_
+
+/* -------------------------------------------------------------------------- *
+ * OpenMMShell: elastic shells swollen by hydrostatic pressure                 *
+ * -------------------------------------------------------------------------- */
+
+#include "ShellKernels.h"
+#include "openmm/common/ComputeArray.h"
+#include "openmm/common/ComputeContext.h"
+#include <vector>
+
+namespace OpenMMShell {
+
+/**
+ * This kernel is invoked by FrictionLeapfrogIntegrator to take one time step on a GPU platform
+ * (OpenCL, CUDA): one kernel over the particles.  The per-particle factors exp(-zeta dt/m) and
+ * exp(-zeta dt/(2m)) dt/m are computed on the host in double precision and uploaded only when dt
+ * or the friction changes.
+ */
+class CommonIntegrateFrictionLeapfrogStepKernel : public IntegrateFrictionLeapfrogStepKernel {
+public:
+    CommonIntegrateFrictionLeapfrogStepKernel(std::string name, const OpenMM::Platform& platform, OpenMM::ComputeContext& cc) :
+            IntegrateFrictionLeapfrogStepKernel(name, platform), cc(cc), hasInitializedKernel(false), lastStepSize(0.0), lastFriction(-1.0) {
+    }
+    void initialize(const OpenMM::System& system, const FrictionLeapfrogIntegrator& integrator);
+    void execute(OpenMM::ContextImpl& context, const FrictionLeapfrogIntegrator& integrator);
+    double computeKineticEnergy(OpenMM::ContextImpl& context, const FrictionLeapfrogIntegrator& integrator);
+private:
+    OpenMM::ComputeContext& cc;
+    bool hasInitializedKernel;
+    double lastStepSize, lastFriction;
+    std::vector<double> masses;
+    OpenMM::ComputeArray scales; // mixed2 per particle
+    OpenMM::ComputeKernel kernel;
+};
+
+} // namespace OpenMMShell
+
+#endif /*OPENMM_SHELL_COMMONINTEGRATEFRICTIONLEAPFROGSTEPKERNEL_H_*/
