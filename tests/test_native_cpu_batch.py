@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 import openmm as mm
 import pytest
+from native_systems import build, run
 from openmm import unit
 
-from native_systems import build, run
 from openmm_shell import native
 
 pytestmark = pytest.mark.skipif(not native.AVAILABLE, reason=f"native plugin not built: {native.UNAVAILABLE_REASON}")
@@ -72,7 +72,8 @@ def test_batched_cpu_parameter_changes_mid_run_equal_reference():
     results = []
     for name in ("Reference", "CPU"):
         system, x0, _ = build(["fullerene"] * 10)
-        results.append(run(system, x0, name, 400, properties={"Threads": "1"} if name == "CPU" else None, change=change))
+        properties = {"Threads": "1"} if name == "CPU" else None
+        results.append(run(system, x0, name, 400, properties=properties, change=change))
     assert results[0][3][2] == 0.2
     assert_identical(results[1], results[0])
 

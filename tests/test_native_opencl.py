@@ -16,9 +16,9 @@ from __future__ import annotations
 import numpy as np
 import openmm as mm
 import pytest
+from native_systems import build, run
 from openmm import unit
 
-from native_systems import build, run
 from openmm_shell import native
 from openmm_shell.engines.native import NativeEngine
 from openmm_shell.engines.per_event import PerEventEngine

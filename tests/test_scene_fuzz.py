@@ -118,6 +118,7 @@ PLAUSIBLE: dict[str, st.SearchStrategy] = {
     "output.springs": index_lists,
     "integrator.engine": st.sampled_from(["per-event", "windowed", "no-such-engine"]),
     "pressure.A0": st.sampled_from([600.0, 700.0, 1100.0, 1e300]),
+    "output.interval": st.sampled_from([0.1, 1.0, 0.01, 0.001, 1e300, 1e-300]),
 }
 
 

@@ -243,3 +243,28 @@ def test_builtin_name_found_whatever_the_working_directory(tmp_path, monkeypatch
     monkeypatch.chdir(tmp_path)
     (tmp_path / "single-tr1").mkdir()
     assert load_scene("single-tr1") == load_scene(BUILTIN_DIR / "single-tr1.toml")
+
+
+def test_output_interval_is_coarse_for_large_ensembles_by_default():
+    """0.1 time units between records, 1.0 from 1000 replicas up (a record of 10^4 replicas is 15-30
+    MB of positions); an explicit value is kept."""
+    assert load_scene({})["output"]["interval"] == 0.1
+    assert load_scene({"run": {"replicas": 999}})["output"]["interval"] == 0.1
+    assert load_scene({"run": {"replicas": 1000}})["output"]["interval"] == 1.0
+    assert load_scene({"run": {"replicas": 1000}, "output": {"interval": 0.2}})["output"]["interval"] == 0.2
+
+
+@pytest.mark.skipif(not native.AVAILABLE, reason=f"native plugin not built: {native.UNAVAILABLE_REASON}")
+def test_native_engine_on_a_platform_without_kernels_is_refused():
+    """The GPU kernels are optional: a native scene on a platform the plugin has no kernels for is
+    refused in one line, and a scene without an engine falls back to the Custom* engines there."""
+    missing = [p for p in ("OpenCL", "CUDA") if p not in native.PLATFORMS]
+    if not missing:
+        pytest.skip("the plugin has kernels for every platform here")
+    with pytest.raises(SceneError) as error:
+        load_scene({"integrator": {"engine": "native", "platform": missing[0]}})
+    assert str(error.value).startswith(f'integrator.engine = "native" has no kernels for integrator.platform = '
+                                       f'"{missing[0]}"')
+    assert "\n" not in str(error.value)
+    assert load_scene({"integrator": {"platform": missing[0]}})["integrator"]["engine"] == "per-event"
+    assert load_scene({"integrator": {"platform": "Reference"}})["integrator"]["engine"] == "native"

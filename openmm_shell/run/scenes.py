@@ -22,11 +22,14 @@ from openmm_shell.model.network import ShellNetwork, fullerene, icosphere
 from openmm_shell.model.voronoi import voronoi_shell
 from openmm_shell.run import resources
 from openmm_shell.run.schema import (
+    COARSE_LOGGING_REPLICAS,
+    COARSE_OUTPUT_INTERVAL,
     ICOSPHERE_RADIUS,
     INDEX_LIST,
     KIND_ONLY_KEYS,
     MAX_STEPS,
     NETWORK_KIND_KEYS,
+    OUTPUT_INTERVAL,
     PRECISIONS,
     SCHEMA,
     STEP_TIMES,
@@ -184,6 +187,16 @@ def _index_list(name: str, value: Any, count: int | None = None) -> list[int] | 
     return value
 
 
+def _check_native_platform(engine: str, platform: str) -> None:
+    """The native engine needs the plugin's kernels for the platform (GPU kernels are optional)."""
+    from openmm_shell import native
+
+    if engine == "native" and native.AVAILABLE and platform not in native.PLATFORMS:
+        raise SceneError(f"integrator.engine = \"native\" has no kernels for integrator.platform = \"{platform}\" "
+                         f"here ({native.GPU_UNAVAILABLE.get(platform, 'unknown platform')}); choose \"windowed\" "
+                         f"or \"per-event\", or one of {', '.join(native.PLATFORMS)}")
+
+
 def _check_relations(s: dict[str, dict[str, Any]]) -> None:
     """Checks between keys, those of list elements, memory, and those that need the network."""
     net, integ, p, ex, out = s["network"], s["integrator"], s["pressure"], s["excitations"], s["output"]
@@ -200,7 +213,8 @@ def _check_relations(s: dict[str, dict[str, Any]]) -> None:
         raise SceneError(f"integrator.precision {integ['precision']!r} not available on {integ['platform']} "
                          f"(choose {', '.join(PRECISIONS[integ['platform']])})")
     if integ["engine"] is None:
-        integ["engine"] = default_engine(replicas)
+        integ["engine"] = default_engine(replicas, integ["platform"])
+    _check_native_platform(integ["engine"], integ["platform"])
     if integ["engine"] == "per-event" and replicas > 1:
         raise SceneError(f"integrator.engine = \"per-event\" runs one shell: it needs run.replicas = 1, got "
                          f"run.replicas = {replicas} (choose \"windowed\" or leave integrator.engine out)")
@@ -217,6 +231,8 @@ def _check_relations(s: dict[str, dict[str, Any]]) -> None:
         raise SceneError(f"excitations.interval_range needs 0 <= a <= b and b > 0, got {rng!r}")
     if s["guards"]["min_area_factor"] >= s["guards"]["max_area_factor"]:
         raise SceneError("guards.min_area_factor must be < guards.max_area_factor")
+    if out["interval"] is None:
+        out["interval"] = COARSE_OUTPUT_INTERVAL if replicas >= COARSE_LOGGING_REPLICAS else OUTPUT_INTERVAL
     if out["interval"] < integ["dt"]:
         raise SceneError(f"output.interval must be >= integrator.dt ({integ['dt']!r}), got {out['interval']!r}")
     if 0 < out["trajectory_interval"] < integ["dt"]:

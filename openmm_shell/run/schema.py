@@ -16,7 +16,7 @@ PRECISIONS = {"Reference": ("double",), "CPU": ("mixed",), "OpenCL": ("mixed", "
 #: Engines that run a scene (``integrator.engine``): "per-event", a plain OpenMM Simulation whose
 #: spring parameters change at each event (run.replicas = 1 only); "windowed", R replicas in one
 #: Context with excitation windows, both through OpenMM's Custom* forces; "native", the package's
-#: C++ plugin. Default: native where the plugin is built, else per-event for run.replicas = 1 and
+#: C++ plugin. Default: native where the plugin has kernels for the platform, else per-event for run.replicas = 1 and
 #: windowed above (:func:`default_engine`).
 ENGINES = ("per-event", "windowed", "native")
 #: Networks a scene can build (``network.kind``) and the [network] keys each one reads besides
@@ -30,13 +30,19 @@ KIND_ONLY_KEYS = ("cells", "lloyd_iterations", "seed", "scale")
 ICOSPHERE_RADIUS = 4.0
 
 
-def default_engine(replicas: int) -> str:
-    """The engine a scene without ``integrator.engine`` runs on."""
+def default_engine(replicas: int, platform: str = "Reference") -> str:
+    """The engine a scene without ``integrator.engine`` runs on: native where the plugin has kernels
+    for ``platform`` (:data:`openmm_shell.native.PLATFORMS`), else per-event or windowed."""
     from openmm_shell import native
 
-    if native.AVAILABLE:
+    if platform in native.PLATFORMS:
         return "native"
     return "per-event" if replicas == 1 else "windowed"
+
+
+#: output.interval when the scene has none: every 0.1 time units, or every 1.0 from
+#: COARSE_LOGGING_REPLICAS replicas up (a record of 10^4 replicas downloads 15-30 MB of positions).
+OUTPUT_INTERVAL, COARSE_OUTPUT_INTERVAL, COARSE_LOGGING_REPLICAS = 0.1, 1.0, 1000
 
 
 #: The most steps a time may span: float64 holds every step count exactly up to 2^53.
@@ -116,7 +122,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
         "events": ([], list, None, "explicit [[time, spring], ...]"),
     },
     "output": {
-        "interval": (0.1, NUMBER, _positive, "area.csv row interval"),
+        "interval": (None, NUMBER, _positive, "area.csv row interval (default 0.1; 1.0 from 1000 replicas)"),
         "triangles": ([], (list, str), None, f"triangle areas to log: {INDEX_LIST}"),
         "springs": ([], (list, str), None, f"spring lengths to log: {INDEX_LIST}"),
         "trajectory_interval": (0.0, NUMBER, _non_negative, "DCD frame interval (0: no trajectory)"),

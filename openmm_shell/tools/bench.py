@@ -29,7 +29,7 @@ import openmm.app as app
 
 from openmm_shell import native
 from openmm_shell.engines import ENGINES
-from openmm_shell.engines.native import NATIVE_PLATFORMS
+from openmm_shell.engines.native import NATIVE_PLATFORMS, native_platforms
 from openmm_shell.engines.reporters import AreaReporter, ExcitationReporter
 from openmm_shell.model.excitations import (
     RESTORE,
@@ -49,6 +49,7 @@ from openmm_shell.tools import bench_sizes, yardstick
 from openmm_shell.tools.bench_profile import profile_report
 from openmm_shell.tools.bench_replicas import benchmark_replicas
 from openmm_shell.tools.bench_report import bench_table, guard_table, plot, replica_table
+from openmm_shell.tools.bench_traffic import host_traffic, traffic_table
 from openmm_shell.tools.bench_workload import add_workload_arguments, workload_main
 from openmm_shell.tools.output import machine_line, positive_int, write_csv
 
@@ -197,7 +198,7 @@ def native_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
     excitations as windows, the feedback inside the force, the rows written as the per-event engine's
     reporter writes them; returns its ``step``."""
     timelines = [setup.timeline] if workload.excitations else ()
-    engine = ENGINES["native"](setup.network, 1, *make_platform(platform, PRECISIONS[platform][0]), friction=FRICTION,
+    engine = ENGINES["native"](setup.network, 1, *make_platform(platform, precision), friction=FRICTION,
                                dt=setup.dt,
                                pressure=P0, feedback=setup.feedback if workload.feedback else None, timelines=timelines)
     engine.set_state(setup.start)
@@ -306,8 +307,8 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
     total = warmup + repeats * steps
     rows: list[dict[str, Any]] = []
     engines = [("NumPy", "numpy", "double")] + [("per-event", p, q) for p in platforms for q in PRECISIONS[p]]
-    if native.AVAILABLE:
-        engines += [("native", p, "double") for p in platforms if p in NATIVE_PLATFORMS]
+    engines += [("native", p, "double" if p in NATIVE_PLATFORMS else q) for p in platforms if p in native_platforms()
+                for q in PRECISIONS[p][:1 if p in NATIVE_PLATFORMS else None]]
     with tempfile.TemporaryFile("w+") as log:
         timeline = ExcitationTimeline.from_onsets(nonperiodic_schedule(network, (total + 1) * dt),
                                                   PAPER_EXCITATION.lifetime, dt)
@@ -363,8 +364,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", action="store_true",
                         help="instead of the tables: a profile of one native step (time split, and callgrind "
                              "instruction counts where valgrind is installed)")
+    parser.add_argument("--traffic", type=positive_int, metavar="R",
+                        help="instead: host <-> device transfers per 1000 steps of R replicas on the native engine's "
+                             "GPU platform (openmm_shell.tools.bench_traffic)")
     parser.add_argument("--sizes", type=float, metavar="N", help="instead: build cost and steps/s of shells of 92 to "
                         "N vertices on every engine and platform (openmm_shell.tools.bench_sizes)")
+
+
+def _traffic_main(replicas: int, platforms: list[str], out: Path) -> int:
+    gpu = [p for p in platforms if p in native_platforms() and p not in NATIVE_PLATFORMS]
+    if not gpu:
+        print("--traffic: the native engine has no GPU platform here: "
+              + "; ".join(f"{p}: {why}" for p, why in native.GPU_UNAVAILABLE.items()))
+        return 1
+    rows = host_traffic(gpu[0], replicas, chunk_steps=100, chunks=2)
+    report = f"{machine_line()}\n\n{traffic_table(rows)}\n"
+    (out / "traffic.md").write_text(report)
+    print(report + f"\nwrote {out / 'traffic.md'}")
+    return 0
 
 
 def main(args: argparse.Namespace) -> int:
@@ -384,6 +401,8 @@ def main(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     if args.sizes:
         return bench_sizes.run(out, args.sizes, platforms, tuple(args.engines))
+    if args.traffic:
+        return _traffic_main(args.traffic, platforms, out)
     rows, guard = benchmark(platforms, args.steps, args.repeats, args.warmup, args.log_interval)
     caption = (f"{machine_line()}; fullerene (92 vertices), dt {DT}, median of {args.repeats} x {args.steps} steps "
                f"after {args.warmup}; logging every {args.log_interval} steps")
