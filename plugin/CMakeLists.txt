@@ -106,7 +106,9 @@ set(SHELL_CUDA_STATUS "not built: OpenMM's CUDA platform is not installed in the
 if(EXISTS "${OPENMM_LIBRARY_DIR}/plugins/libOpenMMCUDA.so" AND EXISTS "${OPENMM_INCLUDE_DIR}/openmm/cuda/CudaContext.h")
     find_package(CUDAToolkit QUIET)
     if(CUDAToolkit_FOUND)
-        add_shell_gpu_library(CUDA cuda "${OPENMM_LIBRARY_DIR}/plugins/libOpenMMCUDA.so" CUDA::cuda_driver)
+        # The CUDA headers only: the driver (libcuda.so.1) comes with the GPU and is loaded by OpenMM's CUDA platform.
+        add_shell_gpu_library(CUDA cuda "${OPENMM_LIBRARY_DIR}/plugins/libOpenMMCUDA.so")
+        target_include_directories(OpenMMShellCUDA SYSTEM PRIVATE ${CUDAToolkit_INCLUDE_DIRS})
         set(SHELL_CUDA_STATUS "built (CUDA toolkit ${CUDAToolkit_VERSION})")
     else()
         set(SHELL_CUDA_STATUS "not built: no CUDA toolkit was found")

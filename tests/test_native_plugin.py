@@ -763,3 +763,28 @@ def test_app_simulation_and_checkpoint_on_cpu():
     again = simulation.context.getState(getPositions=True).getPositions(asNumpy=True)
     np.testing.assert_array_equal(after, again)
     assert isinstance(simulation.integrator, mm.Integrator)
+
+
+def test_add_shell_copies_equals_adding_each_replica():
+    """addShellCopies (how NativeEngine builds R replicas) gives the force that adding each replica's
+    shell, triangles and springs one by one gives: the same serialized XML. No platform (no Context)."""
+    network = fullerene()
+    n, replicas = network.n_vertices, 4
+    by_hand, copied = native.ShellForce(), native.ShellForce()
+    for force, count in ((by_hand, replicas), (copied, 1)):
+        for r in range(count):
+            shell = force.addShell(0.1)
+            force.setShellFeedback(shell, -1, 0.1, 650.0, 1100.0)
+            for a, b, c in (network.triangles + r * n).tolist():
+                force.addTriangle(shell, a, b, c)
+            for (a, b), length in zip((network.springs + r * n).tolist(), network.rest_lengths.tolist(), strict=True):
+                force.addSpring(a, b, 1.0, length)
+    # by hand, springs came shell by shell; copies append theirs after shell 0's: the same order
+    assert copied.addShellCopies(0, replicas - 1, n) == 1
+    assert (copied.getNumShells(), copied.getNumTriangles(), copied.getNumSprings()) == (4, 4 * 180, 4 * 270)
+    assert mm.XmlSerializer.serialize(copied) == mm.XmlSerializer.serialize(by_hand)
+    assert copied.getSpringParameters(3 * 270 + 5)[:2] == tuple(int(i) + 3 * n for i in network.springs[5])
+    with pytest.raises(mm.OpenMMException, match="copies >= 0 and particleStride >= 1"):
+        copied.addShellCopies(0, 2, 0)
+    with pytest.raises(mm.OpenMMException, match="shell"):
+        copied.addShellCopies(9, 1, n)

@@ -18,7 +18,7 @@ import numpy as np
 import openmm as mm
 
 from openmm_shell.engines.base import Engine
-from openmm_shell.model.network import ShellNetwork, stack_indices
+from openmm_shell.model.network import ShellNetwork
 
 #: The platforms the plugin has kernels for on every machine it builds on.
 NATIVE_PLATFORMS = ("Reference", "CPU")
@@ -57,16 +57,16 @@ class NativeEngine(Engine):
         self.force = native.ShellForce()
         self.force.setSpringLaw(native.ShellForce.Cubic if self.spring_law == "cubic" else native.ShellForce.Hookean)
         self.force.setExcitation(self.excitation.stiffness, self.excitation.length_factor)
-        for r in range(replicas):
-            shell = self.force.addShell(self.pressure)
-            if self.feedback is not None:
-                f = self.feedback
-                self.force.setShellFeedback(shell, int(f.gain), f.p0, f.A0, f.Amax)
-            for a, b, c in (network.triangles + r * n).tolist():
-                self.force.addTriangle(shell, a, b, c)
-        rest = np.tile(network.rest_lengths, replicas).tolist()
-        for (a, b), length in zip(stack_indices(network.springs, replicas, n).tolist(), rest, strict=True):
+        shell = self.force.addShell(self.pressure)
+        if self.feedback is not None:
+            f = self.feedback
+            self.force.setShellFeedback(shell, int(f.gain), f.p0, f.A0, f.Amax)
+        for a, b, c in network.triangles.tolist():
+            self.force.addTriangle(shell, a, b, c)
+        for (a, b), length in zip(network.springs.tolist(), network.rest_lengths.tolist(), strict=True):
             self.force.addSpring(a, b, self.spring_constant, length)
+        # Replica r: shell r, particles r*N .. (r+1)*N - 1, springs r*M .. (r+1)*M - 1 (the windows' numbering).
+        self.force.addShellCopies(shell, replicas - 1, n)
         for bond, on, off in zip(self.windows.bonds.tolist(), self.windows.on.tolist(), self.windows.off.tolist(),
                                  strict=True):
             self.force.addWindow(bond, on, off)

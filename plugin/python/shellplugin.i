@@ -103,6 +103,7 @@ public:
     %clear double& Amax;
 
     int addTriangle(int shell, int particle1, int particle2, int particle3);
+    int addShellCopies(int shell, int copies, int particleStride);
     %apply int& OUTPUT {int& shell};
     %apply int& OUTPUT {int& particle1};
     %apply int& OUTPUT {int& particle2};

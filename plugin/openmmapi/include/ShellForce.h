@@ -118,6 +118,18 @@ public:
      */
     int addTriangle(int shell, int particle1, int particle2, int particle3);
     /**
+     * Add copies of a shell, as an ensemble's replicas: copy c (c = 1 .. copies) has the shell's
+     * pressure and feedback, its triangles, and the springs between its particles (those of its
+     * triangles), with every particle index p replaced by p + c*particleStride.  Windows are not
+     * copied.  Springs come after all springs added so far, copy by copy, in the shell's order.
+     *
+     * @param shell           the shell to copy
+     * @param copies          how many copies (>= 0)
+     * @param particleStride  the particle offset of one copy from the next (>= 1)
+     * @return the index of the first new shell
+     */
+    int addShellCopies(int shell, int copies, int particleStride);
+    /**
      * Get the shell and the particles of a triangle.
      */
     void getTriangleParameters(int index, int& shell, int& particle1, int& particle2, int& particle3) const;

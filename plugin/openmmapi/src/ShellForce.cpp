@@ -5,7 +5,9 @@
 #include "ShellForce.h"
 #include "internal/ShellForceImpl.h"
 #include "openmm/OpenMMException.h"
+#include <set>
 #include <string>
+#include <vector>
 
 using namespace OpenMMShell;
 using namespace OpenMM;
@@ -71,6 +73,35 @@ void ShellForce::getTriangleParameters(int index, int& shell, int& particle1, in
     particle1 = info.particle1;
     particle2 = info.particle2;
     particle3 = info.particle3;
+}
+
+int ShellForce::addShellCopies(int shell, int copies, int particleStride) {
+    checkIndex(shell, shells.size(), "shell");
+    if (copies < 0 || particleStride < 1)
+        throw OpenMMException("ShellForce: addShellCopies needs copies >= 0 and particleStride >= 1, got "+to_string(copies)+" and "+to_string(particleStride));
+    vector<TriangleInfo> shellTriangles;
+    set<int> particles;
+    for (const TriangleInfo& t : triangles)
+        if (t.shell == shell) {
+            shellTriangles.push_back(t);
+            particles.insert({t.particle1, t.particle2, t.particle3});
+        }
+    vector<SpringInfo> shellSprings;
+    for (const SpringInfo& spring : springs)
+        if (particles.count(spring.particle1) != 0 && particles.count(spring.particle2) != 0)
+            shellSprings.push_back(spring);
+    const int first = shells.size();
+    triangles.reserve(triangles.size()+copies*shellTriangles.size());
+    springs.reserve(springs.size()+copies*shellSprings.size());
+    for (int c = 1; c <= copies; c++) {
+        const int offset = c*particleStride, copy = shells.size();
+        shells.push_back(shells[shell]);
+        for (const TriangleInfo& t : shellTriangles)
+            triangles.push_back(TriangleInfo(copy, t.particle1+offset, t.particle2+offset, t.particle3+offset));
+        for (const SpringInfo& spring : shellSprings)
+            springs.push_back(SpringInfo(spring.particle1+offset, spring.particle2+offset, spring.stiffness, spring.restLength));
+    }
+    return first;
 }
 
 int ShellForce::addSpring(int particle1, int particle2, double stiffness, double restLength) {
