@@ -83,8 +83,8 @@ file(GLOB SHELL_COMMON_SOURCES CONFIGURE_DEPENDS platforms/common/src/*.cpp)
 function(add_shell_gpu_library name folder openmm_library)
     file(GLOB sources CONFIGURE_DEPENDS platforms/${folder}/src/*.cpp)
     add_library(OpenMMShell${name} SHARED ${sources} ${SHELL_COMMON_SOURCES} "${SHELL_KERNEL_SOURCES_DIR}/ShellCommonKernelSources.cpp")
-    target_include_directories(OpenMMShell${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/platforms/${folder}/include"
-        "${CMAKE_CURRENT_SOURCE_DIR}/platforms/common/include" "${SHELL_KERNEL_SOURCES_DIR}")
+    target_include_directories(OpenMMShell${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/platforms/common/include"
+        "${SHELL_KERNEL_SOURCES_DIR}")
     add_library(OpenMM::${name} SHARED IMPORTED)
     set_target_properties(OpenMM::${name} PROPERTIES IMPORTED_LOCATION "${openmm_library}")
     target_link_libraries(OpenMMShell${name} PRIVATE OpenMMShell OpenMM::${name} ${ARGN})

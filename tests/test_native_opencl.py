@@ -221,3 +221,24 @@ def test_native_engine_on_opencl_reads_areas_on_the_device():
     np.testing.assert_allclose(device_areas, host_areas, rtol=1e-13)
     np.testing.assert_allclose(device_pressures, engine.feedback.pressure(host_areas), rtol=1e-13)
     assert engine.counters()["host_transfer_bytes"] == engine.host_traffic["bytes"] > 0
+
+
+def test_gpu_check_runs_on_opencl_at_small_sizes():
+    """`bench --gpu` (examples/gpu_check.sh) at small sizes: every part gives its numbers, the native
+    engine's deviations are within the tolerances above, and rows past the budget are skipped."""
+    from openmm_shell.tools.bench_gpu import gpu_check, gpu_table
+
+    rows = gpu_check("OpenCL", correctness_replicas=2, correctness_steps=100, replica_counts=(3,), windowed_max=3,
+                     replica_steps=60, sphere_subdivisions=(1,), sphere_steps=10, precisions=("mixed",),
+                     log=lambda line: None)
+    parts = {(r["part"], r["engine"], r["precision"]): r for r in rows}
+    for precision in ("double", "mixed", "single"):
+        assert 0 < parts["correctness", "native", precision]["area_deviation"] < AREA_TOLERANCE_2000[precision]
+        assert parts["correctness", "windowed", precision]["area_deviation"] > 0
+    assert parts["replicas", "native", "mixed"]["replica_steps_per_second"] > 0
+    assert parts["replicas", "windowed", "mixed"]["workload_seconds"] > 0
+    assert parts["one big shell", "per-event", "mixed"]["vertices"] == 42
+    assert gpu_table(rows).count("\n") == len(rows) + 1
+    skipped = gpu_check("OpenCL", correctness_replicas=2, correctness_steps=10, replica_counts=(3,),
+                        sphere_subdivisions=(), budget=0.0, log=lambda line: None)
+    assert len(skipped) == 6 + 4 and all(r["note"].startswith("skipped") for r in skipped)

@@ -45,7 +45,7 @@ from openmm_shell.model.topology import shell_topology
 from openmm_shell.run.build import create_platform, scene_guard
 from openmm_shell.run.guards import ShellGuard
 from openmm_shell.run.schema import PLATFORMS, PRECISIONS, SCHEMA
-from openmm_shell.tools import bench_sizes, yardstick
+from openmm_shell.tools import bench_gpu, bench_sizes, yardstick
 from openmm_shell.tools.bench_profile import profile_report
 from openmm_shell.tools.bench_replicas import benchmark_replicas
 from openmm_shell.tools.bench_report import bench_table, guard_table, plot, replica_table
@@ -364,6 +364,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", action="store_true",
                         help="instead of the tables: a profile of one native step (time split, and callgrind "
                              "instruction counts where valgrind is installed)")
+    parser.add_argument("--gpu", choices=("CUDA", "OpenCL"), help="instead: the GPU check on this platform "
+                        "(openmm_shell.tools.bench_gpu; what examples/gpu_check.sh runs)")
     parser.add_argument("--traffic", type=positive_int, metavar="R",
                         help="instead: host <-> device transfers per 1000 steps of R replicas on the native engine's "
                              "GPU platform (openmm_shell.tools.bench_traffic)")
@@ -403,6 +405,8 @@ def main(args: argparse.Namespace) -> int:
         return bench_sizes.run(out, args.sizes, platforms, tuple(args.engines))
     if args.traffic:
         return _traffic_main(args.traffic, platforms, out)
+    if args.gpu:
+        return bench_gpu.run(args.gpu, out)
     rows, guard = benchmark(platforms, args.steps, args.repeats, args.warmup, args.log_interval)
     caption = (f"{machine_line()}; fullerene (92 vertices), dt {DT}, median of {args.repeats} x {args.steps} steps "
                f"after {args.warmup}; logging every {args.log_interval} steps")

@@ -46,6 +46,7 @@ private:
     void copyExcitation(const ShellForce& force);
     void uploadShells(const ShellForce& force);
     void uploadWindows(const ShellForce& force);
+    std::vector<double> downloadShellValues(const OpenMM::ComputeArray& array) const; // R values, as double
     OpenMM::ComputeContext& cc;
     int numSprings, numTriangles, numShells, numBlocks;
     bool cubic, windowsReset;

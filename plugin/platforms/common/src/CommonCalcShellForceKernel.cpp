@@ -12,7 +12,6 @@
 #include <climits>
 #include <limits>
 #include <map>
-#include <set>
 #include <string>
 #include <utility>
 
@@ -309,18 +308,18 @@ void CommonCalcShellForceKernel::copyParametersToContext(ContextImpl& /*context*
         uploadWindows(force);
 }
 
-vector<double> CommonCalcShellForceKernel::getShellAreas() const {
+vector<double> CommonCalcShellForceKernel::downloadShellValues(const ComputeArray& array) const {
     ContextSelector selector(cc);
     vector<double> values;
-    shellArea.download(values, true);
+    array.download(values, true);
     values.resize(numShells);
     return values;
 }
 
+vector<double> CommonCalcShellForceKernel::getShellAreas() const {
+    return downloadShellValues(shellArea);
+}
+
 vector<double> CommonCalcShellForceKernel::getShellPressures() const {
-    ContextSelector selector(cc);
-    vector<double> values;
-    shellPressureUsed.download(values, true);
-    values.resize(numShells);
-    return values;
+    return downloadShellValues(shellPressureUsed);
 }
