@@ -162,6 +162,14 @@ class Engine(ABC):
         """Continue from :meth:`save_state` of an engine built with the same arguments."""
 
 
+def wait_for_device(context: mm.Context) -> None:
+    """Return when every step queued in ``context`` has run: GPU platforms (OpenCL, CUDA) queue
+    their kernels and return at once, so a timer must wait for them (by reading the energy, one
+    force evaluation). Reference and CPU run each step before returning: nothing to wait for."""
+    if context.getPlatform().getName() not in ("Reference", "CPU"):
+        context.getState(getEnergy=True)
+
+
 def equilibrated_shell(network: ShellNetwork, steps: int, platform: mm.Platform,
                        properties: dict[str, str] | None = None, *, mass: float = 1.0, spring_law: str = "cubic",
                        spring_constant: float = 1.0, friction: float = 6.0, dt: float = 0.01,

@@ -27,8 +27,8 @@ import numpy as np
 import openmm as mm
 import openmm.app as app
 
-from openmm_shell import native
 from openmm_shell.engines import ENGINES
+from openmm_shell.engines.base import wait_for_device
 from openmm_shell.engines.native import NATIVE_PLATFORMS, native_platforms
 from openmm_shell.engines.reporters import AreaReporter, ExcitationReporter
 from openmm_shell.model.excitations import (
@@ -45,11 +45,10 @@ from openmm_shell.model.topology import shell_topology
 from openmm_shell.run.build import create_platform, scene_guard
 from openmm_shell.run.guards import ShellGuard
 from openmm_shell.run.schema import PLATFORMS, PRECISIONS, SCHEMA
-from openmm_shell.tools import bench_gpu, bench_sizes, yardstick
+from openmm_shell.tools import bench_gpu, bench_sizes, bench_traffic, yardstick
 from openmm_shell.tools.bench_profile import profile_report
 from openmm_shell.tools.bench_replicas import benchmark_replicas
 from openmm_shell.tools.bench_report import bench_table, guard_table, plot, replica_table
-from openmm_shell.tools.bench_traffic import host_traffic, traffic_table
 from openmm_shell.tools.bench_workload import add_workload_arguments, workload_main
 from openmm_shell.tools.output import machine_line, positive_int, write_csv
 
@@ -190,7 +189,16 @@ def openmm_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
     if workload.logging:
         pressure_of = (lambda area, state: feedback.pressure(area)) if feedback else (lambda area, state: P0)
         simulation.reporters.append(setup.area_reporter(pressure_of, lambda: excitations.n_excited))
-    return simulation.step
+    return _waiting(simulation.step, simulation.context)
+
+
+def _waiting(step: Callable[[int], None], context: mm.Context) -> Callable[[int], None]:
+    """``step``, then a wait until its steps have run on a GPU platform (:func:`wait_for_device`)."""
+    def step_and_wait(n: int) -> None:
+        step(n)
+        wait_for_device(context)
+
+    return step_and_wait
 
 
 def native_engine(setup: BenchSetup, workload: Workload, platform: str, precision: str) -> Callable[[int], None]:
@@ -203,7 +211,7 @@ def native_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
                                pressure=P0, feedback=setup.feedback if workload.feedback else None, timelines=timelines)
     engine.set_state(setup.start)
     if not workload.logging:
-        return engine.step
+        return _waiting(engine.step, engine.context)
     reporter = setup.area_reporter(lambda area, state: float(engine.pressures()[0]),
                                    lambda: int(engine.n_excited(np.array([engine.step_count]))[0, 0]))
 
@@ -215,7 +223,7 @@ def native_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
             if engine.step_count % setup.log_interval == 0:
                 reporter.write_row(engine.step_count, engine.positions()[0])
 
-    return step
+    return _waiting(step, engine.context)
 
 
 class ReferenceEngine:
@@ -373,19 +381,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "N vertices on every engine and platform (openmm_shell.tools.bench_sizes)")
 
 
-def _traffic_main(replicas: int, platforms: list[str], out: Path) -> int:
-    gpu = [p for p in platforms if p in native_platforms() and p not in NATIVE_PLATFORMS]
-    if not gpu:
-        print("--traffic: the native engine has no GPU platform here: "
-              + "; ".join(f"{p}: {why}" for p, why in native.GPU_UNAVAILABLE.items()))
-        return 1
-    rows = host_traffic(gpu[0], replicas, chunk_steps=100, chunks=2)
-    report = f"{machine_line()}\n\n{traffic_table(rows)}\n"
-    (out / "traffic.md").write_text(report)
-    print(report + f"\nwrote {out / 'traffic.md'}")
-    return 0
-
-
 def main(args: argparse.Namespace) -> int:
     if args.workload or args.profile:
         out = Path(args.out)
@@ -404,7 +399,7 @@ def main(args: argparse.Namespace) -> int:
     if args.sizes:
         return bench_sizes.run(out, args.sizes, platforms, tuple(args.engines))
     if args.traffic:
-        return _traffic_main(args.traffic, platforms, out)
+        return bench_traffic.run(args.traffic, platforms, out)
     if args.gpu:
         return bench_gpu.run(args.gpu, out)
     rows, guard = benchmark(platforms, args.steps, args.repeats, args.warmup, args.log_interval)

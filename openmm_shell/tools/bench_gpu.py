@@ -25,7 +25,7 @@ import numpy as np
 import openmm as mm
 
 from openmm_shell.engines import ENGINES
-from openmm_shell.engines.base import Engine
+from openmm_shell.engines.base import Engine, wait_for_device
 from openmm_shell.model.excitations import ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork, fullerene, icosphere
@@ -68,12 +68,12 @@ def _deviations(engine: Engine, reference: Engine) -> tuple[float, float]:
 
 
 def _timed(engine: Engine, steps: int) -> float:
-    """Seconds for ``steps`` steps after 10 warm-up steps, the device waited for (an area read-out)."""
+    """Seconds for ``steps`` steps after 10 warm-up steps, the device waited for."""
     engine.step(10)
-    engine.areas()
+    wait_for_device(engine.context)
     began = time.perf_counter()
     engine.step(steps)
-    engine.areas()
+    wait_for_device(engine.context)
     return time.perf_counter() - began
 
 

@@ -9,6 +9,7 @@ import numpy as np
 import openmm as mm
 
 from openmm_shell.engines import ENGINES
+from openmm_shell.engines.base import wait_for_device
 from openmm_shell.engines.native import native_platforms
 from openmm_shell.model.excitations import ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
@@ -104,8 +105,10 @@ def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: i
                                               timelines=timelines, **options)
                 engine.set_state(start)
                 engine.step(10)
+                wait_for_device(engine.context)
                 before, began = engine.counters(), time.perf_counter()
                 engine.step(steps)
+                wait_for_device(engine.context)
                 seconds = time.perf_counter() - began
                 x = engine.positions()[:check].reshape(-1, 3)
                 uploads = engine.counters().get("window_uploads")

@@ -11,11 +11,13 @@ of the stated size), not a trace of the driver.
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from typing import Any
 
 import openmm as mm
 
-from openmm_shell.engines.native import NativeEngine
+from openmm_shell.engines.base import wait_for_device
+from openmm_shell.engines.native import NATIVE_PLATFORMS, NativeEngine
 from openmm_shell.model.excitations import ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
@@ -68,7 +70,7 @@ def host_traffic(platform: str, replicas: int, chunk_steps: int, chunks: int,
             engine.step(chunk_steps)
             reads[readout]()
         after = dict(engine.host_traffic)
-        engine.context.getState(getEnergy=True)  # wait for the queued steps (not counted)
+        wait_for_device(engine.context)  # not counted
         seconds = time.perf_counter() - began
         per_1000 = 1000 / (chunks * chunk_steps)
         rows.append({"platform": platform, "precision": engine.precision, "replicas": replicas, "readout": readout,
@@ -90,3 +92,21 @@ def traffic_table(rows: list[dict[str, Any]]) -> str:
                      f"{row['bytes_per_1000_steps'] / 1e6:.3f} | {row['seconds_per_1000_steps']:.2f} |")
     return "\n".join(lines)
 
+
+
+def run(replicas: int, platforms: list[str], out: Path) -> int:
+    """``bench --traffic R``: :func:`host_traffic` on the first GPU platform of ``platforms`` that the
+    native engine has kernels for, written to ``out/traffic.md``."""
+    from openmm_shell import native
+    from openmm_shell.tools.output import machine_line
+
+    gpu = [p for p in platforms if p in native.PLATFORMS and p not in NATIVE_PLATFORMS]
+    if not gpu:
+        print("--traffic: the native engine has no GPU platform here: "
+              + "; ".join(f"{p}: {why}" for p, why in native.GPU_UNAVAILABLE.items()))
+        return 1
+    rows = host_traffic(gpu[0], replicas, chunk_steps=100, chunks=2)
+    report = f"{machine_line()}\n\n{traffic_table(rows)}\n"
+    (out / "traffic.md").write_text(report)
+    print(report + f"\nwrote {out / 'traffic.md'}")
+    return 0
