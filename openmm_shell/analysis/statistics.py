@@ -134,6 +134,11 @@ def autocorrelation(series: np.ndarray, max_lag: int | None = None) -> np.ndarra
     Returns
     -------
     (max_lag + 1,) float64 array, dimensionless: C at lags 0, 1, ..., max_lag samples.
+
+    Examples
+    --------
+    >>> autocorrelation(np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0]), max_lag=2).round(12).tolist()
+    [1.0, -1.0, 1.0]
     """
     x = _as_series(series)
     cov = _lag_covariance(x, x, _check_lag(x.size, max_lag))
@@ -219,6 +224,13 @@ def fit_decay_time(lags: np.ndarray, correlation: np.ndarray, window: tuple[floa
     ------
     ValueError
         If fewer than 3 lags are fitted or C does not decay over them.
+
+    Examples
+    --------
+    >>> lags = 0.1 * np.arange(100)
+    >>> fit = fit_decay_time(lags, 0.9 * np.exp(-lags / 6.0))
+    >>> round(fit.tau, 9), round(fit.amplitude, 9)
+    (6.0, 0.9)
     """
     lags, c = np.asarray(lags, dtype=np.float64), np.asarray(correlation, dtype=np.float64)
     lo, hi = (-np.inf, np.inf) if window is None else window

@@ -130,7 +130,7 @@ class Engine(ABC):
         return triangle_area_vectors(positions.reshape(-1, 3), self._triangles).reshape(self.replicas, -1, 3)
 
     def triangle_areas(self, area_vectors: np.ndarray) -> np.ndarray:
-        """Triangle areas a_i = |a_i n_i| from :meth:`area_vectors` (R, T, 3): (R, T) float64, length^2."""
+        """Triangle areas a_i = ``|a_i n_i|`` from :meth:`area_vectors` (R, T, 3): (R, T) float64, length^2."""
         return np.linalg.norm(area_vectors, axis=-1)
 
     def areas(self) -> np.ndarray:

@@ -58,7 +58,7 @@ class PerEventEngine(Engine):
         self.set_state(network.positions)
 
     def triangle_areas(self, area_vectors: np.ndarray) -> np.ndarray:
-        """|a_i n_i| as :class:`~openmm_shell.engines.reporters.AreaReporter` computes it, so that
+        """``|a_i n_i|`` as :class:`~openmm_shell.engines.reporters.AreaReporter` computes it, so that
         this engine's logs and a user's own ``Simulation`` with that reporter agree bit for bit."""
         return np.stack([triangle_area_magnitudes(v) for v in area_vectors])
 

@@ -18,7 +18,7 @@ from openmm_shell.model.network import ShellNetwork, spring_lengths, triangle_ar
 
 
 def triangle_area_magnitudes(area_vectors: np.ndarray) -> np.ndarray:
-    """Triangle areas |a_i n_i| of (T, 3) area vectors: (T,) float64, length^2."""
+    """Triangle areas ``|a_i n_i|`` of (T, 3) area vectors: (T,) float64, length^2."""
     return np.sqrt(np.einsum("ij,ij->i", area_vectors, area_vectors))
 
 
@@ -29,10 +29,12 @@ class TrajectoryReporter:
         self.writer, self.interval = writer, interval
 
     def describeNextReport(self, simulation) -> dict:
+        """OpenMM reporter protocol: steps to the next frame; positions wanted."""
         return {"steps": self.interval - simulation.currentStep % self.interval, "periodic": False,
                 "include": ["positions"]}
 
     def report(self, simulation, state) -> None:
+        """OpenMM reporter protocol: write the frame of ``state``."""
         self.writer.write(state.getPositions(asNumpy=True)._value)
 
 
@@ -79,10 +81,12 @@ class AreaReporter:
             self.file.flush()
 
     def describeNextReport(self, simulation) -> dict:
+        """OpenMM reporter protocol: steps to the next row; positions wanted."""
         return {"steps": self.interval - simulation.currentStep % self.interval, "periodic": False,
                 "include": ["positions"]}
 
     def report(self, simulation, state) -> None:
+        """OpenMM reporter protocol: write the row of ``state`` (and run the guard)."""
         self.write_row(simulation.currentStep, state.getPositions(asNumpy=True)._value, state)
 
     def write_row(self, step: int, positions: np.ndarray, state=None) -> None:
@@ -157,6 +161,7 @@ class ExcitationReporter:
         return len(self.excited)
 
     def describeNextReport(self, simulation) -> dict:
+        """OpenMM reporter protocol: steps to the next event (0: none left)."""
         # "positions" although unused: OpenMM's Simulation calls reporters that want positions
         # before those that do not, and the parameter change must precede a row logged at the
         # same step (reporters asking for the same things are called in list order).
@@ -165,6 +170,7 @@ class ExcitationReporter:
         return {"steps": steps, "periodic": False, "include": ["positions"]}
 
     def report(self, simulation, state=None) -> None:
+        """OpenMM reporter protocol: apply the events due at the current step."""
         self.apply_due(simulation.context, simulation.currentStep)
 
     def reapply(self, context: mm.Context) -> None:

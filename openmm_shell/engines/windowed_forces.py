@@ -3,7 +3,7 @@ pressure feedback and excitation windows on the device.
 
 Layout. Replica r owns shell particles ``r*N .. r*N + N - 1`` and one *probe* particle
 ``R*N + r``. The replicas share one origin: no force couples two replicas, and superposing
-them keeps coordinates small, so that the per-triangle terms of -3pV (which grow as |r|^2 and
+them keeps coordinates small, so that the per-triangle terms of -3pV (which grow as ``|r|^2`` and
 cancel over a closed surface) lose no precision on single/mixed-precision GPUs.
 
 Feedback on the device. The probe is a scratch register in the positions array. Its x

@@ -81,7 +81,31 @@ def hydrostatic_force(network: ShellNetwork, pressure: float = 0.0) -> mm.Custom
     ----------
     network : ShellNetwork
     pressure : float
-        Initial p, energy / length^3.
+        Initial p, energy / length^3: the paper's p of Eq. (1), one third of the pressure
+        difference Delta P of E = -Delta P V that Mem3DG and HOOMD-blue use (docs/model.md).
+
+    Returns
+    -------
+    openmm.CustomCompoundBondForce
+        One three-particle bond per triangle, energy -3 p V with V = (1/6) sum r_a . (r_b x r_c).
+
+    Examples
+    --------
+    The energy is -3 p V, so the force at p is the osmotic force of Delta P = 3 p:
+
+    >>> import openmm as mm
+    >>> from openmm_shell.model.network import enclosed_volume, fullerene
+    >>> network = fullerene()
+    >>> system = mm.System()
+    >>> for _ in range(network.n_vertices):
+    ...     _ = system.addParticle(1.0)
+    >>> _ = system.addForce(hydrostatic_force(network, pressure=0.1))
+    >>> context = mm.Context(system, mm.VerletIntegrator(0.01), mm.Platform.getPlatformByName("Reference"))
+    >>> context.setPositions(network.positions)
+    >>> energy = context.getState(getEnergy=True).getPotentialEnergy().value_in_unit(mm.unit.kilojoule_per_mole)
+    >>> volume = enclosed_volume(network.positions, network.triangles)
+    >>> round(volume, 4), round(energy / (-0.1 * volume), 12)
+    (163.5285, 3.0)
     """
     force = mm.CustomCompoundBondForce(3, HYDROSTATIC_ENERGY)
     force.addGlobalParameter(PRESSURE, float(pressure))

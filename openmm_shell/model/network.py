@@ -58,7 +58,7 @@ def triangle_areas(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
 
 
 def spring_lengths(positions: np.ndarray, springs: np.ndarray) -> np.ndarray:
-    """Lengths |r_k - r_q| of springs, (M,) float64 (positions (..., N, 3) broadcast)."""
+    """Lengths ``|r_k - r_q|`` of springs, (M,) float64 (positions (..., N, 3) broadcast)."""
     return np.linalg.norm(positions[..., springs[:, 0], :] - positions[..., springs[:, 1], :], axis=-1)
 
 
@@ -161,14 +161,17 @@ class ShellNetwork:
     # --- sizes ---------------------------------------------------------------------------
     @property
     def n_vertices(self) -> int:
+        """N, the number of vertices (cross-links)."""
         return len(self.positions)
 
     @property
     def n_springs(self) -> int:
+        """M, the number of springs (triangle sides)."""
         return len(self.springs)
 
     @property
     def n_triangles(self) -> int:
+        """T, the number of triangles."""
         return len(self.triangles)
 
     # --- neighbourhoods the paper uses -----------------------------------------------------
@@ -280,6 +283,21 @@ def fullerene(bond_5_6: float = BOND_5_6, bond_6_6: float = BOND_6_6) -> ShellNe
     ----------
     bond_5_6, bond_6_6 : float
         C60's bond lengths (length units); defaults :data:`BOND_5_6`, :data:`BOND_6_6`.
+
+    Returns
+    -------
+    ShellNetwork
+        In its ground state (every spring at its rest length, p = 0).
+
+    Examples
+    --------
+    >>> network = fullerene()
+    >>> network.n_vertices, network.n_springs, network.n_triangles
+    (92, 270, 180)
+    >>> sorted({round(length, 4) for length in network.rest_lengths.tolist()})  # Fig. S1a
+    [1.2377, 1.4, 1.4276, 1.455]
+    >>> round(network.total_area(), 3)  # ground-state area A (Eq. 2)
+    149.579
     """
     if not (bond_5_6 > 0 and bond_6_6 > 0):
         raise NetworkError("bond lengths must be positive")
@@ -315,6 +333,14 @@ def icosphere(subdivisions: int = 1, radius: float = 4.0) -> ShellNetwork:
     vertices projected onto a sphere of ``radius`` (length units).
 
     Sizes: 10 * 4**s + 2 vertices, 30 * 4**s springs, 20 * 4**s triangles.
+
+    Examples
+    --------
+    >>> sphere = icosphere(2)
+    >>> sphere.n_vertices, sphere.n_springs, sphere.n_triangles
+    (162, 480, 320)
+    >>> round(sphere.total_area() / (4 * 3.141592653589793 * 4.0**2), 4)  # flat faces: below the sphere's
+    0.9812
     """
     if int(subdivisions) != subdivisions or subdivisions < 0:
         raise NetworkError(f"subdivisions must be a non-negative integer, got {subdivisions!r}")

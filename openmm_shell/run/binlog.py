@@ -110,6 +110,7 @@ class BinaryLog:
         return HEADER_BYTES + self.rows * self.dtype.itemsize
 
     def close(self) -> None:
+        """Flush and close the file."""
         try:
             self.flush()
         finally:

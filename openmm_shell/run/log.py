@@ -143,6 +143,7 @@ class RunLog:
             name: log.size() for name, log in self.binary.items()}
 
     def close(self) -> None:
+        """Close every log file (errors on close are ignored: the rows are already flushed)."""
         for handle in [*self.files.values(), *self.binary.values()]:
             try:
                 handle.close()

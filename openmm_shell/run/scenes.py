@@ -81,6 +81,18 @@ def load_scene(scene: str | Path | dict, overrides: list[str] | None = None) -> 
     ------
     SceneError
         One line naming the offending key (or the file, for a file that is not TOML).
+
+    Examples
+    --------
+    >>> scene = load_scene("single-tr1", ["run.duration=20", "excitations.spring=3"])
+    >>> scene["excitations"]["mode"], scene["excitations"]["spring"], scene["run"]["duration"]
+    ('single', 3, 20.0)
+    >>> scene["pressure"]["value"], scene["integrator"]["dt"], scene["model"]["friction"]  # the paper's
+    (0.1, 0.01, 6.0)
+    >>> load_scene("single-tr1", ["run.duration=-1"])
+    Traceback (most recent call last):
+        ...
+    openmm_shell.run.schema.SceneError: run.duration out of range (simulated time after t = 0): -1.0
     """
     if isinstance(scene, dict):
         data = {k: dict(v) if isinstance(v, dict) else v for k, v in scene.items()}

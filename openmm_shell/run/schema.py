@@ -148,6 +148,8 @@ def key_name(*parts: Any) -> str:
 
 
 def check_value(name: str, value: Any, types: Any, check: Any, what: str) -> Any:
+    """``value`` checked against a schema entry (types, allowed values or range check), as a float for
+    a number; SceneError naming ``name`` otherwise (``what`` is the key's description)."""
     if isinstance(value, bool) or not isinstance(value, types):
         expected = types.__name__ if isinstance(types, type) else " or ".join(t.__name__ for t in types)
         raise SceneError(f"{name} must be {expected} ({what}), got {show(value)}")
@@ -176,6 +178,7 @@ def finite(name: str, value: int | float) -> float:
 
 
 def encodable(text: str) -> bool:
+    """True when ``text`` encodes as UTF-8 (no lone surrogates)."""
     try:
         text.encode("utf-8")
     except UnicodeEncodeError:
@@ -184,8 +187,10 @@ def encodable(text: str) -> bool:
 
 
 def is_int(x: Any) -> bool:
+    """An int that is not a bool."""
     return isinstance(x, int) and not isinstance(x, bool)
 
 
 def is_number(x: Any) -> bool:
+    """An int or float that is not a bool."""
     return isinstance(x, NUMBER) and not isinstance(x, bool)

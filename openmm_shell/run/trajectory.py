@@ -95,6 +95,7 @@ class DCDWriter:
         self._file.flush()
 
     def close(self) -> None:
+        """Close the DCD file."""
         self._file.close()
 
     def __enter__(self) -> DCDWriter:

@@ -22,6 +22,7 @@ HELP = "run a parameter sweep (a sweep file or a built-in sweep) on a Dask clust
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``openmm-shell sweep``."""
     parser.add_argument("sweep", help="a sweep TOML file, or a built-in sweep name (e.g. pressure-feedback)")
     parser.add_argument("--out", help="sweep directory (default sweeps/<sweep name>)")
     cluster = parser.add_mutually_exclusive_group()

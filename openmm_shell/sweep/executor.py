@@ -126,12 +126,14 @@ class SweepProgress:
         self.bar.update(1)
 
     def set_running(self, running: int) -> None:
+        """Show ``running`` tasks in the progress bar's postfix."""
         if running != self.running:
             self.running = running
             self._show()
             self.bar.refresh()
 
     def close(self) -> None:
+        """Close the progress bar."""
         self.bar.close()
 
 

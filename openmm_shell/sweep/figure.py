@@ -25,6 +25,7 @@ def pressure_rows(paper_dir: str | Path, gain_dir: str | Path) -> list[dict[str,
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Plot the built-in pressure sweeps: ``python -m openmm_shell.sweep.figure PAPER_DIR GAIN_DIR OUT``."""
     paper_dir, gain_dir, out = argv if argv is not None else sys.argv[1:]
     plot_against(pressure_rows(paper_dir, gain_dir), ["pressure.value", "pressure.feedback", "law"],
                  "pressure.value", ["tau_c", "std_A_bar", "mean_A_bar"], Path(out), log_scale=["tau_c"])

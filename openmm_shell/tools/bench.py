@@ -75,6 +75,7 @@ class Workload:
 
     @property
     def label(self) -> str:
+        """The workload as a table row shows it ("feedback + excitations", or "plain")."""
         parts = [name for name, on in (("feedback", self.feedback), ("excitations", self.excitations),
                                        ("logging", self.logging)) if on]
         return " + ".join(parts) or "plain"
@@ -166,9 +167,11 @@ class BenchSetup:
 
     @property
     def feedback(self) -> PressureFeedback:
+        """Negative feedback (Eq. 12) at p0 = 0.1 around the start state's area."""
         return PressureFeedback("negative", P0, self.network.total_area(self.start), AMAX)
 
     def area_reporter(self, pressure_of: Callable, n_excited: Callable[[], int]) -> AreaReporter:
+        """An :class:`~openmm_shell.engines.reporters.AreaReporter` logging to the bench's log (no header)."""
         return AreaReporter(self.log, self.log_interval, self.network, self.dt, pressure_of, n_excited,
                             guard=default_guard(self.network), header=False)
 
@@ -347,6 +350,7 @@ def _replica_counts(text: str) -> list[int]:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``openmm-shell bench``."""
     parser.add_argument("--out", default="bench", help="directory for bench.csv, bench.md, bench.png (default bench)")
     parser.add_argument("--steps", type=positive_int, default=1500, help="steps per timed chunk (default 1500)")
     parser.add_argument("--repeats", type=positive_int, default=5,
@@ -368,6 +372,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    """``openmm-shell bench``: time the engines, print the tables, write them under ``--out``."""
     if args.workload or args.profile:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)

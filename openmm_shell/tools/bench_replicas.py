@@ -34,7 +34,7 @@ def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: i
     min(steps, 20000 // R) steps (at least 2), and the compiled scalar loop
     (:mod:`~openmm_shell.tools.yardstick`, feedback without excitations) for min(steps, 200000 // R)
     steps. ``max_relative_deviation`` compares the first
-    min(R, 4) replicas with the NumPy reference after the same steps (max |dx| / max |x|).
+    min(R, 4) replicas with the NumPy reference after the same steps (``max |dx| / max |x|``).
     Platforms of :data:`openmm_shell.run.schema.PLATFORMS` absent here are skipped, and so is the
     per-event engine for R > 1.
 

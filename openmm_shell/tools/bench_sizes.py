@@ -124,6 +124,7 @@ def step_rates(subdivisions: list[int], platforms: list[str], engines: tuple[str
 
 
 def build_table(rows: list[dict[str, Any]]) -> str:
+    """Markdown table of the build-and-validate timings, one row per network size."""
     return markdown_table(["network", "vertices", "springs", "triangles", "build + validate (s)", "us / vertex",
                            "peak allocated (MiB)", "bytes / vertex", "process max RSS (MiB)"],
                           [[f"{r['kind']}({r['size']})" if r["kind"] != "fullerene" else "fullerene", r["vertices"],
@@ -132,6 +133,7 @@ def build_table(rows: list[dict[str, Any]]) -> str:
 
 
 def steps_table(rows: list[dict[str, Any]]) -> str:
+    """Markdown table of steps per second, one row per engine, platform and size."""
     return markdown_table(["engine", "platform", "precision", "vertices", "setup (s)", "steps timed", "steps/s",
                            "vertex-steps/s"],
                           [[r["engine"], r["platform"], r["precision"], r["vertices"], r["setup_seconds"], r["steps"],

@@ -10,11 +10,13 @@ HELP = "write a run's network and trajectory as a VTU time series (trajectory.pv
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``openmm-shell export``."""
     parser.add_argument("dir", help="run directory (with scene.toml and trajectory.dcd)")
     parser.add_argument("--every", type=int, default=1, help="export every k-th frame (default 1: all)")
 
 
 def main(args: argparse.Namespace) -> int:
+    """``openmm-shell export``: write a run's trajectory as VTU + PVD."""
     from openmm_shell.run.export import export_run
 
     if args.every < 1:

@@ -83,6 +83,7 @@ class Trace:
 
     @property
     def stable(self) -> bool:
+        """True when the run finished without blowing up."""
         return self.error is None
 
 

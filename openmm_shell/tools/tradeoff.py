@@ -12,7 +12,7 @@ the wall time per simulated time unit:
 * the area PDF of a non-periodic run (the same onsets in time units; L1 distance of the two
   densities on common bins, in [0, 2]) and the decay time tau of its C_AA (Eq. 11), with the
   seed-to-seed scatter of both at the gold setting: a dt-induced error below that scatter is noise;
-* the area trace of the same run (maximum |A - A_gold| / A_s at common times).
+* the area trace of the same run (maximum ``|A - A_gold| / A_s`` at common times).
 
 The same measures compare the hydrostatic force computed from Python (NumPy Eq. 1 pushed into a
 ``CustomExternalForce`` every k steps) with the on-device -3pV form, the feedback pressure set from
@@ -75,6 +75,7 @@ def _dt_list(text: str) -> list[float]:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``openmm-shell tradeoff``."""
     parser.add_argument("--out", default="tradeoff", help="output directory (default tradeoff)")
     parser.add_argument("--quick", action="store_true",
                         help=f"short runs (a couple of minutes): non-periodic {QUICK.nonperiodic:g} time units, "
@@ -87,6 +88,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    """``openmm-shell tradeoff``: measure the speed-accuracy trade (or ``--stability``) and write its tables."""
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     network = fullerene()

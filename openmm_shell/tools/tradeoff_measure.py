@@ -81,7 +81,7 @@ def nonperiodic_run(network: ShellNetwork, start: np.ndarray, physics: Physics, 
 
 
 def trace_error(run: Trace, gold: Trace) -> float:
-    """Max |l(t)/l_s - l_gold(t)/l_s,gold| of the first sampled spring at the run's sample times
+    """Max ``|l(t)/l_s - l_gold(t)/l_s,gold|`` of the first sampled spring at the run's sample times
     (the gold run sampled every one of its steps, on a grid that contains them)."""
     gold_dt = gold.times[1] - gold.times[0]
     index = np.rint(run.times / gold_dt).astype(np.int64)
@@ -92,7 +92,7 @@ def trace_error(run: Trace, gold: Trace) -> float:
 
 
 def area_trace_error(run: Trace, gold: Trace) -> float:
-    """Max |A(t) - A_gold(t)| / A_gold(0) at the common sample times (both sampled on one grid)."""
+    """Max ``|A(t) - A_gold(t)| / A_gold(0)`` at the common sample times (both sampled on one grid)."""
     n = min(len(run.times), len(gold.times))
     return float(np.max(np.abs(run.areas[:n] - gold.areas[:n])) / gold.areas[0])
 

@@ -40,6 +40,7 @@ class RunData:
 
     @property
     def seed(self) -> int:
+        """The run's excitation seed (``run.seed``)."""
         return self.scene["run"]["seed"]
 
     @cached_property

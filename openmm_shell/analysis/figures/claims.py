@@ -31,6 +31,7 @@ class Estimate:
 
     @property
     def mean(self) -> float:
+        """Mean of the per-run values."""
         return float(np.mean(self.values))
 
     @property
