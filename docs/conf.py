@@ -1,0 +1,90 @@
+"""Sphinx configuration of the openmm-shell documentation site.
+
+Build (from the repository root): ``python -m sphinx -W --keep-going -b html docs docs/_build/html``.
+Every warning is an error there: a broken reference, a public name without a docstring (numpydoc's
+GL08 check), a tutorial that raises, or a scene key the generated table misses.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import openmm_shell
+
+DOCS = Path(__file__).resolve().parent
+sys.path.insert(0, str(DOCS / "_ext"))
+
+project = "openmm-shell"
+author = "the openmm-shell developers"
+copyright = "2026, " + author
+release = version = openmm_shell.__version__
+
+extensions = [
+    "myst_nb",  # MyST Markdown pages (README, REPRODUCTION.md and docs/*.md as they are) and executed tutorials
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "sphinx.ext.mathjax",
+    "numpydoc",
+    "scene_keys",  # the scene-key tables, generated from openmm_shell/run/schema.py
+    "api_pages",  # one API page per module, every public name
+    "gallery",  # the figure gallery, read from REPRODUCTION.md
+]
+
+source_suffix = {".md": "myst-nb", ".rst": "restructuredtext"}
+exclude_patterns = ["_build", "**.ipynb_checkpoints", "_templates"]
+templates_path = ["_templates"]
+
+# --- MyST and the tutorials ---------------------------------------------------------------------
+myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
+myst_heading_anchors = 3
+nb_execution_mode = "force"  # every build runs every tutorial: a tutorial that breaks, breaks the build
+nb_execution_raise_on_error = True
+nb_execution_timeout = 120
+nb_execution_show_tb = True
+nb_merge_streams = True
+
+# --- API reference ------------------------------------------------------------------------------
+autosummary_generate = False  # docs/_ext/api_pages.py writes the pages itself
+autodoc_default_options = {"undoc-members": True, "member-order": "bysource"}
+autodoc_typehints = "none"  # numpydoc's Parameters sections say type, shape, dtype and unit
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+numpydoc_attributes_as_param_list = False
+# A public name without a docstring is a warning, hence an error under -W: docs/_ext/api_pages.py
+# checks it (numpydoc's own GL08 validation needs every object's source, which OpenMM's SWIG
+# classes and dataclass-generated methods do not have).
+numpydoc_xref_param_type = False
+
+# --- HTML ---------------------------------------------------------------------------------------
+html_theme = "pydata_sphinx_theme"
+html_title = f"openmm-shell {release}"
+html_theme_options = {
+    "navigation_depth": 2,
+    "show_toc_level": 2,
+    "navbar_align": "left",
+    "secondary_sidebar_items": ["page-toc"],
+    "footer_start": ["copyright"],
+    "footer_end": [],
+}
+html_sidebars = {"index": [], "gallery": []}
+html_static_path = ["_static"]
+html_css_files = ["site.css"]
+
+
+# --- Pages included from the repository root ----------------------------------------------------
+#: Links in README.md and REPRODUCTION.md, which are written from the repository root, as they
+#: resolve from docs/ (where every page that includes them lives).
+ROOT_LINKS = {"](plugin/README.md)": "](native-plugin.md)", "](REPRODUCTION.md)": "](reproduction.md)",
+              "](README.md)": "](index.md)", "](docs/": "]("}
+
+
+def _root_links(app, relative_path, parent_docname, content) -> None:
+    """``include-read``: rewrite the root-relative links of an included top-level file."""
+    if Path(relative_path).parent == Path(".."):
+        for old, new in ROOT_LINKS.items():
+            content[0] = content[0].replace(old, new)
+
+
+def setup(app):
+    app.connect("include-read", _root_links)
