@@ -31,6 +31,11 @@ extensions = [
     "gallery",  # the figure gallery, read from REPRODUCTION.md
 ]
 
+# Every cross-reference must resolve (a broken one is a warning, an error under -W); names of other
+# libraries are left as literals, since the build reaches no network for their inventories.
+nitpicky = True
+nitpick_ignore_regex = [(r"py:.*", r"(numpy|scipy|matplotlib|openmm|dask|meshio|mdtraj)(\..*)?")]
+
 source_suffix = {".md": "myst-nb", ".rst": "restructuredtext"}
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "_templates"]
 templates_path = ["_templates"]
@@ -42,25 +47,29 @@ nb_execution_mode = "force"  # every build runs every tutorial: a tutorial that 
 nb_execution_raise_on_error = True
 nb_execution_timeout = 120
 nb_execution_show_tb = True
-nb_merge_streams = True
+nb_merge_streams = False
 
 # --- API reference ------------------------------------------------------------------------------
 autosummary_generate = False  # docs/_ext/api_pages.py writes the pages itself
-autodoc_default_options = {"undoc-members": True, "member-order": "bysource"}
+# Undocumented members are left out of the pages (dataclass fields are in their class's Parameters
+# section); api_pages.require_docstrings fails the build for a public name without a docstring.
+autodoc_default_options = {"member-order": "bysource"}
+add_module_names = False
+toc_object_entries_show_parents = "hide"
 autodoc_typehints = "none"  # numpydoc's Parameters sections say type, shape, dtype and unit
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 numpydoc_attributes_as_param_list = False
 # A public name without a docstring is a warning, hence an error under -W: docs/_ext/api_pages.py
-# checks it (numpydoc's own GL08 validation needs every object's source, which OpenMM's SWIG
-# classes and dataclass-generated methods do not have).
+# checks it (numpydoc's own GL08 validation stops the build on an object whose
+# Python source inspect cannot find).
 numpydoc_xref_param_type = False
 
 # --- HTML ---------------------------------------------------------------------------------------
 html_theme = "pydata_sphinx_theme"
 html_title = f"openmm-shell {release}"
 html_theme_options = {
-    "navigation_depth": 2,
+    "navigation_depth": 4,
     "show_toc_level": 2,
     "navbar_align": "left",
     "secondary_sidebar_items": ["page-toc"],

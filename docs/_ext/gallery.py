@@ -4,7 +4,8 @@ thumbnails, read from REPRODUCTION.md at build time.
 Each ``## Fig. X: caption`` section of the report gives one figure per image it shows (the caption
 is the section's, the image links to the full-size PNG), so the gallery has the report's figures
 and captions and nothing to keep in step by hand. Extra figures from other pages are given as the
-directive's content, one ``path | caption`` line each (paths relative to docs/).
+directive's content, one ``path | caption`` line each (paths relative to docs/); a line naming an
+image of the report replaces its caption (for a section's second image).
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ def report_figures(report: Path) -> list[tuple[str, str, str]]:
 
 
 class FigureGallery(SphinxDirective):
-    """``.. figure-gallery:: ../REPRODUCTION.md`` with optional ``path | caption`` lines as content."""
+    """``{figure-gallery} ../REPRODUCTION.md`` in a MyST page, with optional ``path | caption`` lines as content."""
 
     required_arguments = 1
     has_content = True
@@ -49,7 +50,11 @@ class FigureGallery(SphinxDirective):
         for line in self.content:
             if line.strip():
                 path, caption = (part.strip() for part in line.split("|", 1))
-                items.append(("", caption, path))
+                known = [i for i, item in enumerate(items) if item[2] == path]
+                if known:  # a second image of a report section: its own caption
+                    items[known[0]] = (items[known[0]][0], caption, path)
+                else:
+                    items.append(("", caption, path))
         if not items:
             raise self.error(f"no figures found in {report}")
         lines = []
@@ -57,8 +62,8 @@ class FigureGallery(SphinxDirective):
             if path.endswith(".png") and any(p == path[:-4] + ".gif" for _, _, p in items):
                 continue  # the movie: its animated GIF stands for it
             title = f"**{label}.** " if label else ""
-            lines += [f".. figure:: /{path}", f"   :target: _images/{Path(path).name}", "   :width: 100%",
-                      f"   :alt: {label or caption[:60]}", "", f"   {title}{caption}", ""]
+            lines += [f"```{{figure}} /{path}", f":target: _images/{Path(path).name}", ":width: 100%",
+                      f":alt: {label or caption[:60]}", "", f"{title}{caption[:1].upper()}{caption[1:]}", "```", ""]
         container = nodes.container(classes=["figure-gallery"])
         self.state.nested_parse(StringList(lines, source=str(report)), self.content_offset, container)
         return [container]

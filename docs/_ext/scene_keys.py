@@ -24,8 +24,8 @@ def _default(section: str, key: str, value: Any) -> str:
     if value is None:
         return "absent"
     if isinstance(value, str):
-        return f'``"{value}"``'
-    return f"``{value!r}``"
+        return f'`"{value}"`'
+    return f"`{value!r}`"
 
 
 def _type(types: Any) -> str:
@@ -40,7 +40,7 @@ def _allowed(check: Any) -> str:
     if check is None:
         return ""
     if isinstance(check, tuple):
-        return ", ".join(f'``"{c}"``' for c in check)
+        return ", ".join(f'`"{c}"`' for c in check)
     return CHECKS.get(getattr(check, "__name__", ""), "see meaning")
 
 
@@ -57,24 +57,27 @@ def _escape(text: str) -> str:
     return text.replace("|", r"\|").replace("*", r"\*")
 
 
+def markdown() -> list[str]:
+    """The tables as MyST Markdown lines (the pages that use the directive are MyST pages)."""
+    lines: list[str] = []
+    current = None
+    for section, key, default, types, allowed, meaning in rows():
+        if section != current:
+            current = section
+            lines += ["", "```{rubric} [" + section + "]", "```", "", "| key | default | type | allowed | meaning |",
+                      "| --- | --- | --- | --- | --- |"]
+        lines.append(f"| `{section}.{key}` | {default} | {types} | {allowed} | {_escape(meaning)} |")
+    return lines
+
+
 class SceneKeys(SphinxDirective):
-    """``.. scene-keys::``: one table per schema section."""
+    """``{scene-keys}`` in a MyST page: one table per schema section."""
 
     has_content = False
 
     def run(self) -> list[nodes.Node]:
-        lines: list[str] = []
-        current = None
-        for section, key, default, types, allowed, meaning in rows():
-            if section != current:
-                current = section
-                lines += ["", f".. rubric:: [{section}]", "", ".. list-table::", "   :header-rows: 1",
-                          "   :widths: 22 14 10 24 30", "", "   * - key", "     - default", "     - type",
-                          "     - allowed", "     - meaning"]
-            lines += [f"   * - ``{section}.{key}``", f"     - {default}", f"     - {types}",
-                      f"     - {allowed or ' '}", f"     - {_escape(meaning)}"]
         container = nodes.container(classes=["scene-keys"])
-        self.state.nested_parse(StringList(lines, source="openmm_shell/run/schema.py"), self.content_offset,
+        self.state.nested_parse(StringList(markdown(), source="openmm_shell/run/schema.py"), self.content_offset,
                                 container)
         self.env.note_dependency(schema.__file__)
         return [container]

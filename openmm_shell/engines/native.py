@@ -24,7 +24,7 @@ class NativeEngine(Engine):
     """R independent shells of one network in one Context of the native plugin.
 
     Parameters are those of :class:`~openmm_shell.engines.base.Engine`. Raises RuntimeError
-    with the reason when the plugin is not built (:data:`openmm_shell.native.AVAILABLE`).
+    with the reason when the plugin is not built (``openmm_shell.native.AVAILABLE``).
     """
 
     name = "native"

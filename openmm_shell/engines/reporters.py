@@ -63,7 +63,8 @@ class AreaReporter:
     triangles, springs : (k,) int arrays
         Indices to log.
     guard : callable(step, time, positions, area), optional
-        Raises :class:`BlowUpError` on an unphysical state (see :class:`ShellGuard`).
+        Raises :class:`~openmm_shell.run.guards.BlowUpError` on an unphysical state (see
+        :class:`~openmm_shell.run.guards.ShellGuard`).
     """
 
     def __init__(self, file: IO[str], interval: int, network: ShellNetwork, dt: float,

@@ -36,7 +36,7 @@ SPRING_ENERGIES = {
 #: A single term depends on the origin; only the sum over the closed surface is meaningful.
 HYDROSTATIC_ENERGY = f"-0.5*{PRESSURE}*(x1*(y2*z3-z2*y3)+y1*(z2*x3-x2*z3)+z1*(x2*y3-y2*x3))"
 
-#: Area of one triangle, 0.5 |(r2 - r1) x (r3 - r1)|.
+#: Area of one triangle, ``0.5 |(r2 - r1) x (r3 - r1)|``.
 AREA_EXPRESSION = ("0.5*sqrt(cx*cx+cy*cy+cz*cz);"
                    "cx=(y2-y1)*(z3-z1)-(z2-z1)*(y3-y1);"
                    "cy=(z2-z1)*(x3-x1)-(x2-x1)*(z3-z1);"

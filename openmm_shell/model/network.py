@@ -22,6 +22,7 @@ from openmm_shell.model.surface import check_closed_oriented, edges_of, unique_s
 #: NMR 1.45/1.40 (Yannoni et al., J. Am. Chem. Soc. 113, 3190, 1991). 1.455/1.40 lies in that
 #: range and gives the relaxed area at p0 = 0.1 closest to the paper's A0 = 651.36 (README).
 BOND_5_6 = 1.455
+#: C60's 6:6 bond length, shared by two hexagons (see :data:`BOND_5_6`).
 BOND_6_6 = 1.40
 
 

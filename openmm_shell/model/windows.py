@@ -9,8 +9,9 @@ held is reloaded with its next ``slots`` windows (one ``setBondParameters``), an
 ``updateParametersInContext`` uploads them, so a bond costs a host call per ``slots``
 excitations, not per event. A chunk ends early at a window its bond cannot hold. The force at
 step n uses the windows active at step n, as
-:class:`~openmm_shell.model.excitations.ExcitationReporter` does. The clock counts from an epoch that
-restarts every :data:`EPOCH_STEPS`, so that it stays an exact integer in single precision.
+:class:`~openmm_shell.engines.reporters.ExcitationReporter` does. The clock counts from an epoch
+that restarts every :data:`~openmm_shell.engines.windowed.EPOCH_STEPS`, so that it stays an exact
+integer in single precision.
 """
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ def replica_seeds(seed: int, replicas: int) -> list[np.random.SeedSequence]:
 
 def replica_onsets(scene: dict[str, dict[str, Any]], n_springs: int) -> list[np.ndarray]:
     """Each replica's excitation onsets, (K_r, 2) float64 rows of (time, spring), drawn as
-    :func:`openmm_shell.run.excitation_onsets` does for one run, from :func:`replica_seeds`."""
+    :func:`excitation_onsets` does for one run, from :func:`replica_seeds`."""
     onsets = []
     for seed in replica_seeds(scene["run"]["seed"], scene["run"]["replicas"]):
         onsets.append(excitation_onsets({**scene, "run": {**scene["run"], "seed": seed}}, n_springs))

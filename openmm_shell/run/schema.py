@@ -8,6 +8,7 @@ import math
 import re
 from typing import Any
 
+#: The OpenMM platforms a scene can name (``integrator.platform``).
 PLATFORMS = ("Reference", "CPU", "OpenCL", "CUDA")
 #: Precisions each platform can run. Reference is double only; the CPU platform has no
 #: Precision property (it computes forces in single precision and integrates in double).

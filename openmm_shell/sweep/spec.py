@@ -41,6 +41,7 @@ from openmm_shell.run.schema import SCHEMA, SceneError, is_int, is_number, key_n
 BUILTIN_SWEEPS = Path(__file__).resolve().parent.parent / "run" / "scenes" / "sweeps"
 #: The keys of ``[sweep]``.
 SWEEP_KEYS = ("scene", "mode", "seeds", "discard", "blocks", "set", "vary")
+#: How ``[vary]`` combines its keys: every combination (``grid``) or their values in step (``zip``).
 MODES = ("grid", "zip")
 #: Keys that change nothing unless another key of the scene has one of the given values: a key
 #: swept where it changes nothing is refused (the base scene does not have it in any real sense).
@@ -76,7 +77,7 @@ class Point:
     Attributes
     ----------
     values : tuple
-        The swept keys' values, in the order of :attr:`Sweep.keys`.
+        The swept keys' values, in the order of ``Sweep.keys``.
     seed : int
         ``run.seed`` of the point's scene.
     name : str

@@ -85,7 +85,7 @@ WORKLOADS = [Workload(f, e, g) for f in (False, True) for e in (False, True) for
 
 
 def present_platforms(wanted: list[str] | None = None) -> tuple[list[str], list[str]]:
-    """The OpenMM platforms of :data:`~openmm_shell.run.scenes.PLATFORMS` present here, and those absent.
+    """The OpenMM platforms of :data:`~openmm_shell.run.schema.PLATFORMS` present here, and those absent.
 
     ``wanted`` restricts the list (names as in PLATFORMS); order follows PLATFORMS.
     """

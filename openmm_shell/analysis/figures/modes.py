@@ -45,6 +45,7 @@ class Mode:
     why: str
 
 
+#: The figure modes by name: smoke (tests), quick and full (Mode.why says what each is for).
 MODES = {
     "smoke": Mode("smoke", 2, dict.fromkeys(ENSEMBLES, 60.0), 2, 8.0, 100.0, 4,
                   "Tiny runs that exercise the code (tests); the numbers mean nothing."),
