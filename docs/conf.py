@@ -24,7 +24,6 @@ extensions = [
     "myst_nb",  # MyST Markdown pages (README, REPRODUCTION.md and docs/*.md as they are) and executed tutorials
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
-    "sphinx.ext.mathjax",
     "numpydoc",
     "scene_keys",  # the scene-key tables, generated from openmm_shell/run/schema.py
     "api_pages",  # one API page per module, every public name
@@ -41,7 +40,9 @@ exclude_patterns = ["_build", "**.ipynb_checkpoints", "_templates"]
 templates_path = ["_templates"]
 
 # --- MyST and the tutorials ---------------------------------------------------------------------
-myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
+# No MathJax: it loads from a CDN, and the site must read offline; formulas are plain text, as in
+# the README.
+myst_enable_extensions = ["colon_fence", "deflist"]
 myst_heading_anchors = 3
 nb_execution_mode = "force"  # every build runs every tutorial: a tutorial that breaks, breaks the build
 nb_execution_raise_on_error = True

@@ -52,11 +52,16 @@ def public_names(module_name: str) -> tuple[list[str], list[str]]:
               and n not in names]
     names += [n for n in documented_constants(module_name) if n not in names]
     own, reexported = [], []
+    constants = documented_constants(module_name)
     for name in names:
         value = getattr(module, name)
         routine = inspect.isclass(value) or inspect.isfunction(value)
-        home = getattr(value, "__module__", module_name) if routine else None
-        (reexported if home not in (None, module_name) else own).append(name)
+        if routine:
+            home = value.__module__
+        else:  # a constant: documented here, or imported from where it is documented
+            canonical = None if name in constants else _canonical(value, name)
+            home = canonical.rsplit(".", 1)[0] if canonical else module_name
+        (reexported if home != module_name else own).append(name)
     return own, reexported
 
 
@@ -85,6 +90,14 @@ def _summary(value: object) -> str:
     return re.sub(r":\w+:`~?([^`]+)`", lambda m: f"``{m.group(1).rsplit('.', 1)[-1]}``", text)
 
 
+def _constant_summary(canonical: str) -> str:
+    """The first sentence of a constant's ``#:`` comment, roles as literals."""
+    module_name, name = canonical.rsplit(".", 1)
+    lines = ModuleAnalyzer.for_module(module_name).find_attr_docs().get(("", name), [])
+    text = " ".join(line.strip() for line in lines).split(". ")[0].rstrip(".") + "."
+    return re.sub(r":\w+:`~?([^`]+)`", lambda m: f"``{m.group(1).rsplit('.', 1)[-1]}``", text)
+
+
 def page(module_name: str) -> str:
     """The reStructuredText of one module's API page."""
     module = importlib.import_module(module_name)
@@ -98,9 +111,14 @@ def page(module_name: str) -> str:
         lines += ["Names it exports", "----------------", "", ".. list-table::", "   :widths: 30 70", ""]
         for name in reexported:
             value = getattr(module, name)
-            kind = "class" if inspect.isclass(value) else "func"
-            link = f"``{name}``" if value.__module__ in SKIP else f":{kind}:`~{value.__module__}.{value.__qualname__}`"
-            lines += [f"   * - {link}", f"     - {_summary(value) or 'see the module description above'}"]
+            if not (inspect.isclass(value) or inspect.isfunction(value)):
+                canonical = _canonical(value, name)
+                lines += [f"   * - :data:`~{canonical}`", f"     - {_constant_summary(canonical)}"]
+            elif value.__module__ in SKIP:  # a SWIG class: its Python docstring is OpenMM's base class's
+                lines += [f"   * - ``{name}``", "     - see the description above and :doc:`/native-plugin`"]
+            else:
+                kind = "class" if inspect.isclass(value) else "func"
+                lines += [f"   * - :{kind}:`~{value.__module__}.{value.__qualname__}`", f"     - {_summary(value)}"]
         lines.append("")
     elif module_name == "openmm_shell.native":
         lines += [f".. automodule:: {module_name}", "   :no-members:", ""]
