@@ -66,6 +66,8 @@ numpydoc_attributes_as_param_list = False
 # Python source inspect cannot find).
 numpydoc_xref_param_type = False
 
+TUTORIALS = [path.stem for path in (DOCS / "tutorials").glob("*.md") if path.stem != "index"]
+
 # --- HTML ---------------------------------------------------------------------------------------
 html_theme = "pydata_sphinx_theme"
 html_title = f"openmm-shell {release}"
@@ -73,7 +75,9 @@ html_theme_options = {
     "navigation_depth": 4,
     "show_toc_level": 2,
     "navbar_align": "left",
-    "secondary_sidebar_items": ["page-toc"],
+    # the scene-key tables and the tutorials' code need the width of the page-toc column
+    "secondary_sidebar_items": {"**": ["page-toc"], "scenes": [],
+                                **{f"tutorials/{name}": [] for name in TUTORIALS}},
     "footer_start": ["copyright"],
     "footer_end": [],
 }

@@ -103,7 +103,7 @@ def test_every_schema_key_is_in_the_generated_scene_tables():
             cells = [cell.strip() for cell in rows[0].strip("|").split(" | ")]
             shown = "absent" if default is None else f'`"{default}"`' if isinstance(default, str) else f"`{default!r}`"
             assert cells[1] == shown
-            assert cells[4].replace("\\|", "|").replace("\\*", "*") == meaning
+            assert cells[3].replace("\\|", "|").replace("\\*", "*") == meaning
     assert sum(line.startswith("| `") for line in lines) == sum(len(keys) for keys in SCHEMA.values())
 
 

@@ -1,8 +1,8 @@
 """Sphinx extension: the ``scene-keys`` directive, every scene key of openmm_shell/run/schema.py as
 tables (one per section), so that the scenes page cannot drift from the schema.
 
-Each row gives the key, its default, its type, the values or range the schema's check allows and
-the schema's own description. :func:`rows` is what the directive renders (tests/test_docs.py checks
+Each row gives the key, its default, its type with the values or range the schema's check allows,
+and the schema's own description. :func:`rows` is what the directive renders (tests/test_docs.py checks
 it against SCHEMA).
 """
 
@@ -64,9 +64,10 @@ def markdown() -> list[str]:
     for section, key, default, types, allowed, meaning in rows():
         if section != current:
             current = section
-            lines += ["", "```{rubric} [" + section + "]", "```", "", "| key | default | type | allowed | meaning |",
-                      "| --- | --- | --- | --- | --- |"]
-        lines.append(f"| `{section}.{key}` | {default} | {types} | {allowed} | {_escape(meaning)} |")
+            lines += ["", "```{rubric} [" + section + "]", "```", "", "| key | default | allowed | meaning |",
+                      "| --- | --- | --- | --- |"]
+        allowed = f"{types}: {allowed}" if allowed else types
+        lines.append(f"| `{section}.{key}` | {default} | {allowed} | {_escape(meaning)} |")
     return lines
 
 
