@@ -22,6 +22,7 @@ from openmm_shell.model.surface import check_closed_oriented, edges_of, unique_s
 #: NMR 1.45/1.40 (Yannoni et al., J. Am. Chem. Soc. 113, 3190, 1991). 1.455/1.40 lies in that
 #: range and gives the relaxed area at p0 = 0.1 closest to the paper's A0 = 651.36 (README).
 BOND_5_6 = 1.455
+#: C60's 6:6 bond length, shared by two hexagons (see :data:`BOND_5_6`).
 BOND_6_6 = 1.40
 
 
@@ -58,7 +59,7 @@ def triangle_areas(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
 
 
 def spring_lengths(positions: np.ndarray, springs: np.ndarray) -> np.ndarray:
-    """Lengths |r_k - r_q| of springs, (M,) float64 (positions (..., N, 3) broadcast)."""
+    """Lengths ``|r_k - r_q|`` of springs, (M,) float64 (positions (..., N, 3) broadcast)."""
     return np.linalg.norm(positions[..., springs[:, 0], :] - positions[..., springs[:, 1], :], axis=-1)
 
 
@@ -161,14 +162,17 @@ class ShellNetwork:
     # --- sizes ---------------------------------------------------------------------------
     @property
     def n_vertices(self) -> int:
+        """N, the number of vertices (cross-links)."""
         return len(self.positions)
 
     @property
     def n_springs(self) -> int:
+        """M, the number of springs (triangle sides)."""
         return len(self.springs)
 
     @property
     def n_triangles(self) -> int:
+        """T, the number of triangles."""
         return len(self.triangles)
 
     # --- neighbourhoods the paper uses -----------------------------------------------------
@@ -280,6 +284,21 @@ def fullerene(bond_5_6: float = BOND_5_6, bond_6_6: float = BOND_6_6) -> ShellNe
     ----------
     bond_5_6, bond_6_6 : float
         C60's bond lengths (length units); defaults :data:`BOND_5_6`, :data:`BOND_6_6`.
+
+    Returns
+    -------
+    ShellNetwork
+        In its ground state (every spring at its rest length, p = 0).
+
+    Examples
+    --------
+    >>> network = fullerene()
+    >>> network.n_vertices, network.n_springs, network.n_triangles
+    (92, 270, 180)
+    >>> sorted({round(length, 4) for length in network.rest_lengths.tolist()})  # Fig. S1a
+    [1.2377, 1.4, 1.4276, 1.455]
+    >>> round(network.total_area(), 3)  # ground-state area A (Eq. 2)
+    149.579
     """
     if not (bond_5_6 > 0 and bond_6_6 > 0):
         raise NetworkError("bond lengths must be positive")
@@ -315,6 +334,14 @@ def icosphere(subdivisions: int = 1, radius: float = 4.0) -> ShellNetwork:
     vertices projected onto a sphere of ``radius`` (length units).
 
     Sizes: 10 * 4**s + 2 vertices, 30 * 4**s springs, 20 * 4**s triangles.
+
+    Examples
+    --------
+    >>> sphere = icosphere(2)
+    >>> sphere.n_vertices, sphere.n_springs, sphere.n_triangles
+    (162, 480, 320)
+    >>> round(sphere.total_area() / (4 * 3.141592653589793 * 4.0**2), 4)  # flat faces: below the sphere's
+    0.9812
     """
     if int(subdivisions) != subdivisions or subdivisions < 0:
         raise NetworkError(f"subdivisions must be a non-negative integer, got {subdivisions!r}")

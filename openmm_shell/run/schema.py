@@ -8,6 +8,7 @@ import math
 import re
 from typing import Any
 
+#: The OpenMM platforms a scene can name (``integrator.platform``).
 PLATFORMS = ("Reference", "CPU", "OpenCL", "CUDA")
 #: Precisions each platform can run. Reference is double only; the CPU platform has no
 #: Precision property (it computes forces in single precision and integrates in double).
@@ -154,6 +155,8 @@ def key_name(*parts: Any) -> str:
 
 
 def check_value(name: str, value: Any, types: Any, check: Any, what: str) -> Any:
+    """``value`` checked against a schema entry (types, allowed values or range check), as a float for
+    a number; SceneError naming ``name`` otherwise (``what`` is the key's description)."""
     if isinstance(value, bool) or not isinstance(value, types):
         expected = types.__name__ if isinstance(types, type) else " or ".join(t.__name__ for t in types)
         raise SceneError(f"{name} must be {expected} ({what}), got {show(value)}")
@@ -182,6 +185,7 @@ def finite(name: str, value: int | float) -> float:
 
 
 def encodable(text: str) -> bool:
+    """True when ``text`` encodes as UTF-8 (no lone surrogates)."""
     try:
         text.encode("utf-8")
     except UnicodeEncodeError:
@@ -190,8 +194,10 @@ def encodable(text: str) -> bool:
 
 
 def is_int(x: Any) -> bool:
+    """An int that is not a bool."""
     return isinstance(x, int) and not isinstance(x, bool)
 
 
 def is_number(x: Any) -> bool:
+    """An int or float that is not a bool."""
     return isinstance(x, NUMBER) and not isinstance(x, bool)
