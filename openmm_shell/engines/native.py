@@ -22,7 +22,7 @@ from openmm_shell.model.network import ShellNetwork
 
 #: The platforms the plugin has kernels for on every machine it builds on.
 NATIVE_PLATFORMS = ("Reference", "CPU")
-#: The GPU platforms it may have kernels for (:data:`openmm_shell.native.PLATFORMS` says which it has here).
+#: The GPU platforms it may have kernels for (``openmm_shell.native.PLATFORMS`` says which it has here).
 GPU_PLATFORMS = ("OpenCL", "CUDA")
 
 

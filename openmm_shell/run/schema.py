@@ -33,7 +33,7 @@ ICOSPHERE_RADIUS = 4.0
 
 def default_engine(replicas: int, platform: str = "Reference") -> str:
     """The engine a scene without ``integrator.engine`` runs on: native where the plugin has kernels
-    for ``platform`` (:data:`openmm_shell.native.PLATFORMS`), else per-event or windowed."""
+    for ``platform`` (``openmm_shell.native.PLATFORMS``), else per-event or windowed."""
     from openmm_shell import native
 
     if platform in native.PLATFORMS:
