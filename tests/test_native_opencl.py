@@ -242,3 +242,26 @@ def test_gpu_check_runs_on_opencl_at_small_sizes():
     skipped = gpu_check("OpenCL", correctness_replicas=2, correctness_steps=10, replica_counts=(3,),
                         sphere_subdivisions=(), budget=0.0, log=lambda line: None)
     assert len(skipped) == 6 + 4 and all(r["note"].startswith("skipped") for r in skipped)
+
+
+def test_an_ensemble_scene_runs_on_opencl_through_the_run_loop(tmp_path):
+    """`openmm-shell run` on OpenCL: the native engine by default, the same rows and events as on
+    Reference (areas to 1e-7: the equilibration runs on the platform too), the traffic in the summary."""
+    from openmm_shell.run.runner import Run
+    from openmm_shell.run.scenes import load_scene
+
+    base = {"run": {"equilibrate": 5.0, "duration": 4.0, "replicas": 3}, "pressure": {"feedback": "negative"},
+            "excitations": {"mode": "nonperiodic"}}
+    Run.start(load_scene(base), tmp_path / "reference", progress=False).run()
+    scene = load_scene({**base, "integrator": {"platform": "OpenCL", "precision": "double"}})
+    assert scene["integrator"]["engine"] == "native"
+    summary = Run.start(scene, tmp_path / "opencl", progress=False).run()
+    assert (summary["status"], summary["engine"], summary["platform"], summary["precision"]) == \
+        ("completed", "native", "OpenCL", "double")
+    assert summary["host_transfer_calls"] > 0 and summary["host_transfer_bytes"] > 0
+    reference, opencl_rows = (np.loadtxt(tmp_path / name / "area.csv", delimiter=",", skiprows=1)
+                              for name in ("reference", "opencl"))
+    assert opencl_rows.shape == reference.shape == (3 * 41, 5)
+    np.testing.assert_array_equal(opencl_rows[:, [0, 1, 4]], reference[:, [0, 1, 4]])  # time, replica, n_excited
+    np.testing.assert_allclose(opencl_rows[:, 2:4], reference[:, 2:4], rtol=1e-7)  # area, pressure
+    assert (tmp_path / "opencl" / "events.csv").read_text() == (tmp_path / "reference" / "events.csv").read_text()
