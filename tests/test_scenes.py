@@ -268,3 +268,11 @@ def test_native_engine_on_a_platform_without_kernels_is_refused():
     assert "\n" not in str(error.value)
     assert load_scene({"integrator": {"platform": missing[0]}})["integrator"]["engine"] == "per-event"
     assert load_scene({"integrator": {"platform": "Reference"}})["integrator"]["engine"] == "native"
+
+
+@pytest.mark.parametrize("name", ["pressure-step", "icosphere", "voronoi"])
+def test_a_resolved_scene_validates_again_to_itself(name):
+    """load_scene of a resolved scene (what run_scene gets from a script) gives it back: the
+    default-filled keys of other network kinds are not refused."""
+    scene = load_scene(name)
+    assert load_scene(scene) == scene

@@ -179,10 +179,12 @@ def validate(data: dict) -> dict[str, dict[str, Any]]:
 
 def _check_kind_keys(network: dict) -> None:
     """Refuse a key of :data:`~openmm_shell.run.schema.KIND_ONLY_KEYS` that the scene's network.kind
-    does not read (``cells`` with kind = "icosphere", say)."""
+    does not read (``cells`` with kind = "icosphere", say). Its default value changes nothing and
+    passes, so that a resolved scene validates again."""
     kind = network.get("kind", SCHEMA["network"]["kind"][0])
     for key in KIND_ONLY_KEYS:
-        if key in network and isinstance(kind, str) and key not in NETWORK_KIND_KEYS.get(kind, (key,)):
+        if (key in network and network[key] != SCHEMA["network"][key][0] and isinstance(kind, str)
+                and key not in NETWORK_KIND_KEYS.get(kind, (key,))):
             users = " or ".join(f'"{k}"' for k, keys in NETWORK_KIND_KEYS.items() if key in keys)
             raise SceneError(f"network.{key} applies to network.kind = {users}, not {show(kind)}")
 
