@@ -151,7 +151,8 @@ def gpu_check(platform: str, *, correctness_replicas: int = 16, correctness_step
                 del engine
     for subdivisions in sphere_subdivisions:
         network = icosphere(subdivisions)
-        for engine_name, precision in (("native", "mixed"), ("native", "double"), ("per-event", "mixed")):
+        for engine_name, precision in (("native", "mixed"), ("native", "double"), ("per-event", "mixed"),
+                                       ("per-event", "double")):
             what = {"part": "one big shell", "engine": engine_name, "platform": platform, "precision": precision,
                     "replicas": 1, "vertices": network.n_vertices, "steps": sphere_steps}
             if over_budget(what):
