@@ -10,6 +10,8 @@ GPU) writes one table, ``gpu_check.md``:
    double precision, with the wall time of the paper's whole statistics workload (9*10^7 replica-steps);
 3. one big icosphere shell (10^6 vertices and more) on the native and per-event engines: steps/s.
 
+The native engine's rows (2 and 3) come first, the Custom* engines' after them.
+
 Rows that would start after ``budget`` seconds are skipped and say so, so that the check ends inside a
 GPU lease. On OpenCL (PoCL here) the same code runs at small sizes as a test.
 """
@@ -132,9 +134,12 @@ def gpu_check(platform: str, *, correctness_replicas: int = 16, correctness_step
             engine.step(correctness_steps)
             area_deviation, position_deviation = _deviations(engine, reference)
             add({**what, "area_deviation": area_deviation, "position_deviation": position_deviation})
-    for replicas in replica_counts:
-        steps = max(20, int(replica_steps / replicas))  # as in `longest`
-        for engine_name in ("native", "windowed"):
+    # The native engine first (the targets), then the Custom* engines, whose Systems take longest to build.
+    spheres = {subdivisions: icosphere(subdivisions) for subdivisions in sphere_subdivisions}
+    for native_first in (True, False):
+        for replicas in replica_counts:
+            steps = max(20, int(replica_steps / replicas))  # as in `longest`
+            engine_name = "native" if native_first else "windowed"
             if engine_name == "windowed" and replicas > windowed_max:
                 continue
             for precision in precisions:
@@ -149,16 +154,14 @@ def gpu_check(platform: str, *, correctness_replicas: int = 16, correctness_step
                 add({**what, "build_seconds": build_seconds, "replica_steps_per_second": rate,
                      "workload_seconds": WORKLOAD_REPLICA_STEPS / rate})
                 del engine
-    for subdivisions in sphere_subdivisions:
-        network = icosphere(subdivisions)
-        for engine_name, precision in (("native", "mixed"), ("native", "double"), ("per-event", "mixed"),
-                                       ("per-event", "double")):
-            what = {"part": "one big shell", "engine": engine_name, "platform": platform, "precision": precision,
-                    "replicas": 1, "vertices": network.n_vertices, "steps": sphere_steps}
-            if over_budget(what):
-                continue
-            rate = _big_shell_rate(network, engine_name, platform, precision, sphere_steps)
-            add({**what, **rate})
+        for network in spheres.values():
+            for precision in ("mixed", "double"):
+                engine_name = "native" if native_first else "per-event"
+                what = {"part": "one big shell", "engine": engine_name, "platform": platform, "precision": precision,
+                        "replicas": 1, "vertices": network.n_vertices, "steps": sphere_steps}
+                if over_budget(what):
+                    continue
+                add({**what, **_big_shell_rate(network, engine_name, platform, precision, sphere_steps)})
     return rows
 
 
