@@ -49,6 +49,9 @@ class NativeEngine(Engine):
 
         if not native.AVAILABLE:
             raise RuntimeError(f"the native engine is not available: {native.UNAVAILABLE_REASON}")
+        if platform.getName() not in native.PLATFORMS:
+            raise RuntimeError(f"the native engine has no kernels for the {platform.getName()} platform here: "
+                               + native.GPU_UNAVAILABLE.get(platform.getName(), f"use one of {native.PLATFORMS}"))
         super().__init__(network, replicas, platform, properties, **physics)
         n = network.n_vertices
         system = mm.System()
@@ -71,9 +74,6 @@ class NativeEngine(Engine):
                                  strict=True):
             self.force.addWindow(bond, on, off)
         system.addForce(self.force)
-        if platform.getName() not in native.PLATFORMS:
-            raise RuntimeError(f"the native engine has no kernels for the {platform.getName()} platform here: "
-                               + native.GPU_UNAVAILABLE.get(platform.getName(), f"use one of {native.PLATFORMS}"))
         self.integrator = native.NativeFrictionLeapfrogIntegrator(self.dt, self.friction)
         self.context = mm.Context(system, self.integrator, platform, properties or {})
         self.on_device = platform.getName() in GPU_PLATFORMS
