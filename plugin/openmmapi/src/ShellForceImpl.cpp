@@ -95,6 +95,29 @@ void ShellForceImpl::validateWindows(const ShellForce& force) {
     }
 }
 
+void ShellForceImpl::groupWindows(const ShellForce& force, const vector<int>& springSlot, vector<int>& start,
+                                  vector<long long>& on, vector<long long>& off) {
+    const int numSlots = springSlot.size();
+    vector<vector<pair<long long, long long> > > bySlot(numSlots);
+    for (int i = 0; i < force.getNumWindows(); i++) {
+        int spring;
+        long long onStep, offStep;
+        force.getWindowParameters(i, spring, onStep, offStep);
+        bySlot[springSlot[spring]].push_back(make_pair(onStep, offStep));
+    }
+    start.assign(numSlots+1, 0);
+    on.clear();
+    off.clear();
+    for (int slot = 0; slot < numSlots; slot++) {
+        sort(bySlot[slot].begin(), bySlot[slot].end());
+        for (auto& window : bySlot[slot]) {
+            on.push_back(window.first);
+            off.push_back(window.second);
+        }
+        start[slot+1] = on.size();
+    }
+}
+
 void ShellForceImpl::validate(const ShellForce& force, int numParticles) {
     int numShells = force.getNumShells();
     validateShells(force);

@@ -60,6 +60,13 @@ public:
      * Check the excitation parameters.
      */
     static void validateExcitation(const ShellForce& force);
+    /**
+     * The windows as the kernels store them: grouped by slot (spring i goes to slot springSlot[i],
+     * one slot per spring) and sorted by onStep within a slot; slot s holds windows
+     * start[s] .. start[s+1] of on and off.
+     */
+    static void groupWindows(const ShellForce& force, const std::vector<int>& springSlot, std::vector<int>& start,
+                             std::vector<long long>& on, std::vector<long long>& off);
 private:
     const ShellForce& owner;
     OpenMM::Kernel kernel;

@@ -7,11 +7,13 @@
 #include "openmm/OpenMMException.h"
 #include "openmm/common/ComputeForceInfo.h"
 #include "openmm/common/ContextSelector.h"
+#include "internal/ShellForceImpl.h"
 #include "openmm/internal/ContextImpl.h"
 #include <algorithm>
 #include <climits>
 #include <limits>
 #include <map>
+#include <numeric>
 #include <string>
 #include <utility>
 
@@ -228,23 +230,10 @@ void CommonCalcShellForceKernel::uploadShells(const ShellForce& force) {
 }
 
 void CommonCalcShellForceKernel::uploadWindows(const ShellForce& force) {
-    vector<vector<pair<long long, long long> > > bySpring(numSprings);
-    for (int i = 0; i < force.getNumWindows(); i++) {
-        int spring;
-        long long onStep, offStep;
-        force.getWindowParameters(i, spring, onStep, offStep);
-        bySpring[spring].push_back(make_pair(onStep, offStep));
-    }
-    vector<int> start(numSprings+1, 0);
+    vector<int> identity(numSprings), start;
+    iota(identity.begin(), identity.end(), 0);
     vector<long long> on, off;
-    for (int spring = 0; spring < numSprings; spring++) {
-        sort(bySpring[spring].begin(), bySpring[spring].end());
-        for (auto& window : bySpring[spring]) {
-            on.push_back(window.first);
-            off.push_back(window.second);
-        }
-        start[spring+1] = on.size();
-    }
+    ShellForceImpl::groupWindows(force, identity, start, on, off);
     initializeArray(cc, windowOn, on.size(), sizeof(long long), "shellWindowOn");
     initializeArray(cc, windowOff, off.size(), sizeof(long long), "shellWindowOff");
     uploadPadded(windowStart, start);

@@ -3,6 +3,7 @@
  * -------------------------------------------------------------------------- */
 
 #include "ReferenceShellForce.h"
+#include "internal/ShellForceImpl.h"
 #include "openmm/OpenMMException.h"
 #include <algorithm>
 #include <climits>
@@ -143,25 +144,7 @@ void ReferenceShellForce::copyParameters(const ShellForce& force, const vector<i
 }
 
 void ReferenceShellForce::copyWindows(const ShellForce& force) {
-    int numSprings = springs.size();
-    vector<vector<pair<long long, long long> > > bySlot(numSprings);
-    for (int i = 0; i < force.getNumWindows(); i++) {
-        int spring;
-        long long onStep, offStep;
-        force.getWindowParameters(i, spring, onStep, offStep);
-        bySlot[springSlot[spring]].push_back(make_pair(onStep, offStep));
-    }
-    windowStart.assign(numSprings+1, 0);
-    windowOn.clear();
-    windowOff.clear();
-    for (int slot = 0; slot < numSprings; slot++) {
-        sort(bySlot[slot].begin(), bySlot[slot].end());
-        for (auto& w : bySlot[slot]) {
-            windowOn.push_back(w.first);
-            windowOff.push_back(w.second);
-        }
-        windowStart[slot+1] = windowOn.size();
-    }
+    ShellForceImpl::groupWindows(force, springSlot, windowStart, windowOn, windowOff);
     windowCursor.assign(windowStart.begin(), windowStart.end()-1);
     anyWindows = !windowOn.empty();
     windowsReset = true;
