@@ -78,3 +78,37 @@ def run(system, x0, platform_name: str, steps: int, properties: dict[str, str] |
     return (state.getPositions(asNumpy=True).value_in_unit(unit.nanometer),
             state.getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole),
             np.array(force.getShellAreas(context)), np.array(force.getShellPressures(context)))
+
+
+def change_parameters(feedback_shell: int):
+    """A ``change(context)`` for :func:`run`: updateParametersInContext after changing spring 300
+    (K 3, rest length x 0.8), shell 2's pressure (0.2), the feedback of ``feedback_shell``
+    (negative, p0 0.12, A0 650, Amax 1000) and adding a window of spring 500 10 steps ahead."""
+    def change(context):
+        force = ShellForce.cast(context.getSystem().getForce(0))
+        p1, p2, _, length = force.getSpringParameters(300)
+        force.setSpringParameters(300, p1, p2, 3.0, 0.8 * length)
+        force.setShellPressure(2, 0.2)
+        force.setShellFeedback(feedback_shell, -1, 0.12, 650.0, 1000.0)
+        force.addWindow(500, context.getStepCount() + 10, context.getStepCount() + 90)
+        force.updateParametersInContext(context)
+
+    return change
+
+
+def positions_after(kinds: list[str], platform_name: str, steps: int, properties: dict[str, str] | None = None,
+                    go_back: bool = False) -> np.ndarray:
+    """Positions (nm) after ``steps`` steps of :func:`build` (kinds) from its start; with ``go_back``,
+    first ``steps`` steps, then setStepCount(0) and the start positions with zero velocities again
+    (so that the windows must be found again from the start)."""
+    system, x0, _ = build(kinds)
+    integrator = native.NativeFrictionLeapfrogIntegrator(0.01, 6.0)
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform_name), properties or {})
+    context.setPositions(x0)
+    if go_back:
+        integrator.step(steps)
+        context.setStepCount(0)
+        context.setPositions(x0)
+        context.setVelocities(np.zeros_like(x0))
+    integrator.step(steps)
+    return context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)

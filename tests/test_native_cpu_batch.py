@@ -10,10 +10,8 @@ mid-run; and they must not depend on the number of threads. Platforms: Reference
 from __future__ import annotations
 
 import numpy as np
-import openmm as mm
 import pytest
-from native_systems import build, run
-from openmm import unit
+from native_systems import build, change_parameters, positions_after, run
 
 from openmm_shell import native
 
@@ -60,36 +58,16 @@ def test_batched_cpu_does_not_depend_on_thread_count(monkeypatch, min_shells):
 
 def test_batched_cpu_parameter_changes_mid_run_equal_reference():
     """updateParametersInContext mid-run: a spring, a pressure, a feedback and the windows change."""
-    def change(context):
-        force = ShellForce.cast(context.getSystem().getForce(0))
-        p1, p2, _, length = force.getSpringParameters(300)
-        force.setSpringParameters(300, p1, p2, 3.0, 0.8 * length)
-        force.setShellPressure(2, 0.2)
-        force.setShellFeedback(4, -1, 0.12, 650.0, 1000.0)
-        force.addWindow(500, context.getStepCount() + 10, context.getStepCount() + 90)
-        force.updateParametersInContext(context)
-
     results = []
     for name in ("Reference", "CPU"):
         system, x0, _ = build(["fullerene"] * 10)
         properties = {"Threads": "1"} if name == "CPU" else None
-        results.append(run(system, x0, name, 400, properties=properties, change=change))
+        results.append(run(system, x0, name, 400, properties=properties, change=change_parameters(4)))
     assert results[0][3][2] == 0.2
     assert_identical(results[1], results[0])
 
 
 def test_batched_cpu_going_back_in_steps_replays_windows():
     """setStepCount back to the start: the windows are evaluated again from the start on CPU too."""
-    finals = []
-    for name in ("Reference", "CPU"):
-        system, x0, _ = build(["fullerene"] * 8)
-        integrator = native.NativeFrictionLeapfrogIntegrator(0.01, 6.0)
-        context = mm.Context(system, integrator, mm.Platform.getPlatformByName(name))
-        context.setPositions(x0)
-        context.getIntegrator().step(150)
-        context.setStepCount(0)
-        context.setPositions(x0)
-        context.setVelocitiesToTemperature(0.0)
-        context.getIntegrator().step(150)
-        finals.append(context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer))
+    finals = [positions_after(["fullerene"] * 8, name, 150, go_back=True) for name in ("Reference", "CPU")]
     np.testing.assert_array_equal(finals[1], finals[0])

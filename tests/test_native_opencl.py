@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 import openmm as mm
 import pytest
-from native_systems import build, run
+from native_systems import build, change_parameters, positions_after, run
 from openmm import unit
 
 from openmm_shell import native
@@ -156,36 +156,14 @@ def test_opencl_checkpoint_restores_exactly(precision):
 def test_opencl_parameter_changes_and_going_back_follow_reference():
     """updateParametersInContext mid-run (a spring, a pressure, a feedback, a new window), then
     setStepCount back to 0 from the start positions: the windows are found again."""
-    def change(context):
-        force = ShellForce.cast(context.getSystem().getForce(0))
-        p1, p2, _, length = force.getSpringParameters(300)
-        force.setSpringParameters(300, p1, p2, 3.0, 0.8 * length)
-        force.setShellPressure(2, 0.2)
-        force.setShellFeedback(1, -1, 0.12, 650.0, 1000.0)
-        force.addWindow(500, context.getStepCount() + 10, context.getStepCount() + 90)
-        force.updateParametersInContext(context)
-
     ends = {}
     for name in ("Reference", "OpenCL"):
         system, x0, _ = build(KINDS)
-        first = run(system, x0, name, 400, opencl("double") if name == "OpenCL" else None, change=change)
-        ends[name] = first
+        ends[name] = run(system, x0, name, 400, opencl("double") if name == "OpenCL" else None,
+                         change=change_parameters(1))
     assert ends["OpenCL"][3][2] == 0.2
     assert relative(ends["OpenCL"][2], ends["Reference"][2]) < AREA_TOLERANCE_2000["double"]
-
-    replays = []
-    for _ in range(2):
-        system, x0, _ = build(KINDS)
-        integrator = native.NativeFrictionLeapfrogIntegrator(0.01, 6.0)
-        context = mm.Context(system, integrator, mm.Platform.getPlatformByName("OpenCL"), opencl("double"))
-        context.setPositions(x0)
-        if replays:  # the second time, first run 150 steps elsewhere in time, then go back
-            integrator.step(150)
-            context.setStepCount(0)
-            context.setPositions(x0)
-            context.setVelocities(np.zeros_like(x0))
-        integrator.step(150)
-        replays.append(context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer))
+    replays = [positions_after(KINDS, "OpenCL", 150, opencl("double"), go_back=back) for back in (False, True)]
     np.testing.assert_array_equal(replays[1], replays[0])
 
 
