@@ -13,6 +13,22 @@ from openmm_shell.model.network import fullerene
 RELAX_PRESSURE, RELAX_DT, RELAX_FRICTION, RELAX_STEPS = 0.1, 0.01, 6.0, 10_000
 
 
+#: The memory every test's run sees (the machine size CI has), so that no result depends on what
+#: happens to be free on the machine at the moment of the call.
+TEST_MEMORY_BYTES = 24 * 2**30
+
+
+@pytest.fixture(scope="session", autouse=True)
+def fixed_available_memory():
+    """``resources.available_bytes`` pinned to :data:`TEST_MEMORY_BYTES` for the whole session:
+    the memory refusal of a scene is the same in every call (hypothesis replays examples)."""
+    from openmm_shell.run import resources
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(resources, "available_bytes", lambda: TEST_MEMORY_BYTES)
+        yield
+
+
 @pytest.fixture(scope="session")
 def reference_platform() -> mm.Platform:
     """OpenMM's double-precision Reference platform (always named explicitly)."""

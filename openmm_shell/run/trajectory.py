@@ -8,6 +8,7 @@ import struct
 from pathlib import Path
 
 import numpy as np
+import openmm as mm
 import openmm.app as app
 from openmm.unit import nanometer
 
@@ -19,8 +20,10 @@ def write_topology_pdb(network: ShellNetwork, positions: np.ndarray, path: str |
     """Write the shell at ``positions`` (N, 3) length units (nm) as PDB with CONECT records for
     every spring.
 
-    The CONECT records are written here: OpenMM 8.6's ``PDBFile.writeFooter`` drops one bond of
-    each atom that has more than four (as every vertex of this network has).
+    The header and the CONECT records are written here: OpenMM's ``PDBFile.writeHeader`` stamps
+    the file with today's date (a run directory's bytes must depend on its scene only), and OpenMM
+    8.6's ``PDBFile.writeFooter`` drops one bond of each atom that has more than four (as every
+    vertex of this network has).
     """
     topology = shell_topology(network)
     bonded: list[list[int]] = [[] for _ in range(network.n_vertices)]
@@ -28,7 +31,7 @@ def write_topology_pdb(network: ShellNetwork, positions: np.ndarray, path: str |
         bonded[a].append(int(b) + 1)
         bonded[b].append(int(a) + 1)
     with open(path, "w") as handle:
-        app.PDBFile.writeHeader(topology, handle)
+        handle.write(f"REMARK   1 CREATED WITH OPENMM {mm.Platform.getOpenMMVersion()} BY OPENMM-SHELL\n")
         app.PDBFile.writeModel(topology, np.asarray(positions, dtype=np.float64) * nanometer, handle, keepIds=True)
         for i, partners in enumerate(bonded):
             for k in range(0, len(partners), 4):
