@@ -140,3 +140,51 @@ def test_scene_reads_a_mesh_file_and_names_network_path(tmp_path, sphere):
     meshio.write(tmp_path / "open.ply", meshio.Mesh(points, [("triangle", faces.astype(np.int32))]))
     with pytest.raises(SceneError, match=r"^network.path: not a valid shell network: .*open.ply: the surface is open"):
         load_scene({"network": {"kind": "file", "path": str(tmp_path / "open.ply")}})
+
+
+def test_a_vtu_that_declares_a_huge_mesh_is_refused_from_its_header(tmp_path, sphere, capsys):
+    """A small compressed VTU whose header declares 10^9 points is refused by the memory check
+    from the header (its data is never decompressed): one line naming network.path and the size,
+    and the process does not grow (a read would allocate gigabytes)."""
+    import resource
+
+    path = tmp_path / "bomb.vtu"
+    meshio.write(path, meshio.Mesh(sphere.positions, [("triangle", sphere.triangles.astype(np.int32))]),
+                 compression="zlib")
+    text = path.read_text()
+    path.write_text(text.replace(f'NumberOfPoints="{sphere.n_vertices}"', 'NumberOfPoints="1000000000"')
+                    .replace(f'NumberOfCells="{sphere.n_triangles}"', 'NumberOfCells="2000000000"'))
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    with pytest.raises(SceneError) as info:
+        load_scene({"network": {"kind": "file", "path": str(path)}})
+    grown_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
+    assert str(info.value).startswith("network.path = ") and "a network of 1e+09 vertices and 3e+09 springs" in str(
+        info.value)
+    assert grown_kib < 200 * 1024
+    assert capsys.readouterr().out == ""
+
+
+def test_meshio_prints_nothing_its_error_is_in_the_one_line(tmp_path, capsys):
+    """meshio prints its readers' errors (stdout) and warnings (stderr): they become the detail of
+    the one-line refusal, nothing else is printed."""
+    for name, text in (("junk.vtu", "<VTKFile type='UnstructuredGrid'><Bad/></VTKFile>"),
+                       ("junk.vtk", "# vtk DataFile Version 4.2\nnothing\n"), ("junk.ply", "ply\nbroken\n")):
+        (tmp_path / name).write_text(text)
+        with pytest.raises(NetworkError) as info:
+            read_mesh(tmp_path / name)
+        assert "cannot read as a mesh" in str(info.value) and "\n" not in str(info.value)
+        printed = capsys.readouterr()
+        assert printed.out == "" and printed.err == ""
+
+
+def test_a_mesh_file_is_read_once_while_it_is_unchanged(tmp_path, sphere, monkeypatch):
+    """Validating a scene and building its network read the file once; an edited file is read again."""
+    calls = []
+    real = meshio.read
+    monkeypatch.setattr(meshio, "read", lambda p, *a, **k: calls.append(p) or real(p, *a, **k))
+    path = tmp_path / "shell.obj"
+    write_mesh(sphere, path)
+    scene = load_scene({"network": {"kind": "file", "path": str(path)}})
+    assert scene_network(scene).n_vertices == sphere.n_vertices and len(calls) == 1
+    write_mesh(icosphere(1), path)
+    assert scene_network(scene).n_vertices == 42 and len(calls) == 2

@@ -6,6 +6,7 @@ from __future__ import annotations
 import re
 import tomllib
 
+import numpy as np
 import pytest
 
 from openmm_shell import native
@@ -276,3 +277,50 @@ def test_a_resolved_scene_validates_again_to_itself(name):
     default-filled keys of other network kinds are not refused."""
     scene = load_scene(name)
     assert load_scene(scene) == scene
+
+
+@pytest.mark.parametrize(("arrays", "message"), [
+    ({"rest_lengths": np.ones(10**6)},
+     r"rest_lengths.npy has shape \(1000000,\), expected \(120,\) \(one per spring\)"),
+    ({"vertex_kinds": np.full(10**5, "V")}, r"vertex_kinds.npy has shape \(100000,\), expected \(42,\)"),
+    ({"vertex_kinds": np.full(42, "V" * 10**4)}, "vertex_kinds.npy holds <U10000, expected labels of at most 64 ch"),
+    ({"springs": np.zeros((10**5, 2), dtype=np.int64)}, r"springs.npy has shape \(100000, 2\), expected \(120, 2\)"),
+    ({"positions": np.zeros((42, 3), dtype=np.complex128)}, "positions.npy holds complex128, expected numbers"),
+])
+def test_npz_arrays_that_do_not_fit_their_network_are_refused_from_their_headers(tmp_path, arrays, message):
+    """Every array ShellNetwork.load reads is sized from its .npy header before anything is
+    loaded: an oversized rest_lengths or vertex_kinds (a memory bomb in a small compressed file)
+    is refused in one line naming network.path."""
+    from openmm_shell.model.network import icosphere
+
+    sphere = icosphere(1)
+    data = {"positions": sphere.positions, "triangles": sphere.triangles, **arrays}
+    path = tmp_path / "bomb.npz"
+    np.savez_compressed(path, **data)
+    with pytest.raises(SceneError, match=r"^network.path '.*: not a network .npz or mesh file \(" + message):
+        load_scene({"network": {"kind": "file", "path": str(path)}})
+
+
+@pytest.mark.parametrize(("overrides", "message"), [
+    (["network.lloyd_iterations=1000000000"], r"network.lloyd_iterations out of range \(.*0..1000\): 1000000000"),
+    (["network.cells=100000", "network.lloyd_iterations=200"],
+     "network.lloyd_iterations = 200 with network.cells = 100000: 2e\\+07 cell-iterations, more than 1e\\+07"),
+    (["network.scale=1e-200"], r"network.scale out of range \(length factor, 1e-6..1e6"),
+    (["network.scale=1e200"], r"network.scale out of range \(length factor, 1e-6..1e6"),
+    (["network.radius=1e-9"], r"network.radius out of range .*1e-6..1e6\): 1e-09"),
+])
+def test_voronoi_work_and_length_factors_are_bounded(overrides, message):
+    """A billion Lloyd iterations (a silent hang before) and a scale that under- or overflows the
+    lengths (blamed on the cells' orientation before) are refused in one line naming the key."""
+    with pytest.raises(SceneError, match=message):
+        load_scene("voronoi", overrides)
+
+
+def test_the_extreme_length_factors_still_build_a_shell():
+    from openmm_shell.run.scenes import scene_network
+
+    unit = scene_network(load_scene("voronoi", ["network.scale=1.0"]))
+    for factor in (1e-6, 1e6):
+        network = scene_network(load_scene("voronoi", [f"network.scale={factor}"]))
+        np.testing.assert_allclose(network.rest_lengths, factor * unit.rest_lengths, rtol=1e-12)
+        assert network.total_area() == pytest.approx(factor**2 * unit.total_area(), rel=1e-12)

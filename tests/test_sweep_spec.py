@@ -123,3 +123,84 @@ def test_point_names_are_safe_directory_names():
     assert point_name(["pressure.feedback"], ("none",), 1) == "pressure.feedback=none,seed=1"
     long = point_name([f"k{i}" for i in range(40)], tuple(range(40)), 2)
     assert len(long) < 60 and long.endswith(",seed=2")
+
+
+@pytest.mark.parametrize(("vary", "points"), [
+    ('"pressure.value" = {start = 0.05, stop = 0.2, num = 100000}\n', "100,000"),
+    ('"pressure.value" = {start = 0.05, stop = 0.2, num = 1000}\n"model.mass" = {start = 1, stop = 2, num = 1000}\n',
+     "1,000,000"),
+    ('"pressure.value" = {start = 0.05, stop = 0.2, num = 1000}\n"model.mass" = {start = 1, stop = 2, num = 1000}\n'
+     '"model.friction" = {start = 1, stop = 9, num = 1000}\n', "1,000,000,000"),
+])
+def test_a_grid_over_the_point_limit_is_refused_before_it_is_expanded(tmp_path, monkeypatch, vary, points):
+    """10^5 to 10^9 points: refused in one line naming the limit, before any point is made or
+    validated (a point made would call load_scene)."""
+    from openmm_shell.sweep import spec
+
+    def no_point(*args, **kwargs):
+        raise AssertionError("a point was validated")
+
+    monkeypatch.setattr(spec, "load_scene", no_point)
+    with pytest.raises(SweepError) as info:
+        read_sweep(write(tmp_path, HEAD + SET + "[sweep.vary]\n" + vary))
+    assert f"the grid has {points} points" in str(info.value) and "limit of 10,000" in str(info.value)
+
+
+def test_seeds_count_towards_the_point_limit(tmp_path):
+    seeds = ", ".join(str(s) for s in range(101))
+    vary = '[sweep.vary]\n"pressure.value" = {start = 0.05, stop = 0.2, num = 100}\n'
+    text = HEAD + f"seeds = [{seeds}]\n" + SET + vary
+    with pytest.raises(SweepError, match="the grid has 10,100 points"):
+        read_sweep(write(tmp_path, text))
+
+
+def test_a_sweep_at_the_point_limit_validates_each_point_with_one_network(tmp_path, monkeypatch):
+    """10^4 points of one network: the base scene is read once and its network built once (the
+    repeated-value check is one pass), so every point is validated and none is lost."""
+    from openmm_shell.run import scenes
+
+    scenes.generated_network.cache_clear()
+    reads = []
+    read = scenes.read_scene
+    monkeypatch.setattr("openmm_shell.sweep.spec.read_scene", lambda s: reads.append(s) or read(s))
+    vary = '"pressure.value" = {start = 0.01, stop = 0.2, num = 100}\n"model.mass" = {start = 1, stop = 2, num = 100}\n'
+    sweep = read_sweep(write(tmp_path, HEAD + SET + "[sweep.vary]\n" + vary))
+    assert len(sweep.points) == 10_000 and len({p.name for p in sweep.points}) == 10_000
+    assert sweep.points[-1].values == (0.2, 2.0) and sweep.points[-1].scene["model"]["mass"] == 2.0
+    assert len(reads) == 1
+    assert scenes.generated_network.cache_info().misses == 1
+
+
+@pytest.mark.parametrize(("scheduler", "message"), [
+    ("localhost", "--scheduler localhost: expected a scheduler file or an address [protocol://]host:port"),
+    ("tcp://10.0.0.1", "expected a scheduler file or an address"),
+    ("tcp://10.0.0.1:port", "expected a scheduler file or an address"),
+    ("tcp://10.0.0.1:99999", "expected a scheduler file or an address"),
+])
+def test_a_scheduler_address_without_a_port_is_refused_in_one_line(tmp_path, monkeypatch, capsys, scheduler, message):
+    def no_cluster(*args, **kwargs):
+        raise AssertionError("a cluster was contacted for a bad --scheduler")
+
+    monkeypatch.setattr(executor, "dask_client", no_cluster)
+    path = write(tmp_path, HEAD + SET + "[sweep.vary]\n\"pressure.value\" = [0.1, 0.2]\n")
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "out"), "--scheduler", scheduler]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err
+
+
+@pytest.mark.parametrize("text", ["not json at all", "[1, 2]", '{"port": 8786}', '{"address": 8786}'])
+def test_a_file_that_is_not_a_scheduler_file_is_refused_in_one_line(tmp_path, capsys, text):
+    scheduler = tmp_path / "scheduler.json"
+    scheduler.write_text(text)
+    path = write(tmp_path, HEAD + SET + "[sweep.vary]\n\"pressure.value\" = [0.1, 0.2]\n")
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "out"), "--scheduler", str(scheduler)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not a Dask scheduler file" in err
+
+
+def test_a_scheduler_file_and_an_address_with_a_port_are_accepted(tmp_path):
+    scheduler = tmp_path / "scheduler.json"
+    scheduler.write_text('{"type": "Scheduler", "address": "tcp://127.0.0.1:8786"}')
+    assert executor.scheduler_target(str(scheduler)) == {"scheduler_file": str(scheduler)}
+    assert executor.scheduler_target("tcp://127.0.0.1:8786") == {"address": "tcp://127.0.0.1:8786"}
+    assert executor.scheduler_target("[::1]:8786") == {"address": "[::1]:8786"}

@@ -11,7 +11,11 @@ among the file's triangles) or the edge (a pair of the file's point indices) at 
 
 from __future__ import annotations
 
+import contextlib
+import io
+from functools import lru_cache
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 
@@ -20,22 +24,35 @@ from openmm_shell.model.surface import check_closed_oriented, directed_edges
 
 #: meshio's 2-D cell types other than triangles: a file holding them is refused (not split).
 POLYGON_CELLS = ("quad", "quad8", "quad9", "polygon", "triangle6", "triangle7")
+#: VTK's XML formats, whose headers declare the mesh's size (:func:`vtk_xml_size`).
+VTK_XML = (".vtu", ".vtp")
 
 
 def read_triangles(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """The points (N, 3) float64 and triangles (T, 3) int64 of a mesh file, as meshio reads them.
+    """The points (N, 3) float64 and triangles (T, 3) int64 of a mesh file, as meshio reads them
+    (read-only arrays; a file is read once per process while its size and time stamp stay).
 
     Raises
     ------
     NetworkError
         A file meshio cannot read, one without triangles or with other polygons, or 2-D points.
     """
+    stat = Path(path).stat()
+    return _read_triangles(str(Path(path).resolve()), stat.st_size, stat.st_mtime_ns)
+
+
+@lru_cache(maxsize=2)
+def _read_triangles(path: str, size: int, mtime_ns: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`read_triangles` of a file of this ``size`` and ``mtime_ns`` (the cache key)."""
     import meshio
 
+    said = io.StringIO()  # meshio prints its readers' errors and warnings: they go into the one-line error
     try:
-        mesh = meshio.read(path)
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+            mesh = meshio.read(path)
     except (Exception, SystemExit) as exc:  # meshio raises ReadError, KeyError... by format; its PLY reader exits
-        raise NetworkError(f"{path}: cannot read as a mesh: {type(exc).__name__}: {exc}") from None
+        detail = " ".join(said.getvalue().split()) or f"{type(exc).__name__}: {exc}"
+        raise NetworkError(f"{path}: cannot read as a mesh: {detail}") from None
     others = sorted({block.type for block in mesh.cells if block.type in POLYGON_CELLS})
     if others:
         raise NetworkError(f"{path}: holds {', '.join(others)} faces; only triangles make a shell")
@@ -45,7 +62,10 @@ def read_triangles(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     points = np.asarray(mesh.points, dtype=np.float64)
     if points.ndim != 2 or points.shape[1] != 3:
         raise NetworkError(f"{path}: points must be 3-D, got shape {points.shape}")
-    return points, np.concatenate(blocks).astype(np.int64)
+    triangles = np.concatenate(blocks).astype(np.int64)
+    for array in (points, triangles):
+        array.setflags(write=False)
+    return points, triangles
 
 
 def check_mesh(points: np.ndarray, triangles: np.ndarray) -> bool:
@@ -163,6 +183,30 @@ def write_mesh(network: ShellNetwork, path: str | Path, positions: np.ndarray | 
 
 def mesh_size(path: str | Path) -> tuple[float, float, float]:
     """(vertices, springs, triangles) of a mesh file's shell, read without the checks: the points
-    its triangles use, 3T/2 edges and T triangles."""
+    its triangles use, 3T/2 edges and T triangles. A VTK XML file (``.vtu``, ``.vtp``) is sized
+    from its header (its points and cells, an upper bound) without decompressing its data, so a
+    small compressed file that declares a huge mesh is refused before it is read."""
+    if Path(path).suffix.lower() in VTK_XML:
+        declared = vtk_xml_size(path)
+        if declared is not None:
+            points, cells = declared
+            return points, 1.5 * cells, cells
     points, triangles = read_triangles(path)
     return float(len(np.unique(triangles))), 1.5 * len(triangles), float(len(triangles))
+
+
+def vtk_xml_size(path: str | Path) -> tuple[float, float] | None:
+    """(points, cells) that the pieces of a VTK XML file declare, read from the opening tags of
+    its ``Piece`` elements (inline data is parsed as text, not decoded; appended data is not
+    read); None if the file is not such XML."""
+    points = cells = 0.0
+    try:
+        for _, element in ElementTree.iterparse(path, events=("start",)):
+            if element.tag == "AppendedData":
+                break
+            if element.tag == "Piece":
+                points += float(element.get("NumberOfPoints", 0))
+                cells += sum(float(element.get(key, 0)) for key in ("NumberOfCells", "NumberOfPolys", "NumberOfStrips"))
+    except (ElementTree.ParseError, OSError, ValueError):  # raw appended data is not XML: the pieces came before
+        pass
+    return (points, cells) if points or cells else None

@@ -89,25 +89,59 @@ def network_size(network: dict[str, Any]) -> NetworkSize:
     return NetworkSize(_rows(shapes["positions"]), _rows(shapes.get("springs", (1.5 * triangles,))), triangles)
 
 
+#: The arrays of a network ``.npz`` that :meth:`~openmm_shell.model.network.ShellNetwork.load`
+#: reads, and the longest label of ``vertex_kinds`` (characters) it accepts.
+NPZ_ARRAYS, MAX_KIND_CHARS = ("positions", "triangles", "springs", "rest_lengths", "vertex_kinds"), 64
+
+
 def npz_shapes(path: str | Path) -> dict[str, tuple[int, ...]]:
-    """Shapes of the ``positions``, ``triangles`` and (if present) ``springs`` arrays of an
-    ``.npz`` file, read from their headers (no array is loaded). KeyError if positions or
-    triangles is missing."""
-    shapes = {}
+    """Shapes of the arrays of :data:`NPZ_ARRAYS` in an ``.npz`` file, read from their headers
+    (no array is loaded), after checking that they fit together, so that no array is bigger than
+    the network the others describe.
+
+    Raises
+    ------
+    KeyError
+        No positions or triangles array.
+    ValueError
+        An array of the wrong shape or type for its network: rest_lengths not one per spring,
+        vertex_kinds not one short label per vertex, numbers of more than 8 bytes.
+    """
+    headers = {}
     with zipfile.ZipFile(path) as archive:
         members = set(archive.namelist())
-        for name in ("positions", "triangles", "springs"):
+        for name in NPZ_ARRAYS:
             if f"{name}.npy" not in members:
-                if name == "springs":
-                    continue
-                raise KeyError(f"no {name} array")
+                if name in ("positions", "triangles"):
+                    raise KeyError(f"no {name} array")
+                continue
             with archive.open(f"{name}.npy") as member:
                 version = np.lib.format.read_magic(member)
                 read = {(1, 0): np.lib.format.read_array_header_1_0, (2, 0): np.lib.format.read_array_header_2_0}
                 if version not in read:
                     raise ValueError(f"{name}.npy: unsupported .npy format version {version}")
-                shapes[name] = read[version](member)[0]
+                shape, _, dtype = read[version](member)
+                headers[name] = (tuple(shape), dtype)
+    shapes = {name: shape for name, (shape, _) in headers.items()}
+    n, t = _rows(shapes["positions"]), _rows(shapes["triangles"])
+    expected = {"positions": (n, 3), "triangles": (t, 3), "springs": (1.5 * t, 2), "vertex_kinds": (n,),
+                "rest_lengths": (_rows(shapes.get("springs", (1.5 * t,))),)}
+    for name, (shape, dtype) in headers.items():
+        if name in ("positions", "triangles", "springs") and len(shape) != 2:
+            raise ValueError(f"{name}.npy has shape {shape}, expected {len(expected[name])} columns")
+        if name in ("rest_lengths", "vertex_kinds", "springs") and tuple(map(float, shape)) != expected[name]:
+            what = {"springs": "the 3T/2 edges of the triangles", "rest_lengths": "one per spring",
+                    "vertex_kinds": "one per vertex"}[name]
+            raise ValueError(f"{name}.npy has shape {shape}, expected {_shape(expected[name])} ({what})")
+        if name == "vertex_kinds" and not (dtype.kind in "US" and dtype.itemsize <= 4 * MAX_KIND_CHARS):
+            raise ValueError(f"vertex_kinds.npy holds {dtype}, expected labels of at most {MAX_KIND_CHARS} characters")
+        if name != "vertex_kinds" and not (dtype.kind in "iuf" and dtype.itemsize <= 8):
+            raise ValueError(f"{name}.npy holds {dtype}, expected numbers of at most 8 bytes")
     return shapes
+
+
+def _shape(shape: tuple[float, ...]) -> str:
+    return "(" + ", ".join(f"{int(x)}" for x in shape) + ("," if len(shape) == 1 else "") + ")"
 
 
 def _rows(shape: tuple) -> float:

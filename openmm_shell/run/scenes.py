@@ -11,6 +11,7 @@ from __future__ import annotations
 import copy
 import tomllib
 import zipfile
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +28,7 @@ from openmm_shell.run.schema import (
     ICOSPHERE_RADIUS,
     INDEX_LIST,
     KIND_ONLY_KEYS,
+    MAX_LLOYD_WORK,
     MAX_STEPS,
     NETWORK_KIND_KEYS,
     OUTPUT_INTERVAL,
@@ -97,16 +99,17 @@ def load_scene(scene: str | Path | dict, overrides: list[str] | None = None) -> 
         ...
     openmm_shell.run.schema.SceneError: run.duration out of range (simulated time after t = 0): -1.0
     """
-    if isinstance(scene, dict):
-        data = {k: dict(v) if isinstance(v, dict) else v for k, v in scene.items()}
-    else:
-        data = _read_toml(scene)
+    data = scene if isinstance(scene, dict) else read_scene(scene)
+    data = {k: dict(v) if isinstance(v, dict) else v for k, v in data.items()}
     for item in overrides or []:
         _apply_override(data, item)
     return validate(data)
 
 
-def _read_toml(scene: str | Path) -> dict:
+def read_scene(scene: str | Path) -> dict:
+    """The tables of a scene file or built-in scene as written, not yet validated (a built-in
+    scene's mesh path made absolute); :func:`load_scene` of the result with overrides validates
+    it. SceneError for a missing or unreadable file."""
     path = Path(scene)
     if not _is_file(path) and _is_file(BUILTIN_DIR / f"{scene}.toml"):
         path = BUILTIN_DIR / f"{scene}.toml"
@@ -217,6 +220,11 @@ def _check_relations(s: dict[str, dict[str, Any]]) -> None:
     replicas = s["run"]["replicas"]
     if net["kind"] == "voronoi" and net["radius"] is not None and net["scale"] is not None:
         raise SceneError("network.radius and network.scale both set: give one length scale for kind = \"voronoi\"")
+    work = net["cells"] * net["lloyd_iterations"]
+    if net["kind"] == "voronoi" and work > MAX_LLOYD_WORK:
+        raise SceneError(f"network.lloyd_iterations = {net['lloyd_iterations']} with network.cells = {net['cells']}: "
+                         f"{work:.3g} cell-iterations, more than {MAX_LLOYD_WORK:.0e} (minutes of tessellations); "
+                         "use fewer iterations (a few make the cells regular)")
     if net["kind"] == "file" and not net["path"]:
         raise SceneError("network.path is required when network.kind = \"file\"")
     if net["kind"] == "file" and not _is_file(Path(net["path"])):
@@ -331,17 +339,30 @@ def _check_memory(s: dict[str, dict[str, Any]]) -> None:
 
 
 def scene_network(scene: dict[str, dict[str, Any]]) -> ShellNetwork:
-    """The ShellNetwork a scene's [network] section describes."""
+    """The ShellNetwork a scene's [network] section describes.
+
+    A generated network (fullerene, icosphere, voronoi) is built once per process for the same
+    keys (:func:`generated_network`; networks are immutable), so validating a scene and running
+    it, or validating a sweep's points, do not build it again.
+    """
     net = scene["network"]
-    if net["kind"] == "fullerene":
-        return fullerene(net["bond_5_6"], net["bond_6_6"])
-    if net["kind"] == "icosphere":
-        return icosphere(net["subdivisions"], ICOSPHERE_RADIUS if net["radius"] is None else net["radius"])
-    if net["kind"] == "voronoi":
-        return voronoi_shell(net["cells"], net["lloyd_iterations"], net["seed"], net["radius"], net["scale"])
+    if net["kind"] != "file":
+        return generated_network(net["kind"], *(net[key] for key in NETWORK_KIND_KEYS[net["kind"]]))
     if Path(net["path"]).suffix.lower() == ".npz":
         return ShellNetwork.load(net["path"])
     return read_mesh(net["path"], 1.0 if net["scale"] is None else net["scale"])
+
+
+@lru_cache(maxsize=8)
+def generated_network(kind: str, *keys: Any) -> ShellNetwork:
+    """The network of ``kind`` ("fullerene", "icosphere" or "voronoi") for the values of its
+    [network] keys, in the order of :data:`~openmm_shell.run.schema.NETWORK_KIND_KEYS`."""
+    net = dict(zip(NETWORK_KIND_KEYS[kind], keys, strict=True))
+    if kind == "fullerene":
+        return fullerene(net["bond_5_6"], net["bond_6_6"])
+    if kind == "icosphere":
+        return icosphere(net["subdivisions"], ICOSPHERE_RADIUS if net["radius"] is None else net["radius"])
+    return voronoi_shell(net["cells"], net["lloyd_iterations"], net["seed"], net["radius"], net["scale"])
 
 
 def dump_scene(scene: dict[str, dict[str, Any]]) -> str:

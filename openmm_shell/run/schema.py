@@ -66,6 +66,18 @@ def _positive(x: float) -> bool:
     return x > 0
 
 
+#: The range of a length factor (network.radius, network.scale): beyond it areas and volumes
+#: (length^2, length^3) leave what float64 resolves well, and a shell fails as "degenerate".
+LENGTH_FACTORS = (1e-6, 1e6)
+#: The most Lloyd iterations a Voronoi shell takes (a centroidal tessellation is reached long
+#: before), and the most cell-iterations (cells x iterations, about 15 us each on 2 cores).
+MAX_LLOYD_ITERATIONS, MAX_LLOYD_WORK = 1000, 10**7
+
+
+def _length_factor(x: float) -> bool:
+    return LENGTH_FACTORS[0] <= x <= LENGTH_FACTORS[1]
+
+
 def _non_negative(x: float) -> bool:
     return x >= 0
 
@@ -76,14 +88,17 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
     "network": {
         "kind": ("fullerene", str, NETWORK_KINDS, " | ".join(NETWORK_KINDS)),
         "subdivisions": (2, int, _non_negative, "icosphere subdivisions"),
-        "radius": (None, NUMBER, _positive, "icosphere radius (default 4); voronoi corners' sphere radius"),
+        "radius": (None, NUMBER, _length_factor,
+                   "icosphere radius (default 4); voronoi corners' sphere radius; 1e-6..1e6"),
         "path": (None, str, None, "network .npz or mesh file (PLY, OBJ, STL, OFF, VTK, VTU, Gmsh) for kind = \"file\""),
         "bond_5_6": (1.455, NUMBER, _positive, "C60 pentagon-edge bond length"),
         "bond_6_6": (1.40, NUMBER, _positive, "C60 bond shared by two hexagons"),
         "cells": (32, int, lambda c: c >= 4, "voronoi cells (generator points), >= 4"),
-        "lloyd_iterations": (0, int, _non_negative, "voronoi Lloyd iterations of the random generators"),
+        "lloyd_iterations": (0, int, lambda n: 0 <= n <= MAX_LLOYD_ITERATIONS,
+                             f"voronoi Lloyd iterations of the random generators, 0..{MAX_LLOYD_ITERATIONS}"),
         "seed": (0, int, _non_negative, "voronoi generators' seed"),
-        "scale": (None, NUMBER, _positive, "length factor: voronoi (default: mean rest 1.388), file (default 1)"),
+        "scale": (None, NUMBER, _length_factor,
+                  "length factor, 1e-6..1e6: voronoi (default: mean rest 1.388), file (default 1)"),
     },
     "model": {
         "spring_law": ("cubic", str, ("cubic", "linear"), "Eq. (8) cubic | Eq. (3) Hookean"),

@@ -39,10 +39,16 @@ def _error(message: str, status: int) -> int:
 
 def main(args: argparse.Namespace) -> int:
     """Run the sweep ``args.sweep`` into ``args.out``; returns the exit status."""
+    from openmm_shell.sweep.executor import scheduler_target
     from openmm_shell.sweep.spec import SweepError, check_directories, read_sweep
 
     if args.workers is not None and args.workers < 1:
         return _error(f"--workers must be >= 1, got {args.workers}", 2)
+    if args.scheduler is not None:
+        try:
+            scheduler_target(args.scheduler)
+        except ValueError as exc:
+            return _error(str(exc), 2)
     try:
         sweep = read_sweep(args.sweep)
         out = Path(args.out) if args.out else Path("sweeps") / sweep.path.stem

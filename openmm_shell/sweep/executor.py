@@ -94,14 +94,40 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     core); closed on exit."""
     from distributed import Client, LocalCluster
 
-    if scheduler is not None:  # an address, or the JSON file `dask scheduler --scheduler-file` writes
-        where = {"scheduler_file": scheduler} if Path(scheduler).is_file() else {"address": scheduler}
-        with Client(**where, timeout="20s") as client:
+    if scheduler is not None:
+        with Client(**scheduler_target(scheduler), timeout="20s") as client:
             yield client
         return
     with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster, Client(cluster) as client:
         yield client
+
+
+def scheduler_target(scheduler: str) -> dict[str, str]:
+    """``{"scheduler_file": path}`` for the JSON file ``dask scheduler --scheduler-file`` writes,
+    else ``{"address": scheduler}`` for an address ``[protocol://]host:port``.
+
+    Raises
+    ------
+    ValueError
+        One line naming --scheduler: a file that is not a scheduler file, an address without a
+        port (``localhost``) or with a port that is not a number.
+    """
+    path = Path(scheduler)
+    if path.is_file():
+        try:
+            address = json.loads(path.read_text(encoding="utf-8")).get("address")
+        except (OSError, UnicodeDecodeError, ValueError, AttributeError):
+            address = None
+        if not isinstance(address, str):
+            raise ValueError(f"--scheduler {scheduler}: not a Dask scheduler file (the JSON file with an \"address\" "
+                             "that `dask scheduler --scheduler-file FILE` writes)")
+        return {"scheduler_file": scheduler}
+    host, colon, port = scheduler.rpartition("://")[2].rpartition(":")
+    if not (colon and host.strip("[]") and port.isdigit() and 0 < int(port) < 65536):
+        raise ValueError(f"--scheduler {scheduler}: expected a scheduler file or an address [protocol://]host:port, "
+                         "e.g. tcp://10.0.0.1:8786")
+    return {"address": scheduler}
 
 
 class SweepProgress:

@@ -25,7 +25,9 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import math
 import re
+import sys
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,8 +35,9 @@ from typing import Any
 
 import numpy as np
 import tomli_w
+from tqdm import tqdm
 
-from openmm_shell.run.scenes import dump_scene, load_scene
+from openmm_shell.run.scenes import dump_scene, load_scene, read_scene
 from openmm_shell.run.schema import SCHEMA, SceneError, is_int, is_number, key_name, show
 
 #: Built-in sweep files (``openmm-shell sweep NAME``).
@@ -64,6 +67,9 @@ INERT_UNLESS: dict[str, tuple[str, tuple[str, ...]]] = {
     "run.seed": ("excitations.mode", ("none", "explicit")),
 }
 _UNSAFE = re.compile(r"[^A-Za-z0-9._+-]+")
+#: The most points a sweep may have (values times seeds): each point is a run directory, and every
+#: point is validated before any runs; a bigger study is several sweeps.
+MAX_POINTS = 10_000
 
 
 class SweepError(SceneError):
@@ -168,7 +174,7 @@ def read_sweep(sweep: str | Path) -> Sweep:
     if both:
         raise SweepError(f"sweep.vary.{key_name(both[0])}: also in [sweep.set]; a key is fixed or swept, not both")
     seeds = _seeds(body, fixed, vary)
-    combos = _combinations(mode, vary)
+    combos = _combinations(mode, vary, 1 if seeds is None else len(seeds))
     points = _points(base, fixed, list(vary), combos, seeds)
     for key in vary:
         _check_changes(key, base, points)
@@ -249,13 +255,16 @@ def _seeds(body: dict, fixed: dict, vary: dict) -> list[int] | None:
     return seeds
 
 
-def _combinations(mode: str, vary: dict[str, list]) -> list[tuple]:
-    """The swept values of every point: all combinations (grid) or the lists side by side (zip)."""
+def _combinations(mode: str, vary: dict[str, list], seeds: int) -> list[tuple]:
+    """The swept values of every point: all combinations (grid) or the lists side by side (zip).
+    The number of points (times ``seeds``) is checked against :data:`MAX_POINTS` before any is
+    made."""
     if mode == "grid" or not vary:
         for key, values in vary.items():
-            repeated = [v for i, v in enumerate(values) if v in values[:i]]
-            if repeated:
-                raise SweepError(f"sweep.vary.{key_name(key)}: the value {show(repeated[0])} appears twice")
+            repeated = _first_repeated([toml_value(v) for v in values])
+            if repeated is not None:
+                raise SweepError(f"sweep.vary.{key_name(key)}: the value {show(values[repeated])} appears twice")
+        _check_count(math.prod(len(values) for values in vary.values()) * seeds, "grid")
         return list(itertools.product(*vary.values()))
     lengths = {key: len(values) for key, values in vary.items()}
     first = next(iter(lengths), None)
@@ -263,12 +272,32 @@ def _combinations(mode: str, vary: dict[str, list]) -> list[tuple]:
         if n != lengths[first]:
             raise SweepError(f"sweep.vary.{key_name(key)}: {n} values, but sweep.vary.{key_name(first)} has "
                              f"{lengths[first]} (sweep.mode = \"zip\" needs lists of equal length)")
+    _check_count(lengths[first] * seeds, "zip")
     combos = list(zip(*vary.values(), strict=True))
-    repeated = [i for i, c in enumerate(combos) if c in combos[:i]]
-    if repeated:
-        raise SweepError(f"sweep.vary: point {repeated[0] + 1} repeats point {combos.index(combos[repeated[0]]) + 1} "
-                         f"({', '.join(f'{k} = {show(v)}' for k, v in zip(vary, combos[repeated[0]], strict=True))})")
+    texts = [tuple(toml_value(v) for v in combo) for combo in combos]
+    repeated = _first_repeated(texts)
+    if repeated is not None:
+        combo = combos[repeated]
+        raise SweepError(f"sweep.vary: point {repeated + 1} repeats point {texts.index(texts[repeated]) + 1} "
+                         f"({', '.join(f'{k} = {show(v)}' for k, v in zip(vary, combo, strict=True))})")
     return combos
+
+
+def _first_repeated(items: list) -> int | None:
+    """The index of the first item equal to an earlier one (hashable items, one pass), or None."""
+    seen = set()
+    for i, item in enumerate(items):
+        if item in seen:
+            return i
+        seen.add(item)
+    return None
+
+
+def _check_count(points: int, mode: str) -> None:
+    """Refuse a sweep of more than :data:`MAX_POINTS` points, before they are made."""
+    if points > MAX_POINTS:
+        raise SweepError(f"sweep.vary: the {mode} has {points:,} points (values x seeds), more than the limit of "
+                         f"{MAX_POINTS:,}; split the study into several sweeps or use fewer values")
 
 
 def toml_value(value: Any) -> str:
@@ -278,17 +307,23 @@ def toml_value(value: Any) -> str:
 
 def _points(base: str | Path, fixed: dict, keys: list[str], combos: list[tuple],
             seeds: list[int] | None) -> list[Point]:
-    """Every point's validated scene; the first refusal raises, naming the point."""
+    """Every point's validated scene; the first refusal raises, naming the point. The base scene
+    is read once; a bar on stderr shows the validation of a sweep that takes more than 2 s."""
     overrides = [f"{k}={toml_value(v)}" for k, v in fixed.items()]
+    try:
+        data = read_scene(base)
+    except SceneError as exc:
+        raise SweepError(f"sweep.scene: {exc}") from None
     points, names = [], set()
-    for values in combos:
+    for values in tqdm(combos, desc="validating the sweep's points", unit="point", delay=2.0, file=sys.stderr,
+                       leave=False):
         point_overrides = overrides + [f"{k}={toml_value(v)}" for k, v in zip(keys, values, strict=True)]
         for seed in seeds if seeds is not None else [None]:
             extra = [] if seed is None else [f"run.seed={seed}"]
             label = ", ".join([f"{k} = {toml_value(v)}" for k, v in zip(keys, values, strict=True)]
                               + ([] if seed is None else [f"seed = {seed}"]))
             try:
-                scene = load_scene(base, point_overrides + extra)
+                scene = load_scene(data, point_overrides + extra)
             except SceneError as exc:
                 where = f"sweep point {label}: " if label else ""
                 raise SweepError(f"{where}{exc}") from None
