@@ -11,11 +11,13 @@ import contextlib
 import shutil
 from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import matplotlib
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.figure import Figure
+
+if TYPE_CHECKING:  # matplotlib takes 0.4 s to import: only a figure being drawn imports it
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 #: Axis labels with the paper's symbols.
 SYMBOLS = {
@@ -55,6 +57,8 @@ STYLE = {
 @contextlib.contextmanager
 def style() -> Iterator[None]:
     """Context in which figures get the shared style (matplotlib rcParams)."""
+    import matplotlib
+
     with matplotlib.rc_context(STYLE):
         yield
 
@@ -63,6 +67,8 @@ def new_figure(ncols: int = 1, nrows: int = 1, width: float = 3.2, height: float
                projection: str | None = None) -> tuple[Figure, list[Axes]]:
     """A figure of ``nrows`` x ``ncols`` panels, each ``width`` x ``height`` inches, with
     constrained layout; returns the figure and its axes as a flat list (row major)."""
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(width * ncols, height * nrows), layout="constrained")
     axes = [fig.add_subplot(nrows, ncols, i + 1, projection=projection) for i in range(nrows * ncols)]
     return fig, axes

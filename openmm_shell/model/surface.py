@@ -14,8 +14,6 @@ or vertex at fault.
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 
 def directed_edges(triangles: np.ndarray) -> np.ndarray:
@@ -93,6 +91,9 @@ def check_closed_oriented(triangles: np.ndarray, n_vertices: int, error: type[Va
     corner_next = order[np.searchsorted(sorted_keys, reverse)]  # the row of each edge's reverse
     target = ((corner_next // T + 1) % 3) * T + corner_next % T
     source = np.arange(3 * T)
+    from scipy.sparse import coo_matrix  # here: SciPy takes 0.2-0.4 s to import, and a CLI call may need no network
+    from scipy.sparse.csgraph import connected_components
+
     graph = coo_matrix((np.ones(3 * T, dtype=np.int8), (source, target)), shape=(3 * T, 3 * T))
     n_fans, labels = connected_components(graph, directed=True, connection="weak")
     if n_fans != n:

@@ -17,7 +17,6 @@ from __future__ import annotations
 from functools import cache
 
 import numpy as np
-from scipy.spatial import SphericalVoronoi
 
 from openmm_shell.model.network import NetworkError, ShellNetwork, fullerene
 from openmm_shell.model.polygons import fan_triangles, polygon_network
@@ -46,6 +45,8 @@ def random_generators(cells: int, seed: int) -> np.ndarray:
 def tessellation(generators: np.ndarray) -> tuple[np.ndarray, list[list[int]]]:
     """The spherical Voronoi tessellation of unit vectors (C, 3): corners (2C - 4, 3) float64 on
     the unit sphere and C cells, each a list of corner indices in boundary order."""
+    from scipy.spatial import SphericalVoronoi  # here: scipy.spatial takes 0.2 s to import
+
     voronoi = SphericalVoronoi(generators, radius=1.0, center=np.zeros(3))
     voronoi.sort_vertices_of_regions()
     return voronoi.vertices, voronoi.regions

@@ -28,7 +28,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib.ticker import ScalarFormatter
 
 from openmm_shell.analysis.plotting import COLORS, new_figure, save, style
 from openmm_shell.analysis.statistics import autocorrelation, decay_time_with_error, fit_decay_time
@@ -225,6 +224,8 @@ def plot_against(rows: list[dict[str, str]], keys: Sequence[str], key: str, obse
             ax.set_xlabel(key)
             ax.set_ylabel(LABELS.get(name, name))
             if name in log_scale:
+                from matplotlib.ticker import ScalarFormatter
+
                 ax.set_yscale("log")
                 ax.yaxis.set_major_formatter(ScalarFormatter())
                 ax.yaxis.set_minor_formatter(ScalarFormatter())
