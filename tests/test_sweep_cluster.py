@@ -118,6 +118,21 @@ def test_local_cluster_points_are_ordinary_runs(uninterrupted):
     assert sorted(p.name for p in (uninterrupted / "plots").iterdir()) == ["pressure.value.png"]
 
 
+def test_a_finished_sweep_starts_no_cluster(uninterrupted, sweep_file, monkeypatch, capsys):
+    """Run again on a finished sweep: nothing is left, so no Dask cluster starts; the results are
+    written again from the points, byte for byte the same."""
+    from openmm_shell.sweep import executor
+
+    def no_cluster(*args, **kwargs):
+        raise AssertionError("a cluster was started for a finished sweep")
+
+    monkeypatch.setattr(executor, "dask_client", no_cluster)
+    before = (uninterrupted / "results.csv").read_bytes()
+    assert run_sweep(read_sweep(sweep_file), uninterrupted, progress=False) == 0
+    assert (uninterrupted / "results.csv").read_bytes() == before
+    assert "4 points: 4 completed, 0 failed" in capsys.readouterr().out
+
+
 def _point_to_kill(out, client):
     """(point directory, worker name) of a point past its first checkpoint and unfinished, or None."""
     for worker, keys in client.processing().items():

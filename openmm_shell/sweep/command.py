@@ -66,7 +66,7 @@ def run_sweep(sweep, out: Path, workers: int | None = None, scheduler: str | Non
               progress: bool = True) -> int:
     """Run a read :class:`~openmm_shell.sweep.spec.Sweep` into ``out`` and write its results;
     returns the exit status (0, 3 when a point failed, 1 for an unreachable cluster or disk)."""
-    from openmm_shell.sweep.executor import dask_client, run_points
+    from openmm_shell.sweep.executor import dask_client, finished_outcomes, run_points
     from openmm_shell.sweep.results import write_plots, write_results, write_timings
 
     try:
@@ -74,9 +74,11 @@ def run_sweep(sweep, out: Path, workers: int | None = None, scheduler: str | Non
         (out / "sweep.toml").write_text(sweep.path.read_text())
     except OSError as exc:
         return _error(f"cannot write the sweep directory {out}: {exc.strerror or exc}", 1)
+    outcomes, todo = finished_outcomes(sweep, out)
     try:
-        with dask_client(workers, scheduler) as client:
-            outcomes = run_points(sweep, out, client, progress)
+        if todo:  # a finished sweep starts no cluster: its results are written again from the points
+            with dask_client(workers, scheduler) as client:
+                outcomes = run_points(sweep, out, client, todo, outcomes, progress)
     except (OSError, TimeoutError) as exc:
         where = f"the Dask scheduler at {scheduler}" if scheduler else "a local Dask cluster"
         return _error(f"cannot run on {where}: {exc}", 1)

@@ -180,11 +180,9 @@ def _running(client: Any, keys: set) -> int:
                for worker, tasks in client.processing().items())
 
 
-def run_points(sweep: Sweep, out: Path, client: Any, progress: bool = True) -> dict[str, dict[str, Any]]:
-    """Run every point of ``sweep`` in ``out/points`` that is not finished, on ``client``'s cluster;
-    the outcome of every point (those finished before read from their directories)."""
-    from distributed import wait
-
+def finished_outcomes(sweep: Sweep, out: Path) -> tuple[dict[str, dict[str, Any]], list[Point]]:
+    """The outcomes of the points of ``sweep`` already finished in ``out/points`` (read from
+    their directories, ``ran = "no"``) and the points still to run or resume."""
     outcomes: dict[str, dict[str, Any]] = {}
     todo: list[Point] = []
     for point in sweep.points:
@@ -194,6 +192,16 @@ def run_points(sweep: Sweep, out: Path, client: Any, progress: bool = True) -> d
             todo.append(point)
         else:
             outcomes[point.name] = {**outcome_of(directory, summary, sweep.discard, sweep.blocks), "ran": "no"}
+    return outcomes, todo
+
+
+def run_points(sweep: Sweep, out: Path, client: Any, todo: list[Point], outcomes: dict[str, dict[str, Any]],
+               progress: bool = True) -> dict[str, dict[str, Any]]:
+    """Run the points ``todo`` of ``sweep`` in ``out/points`` on ``client``'s cluster, beside the
+    ``outcomes`` of those finished before (:func:`finished_outcomes`); the outcome of every point."""
+    from distributed import wait
+
+    outcomes = dict(outcomes)
     failed = sum(o["status"] != "completed" for o in outcomes.values())
     bar = SweepProgress(len(sweep.points), len(outcomes) - failed, failed, progress)
     futures = {}
