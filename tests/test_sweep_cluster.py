@@ -128,9 +128,15 @@ def test_a_finished_sweep_starts_no_cluster(uninterrupted, sweep_file, monkeypat
 
     monkeypatch.setattr(executor, "dask_client", no_cluster)
     before = (uninterrupted / "results.csv").read_bytes()
+    plot = uninterrupted / "plots" / "pressure.value.png"
+    drawn = plot.stat().st_mtime_ns
     assert run_sweep(read_sweep(sweep_file), uninterrupted, progress=False) == 0
     assert (uninterrupted / "results.csv").read_bytes() == before
     assert "4 points: 4 completed, 0 failed" in capsys.readouterr().out
+    assert plot.stat().st_mtime_ns == drawn  # the same results: the plot is not drawn again
+    plot.unlink()
+    assert run_sweep(read_sweep(sweep_file), uninterrupted, progress=False) == 0
+    assert plot.is_file()  # a missing plot is drawn
 
 
 def _point_to_kill(out, client):

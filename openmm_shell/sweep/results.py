@@ -142,7 +142,9 @@ def results_table(sweep: Sweep, outcomes: dict[str, dict[str, Any]]) -> str:
 def write_results(sweep: Sweep, out: Path, outcomes: dict[str, dict[str, Any]]) -> Path:
     """Write ``out/results.csv`` (:func:`results_table`) atomically; returns its path."""
     path = Path(out) / "results.csv"
-    write_atomic(path, results_table(sweep, outcomes))
+    table = results_table(sweep, outcomes)
+    if not (path.is_file() and path.read_text() == table):  # unchanged: its plots stay valid (write_plots)
+        write_atomic(path, table)
     return path
 
 
@@ -239,8 +241,12 @@ def plot_against(rows: list[dict[str, str]], keys: Sequence[str], key: str, obse
 
 
 def write_plots(sweep: Sweep, out: Path) -> list[Path]:
-    """``out/plots/<key>.png`` for each swept key: every observable against it (:func:`plot_against`)."""
-    rows = read_results(Path(out) / "results.csv")
+    """``out/plots/<key>.png`` for each swept key: every observable against it (:func:`plot_against`).
+    A plot newer than ``results.csv`` is kept as it is (it shows the same results)."""
+    results = Path(out) / "results.csv"
+    rows = read_results(results)
     (Path(out) / "plots").mkdir(exist_ok=True)
     names = [n for n in OBSERVABLES if n != "tau_c_err"]
-    return [plot_against(rows, sweep.keys, key, names, Path(out) / "plots" / f"{key}.png") for key in sweep.keys]
+    paths = [Path(out) / "plots" / f"{key}.png" for key in sweep.keys]
+    return [path if path.is_file() and path.stat().st_mtime_ns >= results.stat().st_mtime_ns
+            else plot_against(rows, sweep.keys, key, names, path) for key, path in zip(sweep.keys, paths, strict=True)]
