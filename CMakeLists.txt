@@ -44,8 +44,14 @@ if(NOT SHELL_SKIP_REASON)
     endif()
 endif()
 
+# The plugin's C++ tests (CTest; plugin/platforms/*/tests, plugin/serialization/tests): off in `pip install`,
+# on in the test build of .ci/run (cmake -DOPENMM_SHELL_BUILD_TESTS=ON, then ctest).
+option(OPENMM_SHELL_BUILD_TESTS "Build the native plugin's C++ tests" OFF)
 if(NOT SHELL_SKIP_REASON)
     message(STATUS "openmm-shell: building the native plugin against the OpenMM SDK in ${OPENMM_DIR}")
+    if(OPENMM_SHELL_BUILD_TESTS)
+        enable_testing()
+    endif()
     add_subdirectory(plugin)
 endif()
 

@@ -148,3 +148,36 @@ else()
     install(TARGETS _shellplugin LIBRARY DESTINATION "${SHELL_NATIVE_INSTALL_DIR}")
     install(FILES "${CMAKE_CURRENT_BINARY_DIR}/shellplugin.py" DESTINATION "${SHELL_NATIVE_INSTALL_DIR}")
 endif()
+
+# C++ tests, in the layout of openmmexampleplugin: each platforms/<name>/tests/Test*.cpp and serialization/tests/Test*.cpp
+# is a program run by CTest.  The platform tests share their cases (tests/ShellTestCases.h) and load OpenMM's platforms
+# and the plugin's kernel libraries from the build tree; a test exits 77 (skipped) where its platform has no device.
+if(OPENMM_SHELL_BUILD_TESTS)
+    set(SHELL_TEST_SOURCES_reference platforms/reference/tests)
+    set(SHELL_TEST_SOURCES_cpu platforms/cpu/tests)
+    set(SHELL_TEST_SOURCES_serialization serialization/tests)
+    set(shell_test_groups reference cpu serialization)
+    if(TARGET OpenMMShellOpenCL)
+        set(SHELL_TEST_SOURCES_opencl platforms/opencl/tests)
+        list(APPEND shell_test_groups opencl)
+    endif()
+    foreach(group ${shell_test_groups})
+        file(GLOB sources CONFIGURE_DEPENDS ${SHELL_TEST_SOURCES_${group}}/Test*.cpp)
+        foreach(source ${sources})
+            get_filename_component(name "${source}" NAME_WE)
+            add_executable(${name} "${source}")
+            target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/tests")
+            target_link_libraries(${name} PRIVATE OpenMMShell)
+            target_compile_definitions(${name} PRIVATE "OPENMM_PLUGIN_DIR=\"${OPENMM_LIBRARY_DIR}/plugins\""
+                "SHELL_REFERENCE_LIBRARY=\"$<TARGET_FILE:OpenMMShellReference>\""
+                "SHELL_CPU_LIBRARY=\"$<TARGET_FILE:OpenMMShellCPU>\""
+                "$<$<TARGET_EXISTS:OpenMMShellOpenCL>:SHELL_OPENCL_LIBRARY=\"$<TARGET_FILE:OpenMMShellOpenCL>\">")
+            add_dependencies(${name} OpenMMShellReference OpenMMShellCPU)
+            if(group STREQUAL "opencl")
+                add_dependencies(${name} OpenMMShellOpenCL)
+            endif()
+            add_test(NAME ${name} COMMAND ${name})
+            set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77)
+        endforeach()
+    endforeach()
+endif()
