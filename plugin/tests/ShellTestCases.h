@@ -300,8 +300,9 @@ inline void testShellCopies(Platform& platform, const Properties& properties, do
             ASSERT_EQUAL_TOL(forces[0][i][k]/scale, forces[1][i][k]/scale, tolerance);
 }
 
-/** One step of the friction leapfrog (Eqs. 5-6) with unequal masses, none zero, against the update
- * evaluated here from the forces at the start: v' = e^(-zeta dt/m) v + e^(-zeta dt/2m) dt F/m, x' = x + dt v'. */
+/** Two steps of the friction leapfrog (Eqs. 5-6) with unequal masses, none zero, the second with another
+ * step size and friction, against the update evaluated here from the forces at the start of each step:
+ * v' = e^(-zeta dt/m) v + e^(-zeta dt/2m) dt F/m, x' = x + dt v'; the step count and time advance. */
 inline void testIntegratorStepWithUnequalMasses(Platform& platform, const Properties& properties, double tolerance) {
     System system;
     ShellForce* force = new ShellForce();
@@ -313,21 +314,32 @@ inline void testIntegratorStepWithUnequalMasses(Platform& platform, const Proper
         velocities.push_back(Vec3(0.1*std::sin(1.0*i), 0.2*std::cos(2.0*i), 0.05*i/system.getNumParticles()));
     }
     system.addForce(force);
-    const double dt = 0.01, friction = 6.0;
-    FrictionLeapfrogIntegrator integrator(dt, friction);
+    FrictionLeapfrogIntegrator integrator(0.01, 6.0);
     Context context(system, integrator, platform, properties);
     context.setPositions(positions);
     context.setVelocities(velocities);
-    vector<Vec3> f = context.getState(State::Forces).getForces();
-    integrator.step(1);
-    State state = context.getState(State::Positions | State::Velocities);
-    for (int i = 0; i < system.getNumParticles(); i++) {
-        const double m = system.getParticleMass(i);
-        Vec3 v = velocities[i]*std::exp(-friction*dt/m)+f[i]*(std::exp(-friction*dt/(2*m))*dt/m);
-        for (int k = 0; k < 3; k++) {
-            ASSERT_EQUAL_TOL(v[k], state.getVelocities()[i][k], tolerance);
-            ASSERT_EQUAL_TOL(positions[i][k]+dt*v[k], state.getPositions()[i][k], tolerance);
+    double time = 0.0;
+    for (int step = 0; step < 2; step++) {
+        if (step == 1) {
+            integrator.setStepSize(0.004);
+            integrator.setFriction(2.5);
         }
+        const double dt = integrator.getStepSize(), friction = integrator.getFriction();
+        State start = context.getState(State::Positions | State::Velocities | State::Forces);
+        integrator.step(1);
+        time += dt;
+        State state = context.getState(State::Positions | State::Velocities);
+        for (int i = 0; i < system.getNumParticles(); i++) {
+            const double m = system.getParticleMass(i);
+            Vec3 v = start.getVelocities()[i]*std::exp(-friction*dt/m)
+                     + start.getForces()[i]*(std::exp(-friction*dt/(2*m))*dt/m);
+            for (int k = 0; k < 3; k++) {
+                ASSERT_EQUAL_TOL(v[k], state.getVelocities()[i][k], tolerance);
+                ASSERT_EQUAL_TOL(start.getPositions()[i][k]+dt*v[k], state.getPositions()[i][k], tolerance);
+            }
+        }
+        ASSERT_EQUAL(step+1, context.getStepCount());
+        ASSERT_EQUAL_TOL(time, context.getTime(), 1e-12);
     }
 }
 
@@ -383,7 +395,7 @@ inline int runAll(Platform& platform, const Properties& properties, double toler
         {"windows at their exact steps", testWindowsAtTheirExactSteps},
         {"feedback", testFeedback},
         {"shell copies", testShellCopies},
-        {"integrator step with unequal masses", testIntegratorStepWithUnequalMasses},
+        {"integrator steps with unequal masses", testIntegratorStepWithUnequalMasses},
         {"a shell of 8192 triangles against Reference", testLargeShellMatchesReference},
     };
     int failed = 0;

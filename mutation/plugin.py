@@ -1,0 +1,205 @@
+"""Mutation score of the native plugin's kernels (docs/testing.md): hand-made mutants of each kernel
+file, each compiled into a build of the C++ tests and run against them (CTest).
+
+Each mutant replaces one snippet of one file by a plausible mistake (an operator, an index, a
+bound, a factor of the model's equations). A mutant is *killed* when a C++ test fails (or the
+run crashes), *survives* when every test passes; one that does not compile is not counted. The
+source is restored after each mutant, also when the run is interrupted.
+
+Usage, from the repository root, with the package's venv active:
+
+    python mutation/plugin.py [--build build/mutation] [--only FILE_SUBSTRING]
+
+The first run configures ``--build`` with ``-DOPENMM_SHELL_BUILD_TESTS=ON`` (about a minute); each
+mutant then rebuilds one library and runs the tests (10-30 s on 2 cores). The table printed at the
+end (score per file) is the one in docs/testing.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+PLUGIN = ROOT / "plugin" / "platforms"
+
+#: (file under plugin/platforms, snippet, its mutation, what the mutant gets wrong). A snippet must occur
+#: exactly once in its file.
+REFERENCE_INTEGRATOR = "reference/src/ReferenceIntegrateFrictionLeapfrogStepKernel.cpp"
+MUTANTS: list[tuple[str, str, str, str]] = [
+    # Reference force kernel (also the CPU platform's kernel for springs outside shells).
+    ("reference/src/ReferenceShellForce.cpp", "cursor = upper_bound(", "cursor = lower_bound(",
+     "window search: a spring still excited at its off step right after a search"),
+    ("reference/src/ReferenceShellForce.cpp", "while (cursor < end && windowOff[cursor] <= stepCount)",
+     "while (cursor < end && windowOff[cursor] < stepCount)", "window walk: excited one step too long"),
+    ("reference/src/ReferenceShellForce.cpp", "if (cursor < end && windowOn[cursor] <= stepCount) {",
+     "if (cursor < end && windowOn[cursor] < stepCount) {", "window starts one step late"),
+    ("reference/src/ReferenceShellForce.cpp", "searchWindows = (windowsReset || step < lastStepCount);",
+     "searchWindows = windowsReset;", "no new search when the step count goes back"),
+    ("reference/src/ReferenceShellForce.cpp", "restLength *= excitedLengthFactor;",
+     "restLength /= excitedLengthFactor;", "excited rest length divided instead of multiplied"),
+    ("reference/src/ReferenceShellForce.cpp", "energy = 0.25*stiffness*restLength*restLength*x3*x;",
+     "energy = 0.5*stiffness*restLength*restLength*x3*x;", "cubic spring energy twice too large"),
+    ("reference/src/ReferenceShellForce.cpp", "dEdR = stiffness*restLength*x3;", "dEdR = stiffness*x3;",
+     "cubic spring force without its factor l_eq (Eq. 8)"),
+    ("reference/src/ReferenceShellForce.cpp", "dEdR = stiffness*dr;", "dEdR = stiffness*dr*dr;",
+     "Hookean force of the wrong power"),
+    ("reference/src/ReferenceShellForce.cpp", "area += sqrt(an.dot(an));", "area += an.dot(an);",
+     "area summed as squared areas"),
+    ("reference/src/ReferenceShellForce.cpp", "*(1.0+shellGain[shell]*(area-shellA0[shell])",
+     "*(1.0-shellGain[shell]*(area-shellA0[shell])", "feedback of the wrong sign"),
+    ("reference/src/ReferenceShellForce.cpp", "energy -= p*volume3;", "energy += p*volume3;",
+     "pressure energy of the wrong sign"),
+    ("reference/src/ReferenceShellForce.cpp", "Vec3 f = vectorArea[t]*p;", "Vec3 f = vectorArea[t]*(p/3);",
+     "pressure force with a factor 1/3 (Eq. 1 has none)"),
+    ("reference/src/ReferenceShellForce.cpp", "forces[triangleParticles[3*t+2]] += f;",
+     "forces[triangleParticles[3*t+1]] += f;", "pressure force on the wrong vertex"),
+    # Reference integrator.
+    (REFERENCE_INTEGRATOR, "velocityScale[i] = exp(-friction*dt/masses[i]);",
+     "velocityScale[i] = exp(-friction*dt);", "damping without the mass"),
+    (REFERENCE_INTEGRATOR,
+     "forceScale[i] = exp(-friction*dt/(2*masses[i]))*dt/masses[i];",
+     "forceScale[i] = exp(-friction*dt/masses[i])*dt/masses[i];", "force kick damped over dt instead of dt/2"),
+    (REFERENCE_INTEGRATOR,
+     "forceScale[i] = exp(-friction*dt/(2*masses[i]))*dt/masses[i];",
+     "forceScale[i] = exp(-friction*dt/(2*masses[i]))*dt;", "acceleration without 1/m"),
+    (REFERENCE_INTEGRATOR, "if (dt == lastStepSize && friction == lastFriction)",
+     "if (friction == lastFriction)", "a new step size keeps the old scales"),
+    (REFERENCE_INTEGRATOR, "positions[i] += velocities[i]*dt;",
+     "positions[i] += velocities[i]*(dt/2);", "position update over half a step"),
+    (REFERENCE_INTEGRATOR, "    data.stepCount++;\n", "\n",
+     "step count not advanced"),
+    # CPU integrator.
+    ("cpu/src/CpuIntegrateFrictionLeapfrogStepKernel.cpp", "coordinateVelocityScale[3*i+k] = velocityScale[i];",
+     "coordinateVelocityScale[3*i+k] = velocityScale[0];", "every particle damped with particle 0's mass"),
+    ("cpu/src/CpuIntegrateFrictionLeapfrogStepKernel.cpp", "coordinateForceScale[3*i+k] = forceScale[i];",
+     "coordinateForceScale[3*i+k] = forceScale[0];", "every particle kicked with particle 0's mass"),
+    ("cpu/src/CpuIntegrateFrictionLeapfrogStepKernel.cpp", "v[i] = v[i]*velocityScale[i]+f[i]*forceScale[i];",
+     "v[i] = v[i]*velocityScale[i]+f[i]*velocityScale[i];", "force scaled by the damping factor"),
+    ("cpu/src/CpuIntegrateFrictionLeapfrogStepKernel.cpp", "x[i] += v[i]*dt;", "x[i] += v[i];",
+     "position update without dt"),
+    ("cpu/src/CpuIntegrateFrictionLeapfrogStepKernel.cpp", "    data.stepCount++;\n", "\n", "step count not advanced"),
+    # GPU kernels (platforms/common), tested on OpenCL.
+    ("common/src/kernels/shellSprings.cc", "if (windowOff[middle] <= step)", "if (windowOff[middle] < step)",
+     "bisection finds the window ending at this step"),
+    ("common/src/kernels/shellSprings.cc", "while (cursor < end && windowOff[cursor] <= step)",
+     "while (cursor < end && windowOff[cursor] < step)", "window walk: excited one step too long"),
+    ("common/src/kernels/shellSprings.cc", "if (cursor < end && windowOn[cursor] <= step) {",
+     "if (cursor < end && windowOn[cursor] < step) {", "window starts one step late"),
+    ("common/src/kernels/shellSprings.cc", "restLength *= excitedLengthFactor;", "restLength = excitedLengthFactor;",
+     "excited rest length set to the factor"),
+    ("common/src/kernels/shellSprings.cc", "energy += ((real) 0.25)*stiffness*restLength*restLength*x3*x;",
+     "energy += ((real) 0.5)*stiffness*restLength*restLength*x3*x;", "cubic spring energy twice too large"),
+    ("common/src/kernels/shellSprings.cc", "dEdR = stiffness*restLength*x3;", "dEdR = stiffness*x3;",
+     "cubic spring force without l_eq"),
+    ("common/src/kernels/shellSprings.cc", "dEdR = stiffness*dr;", "dEdR = dr;", "Hookean force without K"),
+    ("common/src/kernels/shellSprings.cc", "realToFixedPoint(-force.z)", "realToFixedPoint(-force.y)",
+     "reaction force with the wrong component"),
+    ("common/src/kernels/shellPressure.cc",
+     "for (int block = shellBlockStart[shell]+LOCAL_ID; block < shellBlockStart[shell+1]; block += LOCAL_SIZE) {",
+     "for (int block = shellBlockStart[shell]+LOCAL_ID; "
+     "block < min(shellBlockStart[shell]+1, shellBlockStart[shell+1]); block += LOCAL_SIZE) {",
+     "only each shell's first block of 2048 triangles summed"),
+    ("common/src/kernels/shellPressure.cc", "blockArea += SQRT(an.x*an.x+an.y*an.y+an.z*an.z);",
+     "blockArea += an.x*an.x+an.y*an.y+an.z*an.z;", "area summed as squared areas"),
+    ("common/src/kernels/shellPressure.cc", "p = feedback.y*(1+feedback.x*", "p = feedback.y*(1-feedback.x*",
+     "feedback of the wrong sign"),
+    ("common/src/kernels/shellPressure.cc", "energy -= p*volume[0];", "energy += p*volume[0];",
+     "pressure energy of the wrong sign"),
+    ("common/src/kernels/shellPressure.cc", "ATOMIC_ADD(&forceBuffer[triangle.z+2*PADDED_NUM_ATOMS], fz);",
+     "ATOMIC_ADD(&forceBuffer[triangle.z+2*PADDED_NUM_ATOMS], fy);", "pressure force with the wrong component"),
+    ("common/src/kernels/shellPressure.cc", "for (int stride = SHELL_GROUP_SIZE/2; stride > 0; stride /= 2) {",
+     "for (int stride = SHELL_GROUP_SIZE/4; stride > 0; stride /= 2) {", "tree sum drops half the work group"),
+    ("common/src/kernels/frictionLeapfrog.cc",
+     "velocity.y = velocity.y*scale.x+(force[index+PADDED_NUM_ATOMS]*fixedPointScale)*scale.y;",
+     "velocity.y = velocity.y+(force[index+PADDED_NUM_ATOMS]*fixedPointScale)*scale.y;", "y velocity not damped"),
+    ("common/src/kernels/frictionLeapfrog.cc", "pos.z += velocity.z*dt;", "pos.z += velocity.x*dt;",
+     "z moved with the x velocity"),
+    ("common/src/CommonIntegrateFrictionLeapfrogStepKernel.cpp",
+     "values[i] = mm_double2(exp(-friction*dt/masses[i]), exp(-friction*dt/(2*masses[i]))*dt/masses[i]);",
+     "values[i] = mm_double2(exp(-friction*dt/masses[0]), exp(-friction*dt/(2*masses[i]))*dt/masses[i]);",
+     "every particle damped with particle 0's mass"),
+    ("common/src/CommonIntegrateFrictionLeapfrogStepKernel.cpp",
+     "values[i] = mm_double2(exp(-friction*dt/masses[i]), exp(-friction*dt/(2*masses[i]))*dt/masses[i]);",
+     "values[i] = mm_double2(exp(-friction*dt/masses[i]), exp(-friction*dt/(2*masses[i]))*dt);",
+     "acceleration without 1/m"),
+]
+
+
+def run(command: list[str], timeout: float) -> subprocess.CompletedProcess:
+    return subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+
+
+def configure(build: Path) -> None:
+    """A build of the C++ tests in ``build`` (configured once), built as the sources are now."""
+    if not (build / "CMakeCache.txt").exists():
+        done = run(["cmake", "-S", ".", "-B", str(build), "-DOPENMM_SHELL_BUILD_TESTS=ON",
+                    f"-DPython_EXECUTABLE={sys.executable}"], 600)
+        if done.returncode:
+            sys.exit(f"cmake configure failed:\n{done.stdout}{done.stderr}")
+    done = run(["cmake", "--build", str(build), "-j2"], 1800)
+    if done.returncode:
+        sys.exit(f"the unmutated plugin does not build:\n{done.stdout[-3000:]}{done.stderr[-3000:]}")
+    tests = run(["ctest", "--test-dir", str(build)], 1800)
+    if tests.returncode:
+        sys.exit(f"the unmutated plugin fails its C++ tests:\n{tests.stdout[-3000:]}")
+
+
+def test_mutant(build: Path, path: Path, snippet: str, mutation: str) -> str:
+    """Apply one mutant, rebuild, run the tests, restore; "killed", "survived", "not compiled" or
+    "not found" (the snippet is not in the file exactly once)."""
+    source = path.read_text()
+    if source.count(snippet) != 1:
+        return "not found"
+    try:
+        path.write_text(source.replace(snippet, mutation))
+        if run(["cmake", "--build", str(build), "-j2"], 1800).returncode:
+            return "not compiled"
+        try:
+            tests = run(["ctest", "--test-dir", str(build), "--timeout", "300"], 1800)
+        except subprocess.TimeoutExpired:
+            return "killed"
+        return "killed" if tests.returncode else "survived"
+    finally:
+        path.write_text(source)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--build", default="build/mutation", help="build directory of the C++ tests")
+    parser.add_argument("--only", default="", help="mutate only files whose path contains this")
+    args = parser.parse_args()
+    build = (ROOT / args.build).resolve()
+    configure(build)
+    results: dict[str, list[tuple[str, str]]] = defaultdict(list)
+    for file, snippet, mutation, what in MUTANTS:
+        if args.only not in file:
+            continue
+        began = time.perf_counter()
+        outcome = test_mutant(build, PLUGIN / file, snippet, mutation)
+        results[file].append((outcome, what))
+        print(f"{outcome:12s} {time.perf_counter() - began:5.0f} s  {file}: {what}", flush=True)
+    run(["cmake", "--build", str(build), "-j2"], 1800)  # the unmutated libraries again
+    print("\n| kernel file | mutants | killed | survived | not compiled | score |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    for file, outcomes in results.items():
+        counts = {k: sum(o == k for o, _ in outcomes) for k in ("killed", "survived", "not compiled", "not found")}
+        tested = counts["killed"] + counts["survived"]
+        score = f"{100 * counts['killed'] / tested:.0f} %" if tested else "-"
+        print(f"| `{file}` | {len(outcomes)} | {counts['killed']} | {counts['survived']} | {counts['not compiled']} | "
+              f"{score} |")
+    survivors = [(file, what) for file, outcomes in results.items() for o, what in outcomes if o == "survived"]
+    for file, what in survivors:
+        print(f"survived: {file}: {what}")
+    missing = [(file, what) for file, outcomes in results.items() for o, what in outcomes if o == "not found"]
+    for file, what in missing:
+        print(f"not found (update the snippet): {file}: {what}")
+    return 1 if survivors or missing else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
