@@ -300,8 +300,8 @@ inline void testShellCopies(Platform& platform, const Properties& properties, do
             ASSERT_EQUAL_TOL(forces[0][i][k]/scale, forces[1][i][k]/scale, tolerance);
 }
 
-/** Two steps of the friction leapfrog (Eqs. 5-6) with unequal masses, none zero, the second with another
- * step size and friction, against the update evaluated here from the forces at the start of each step:
+/** Three steps of the friction leapfrog (Eqs. 5-6) with unequal masses, none zero, the second with another
+ * step size, the third with another friction, against the update evaluated here from the forces at the start of each step:
  * v' = e^(-zeta dt/m) v + e^(-zeta dt/2m) dt F/m, x' = x + dt v'; the step count and time advance. */
 inline void testIntegratorStepWithUnequalMasses(Platform& platform, const Properties& properties, double tolerance) {
     System system;
@@ -319,11 +319,11 @@ inline void testIntegratorStepWithUnequalMasses(Platform& platform, const Proper
     context.setPositions(positions);
     context.setVelocities(velocities);
     double time = 0.0;
-    for (int step = 0; step < 2; step++) {
-        if (step == 1) {
+    for (int step = 0; step < 3; step++) {
+        if (step == 1)
             integrator.setStepSize(0.004);
+        if (step == 2)
             integrator.setFriction(2.5);
-        }
         const double dt = integrator.getStepSize(), friction = integrator.getFriction();
         State start = context.getState(State::Positions | State::Velocities | State::Forces);
         integrator.step(1);
