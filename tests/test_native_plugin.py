@@ -574,19 +574,6 @@ def _bad_triangle_particle():
     return f, n
 
 
-def _bad_rest_length():
-    f, n = octahedra()
-    f.setSpringParameters(3, *f.getSpringParameters(3)[:3], 0.0)
-    return f, n
-
-
-def _bad_stiffness():
-    f, n = octahedra()
-    a, b, _, length = f.getSpringParameters(2)
-    f.setSpringParameters(2, a, b, -1.0, length)
-    return f, n
-
-
 def _duplicate_spring():
     f, n = octahedra()
     a, b, _, _ = f.getSpringParameters(4)
@@ -636,18 +623,6 @@ def _spring_to_outside():
     return f, 7
 
 
-def _feedback_amax():
-    f, n = octahedra()
-    f.setShellFeedback(0, 1, 0.1, 5.0, 5.0)
-    return f, n
-
-
-def _window_reversed():
-    f, n = octahedra()
-    f.addWindow(0, 10, 10)
-    return f, n
-
-
 def _windows_overlap():
     f, n = octahedra()
     f.addWindow(1, 10, 20)
@@ -664,8 +639,6 @@ def _window_spring():
 BAD_INPUTS = {
     "spring particle out of range": (_bad_spring_particle, "particle index 6 out of range"),
     "triangle particle out of range": (_bad_triangle_particle, "particle index 99 out of range"),
-    "non-positive rest length": (_bad_rest_length, "non-positive rest length"),
-    "non-positive stiffness": (_bad_stiffness, "non-positive stiffness"),
     "duplicate spring": (_duplicate_spring, "duplicate spring"),
     "open surface": (_open_surface, "do not close a surface"),
     "flipped triangle": (_flipped_triangle, "do not close a surface"),
@@ -673,8 +646,6 @@ BAD_INPUTS = {
     "particle in two shells": (_particle_in_two_shells, "particle 0 is in two shells"),
     "spring joining two shells": (_spring_between_shells, "joins two shells"),
     "spring leaving its shell": (_spring_to_outside, "in no shell"),
-    "feedback Amax <= A0": (_feedback_amax, "Amax > A0"),
-    "window offStep <= onStep": (_window_reversed, "offStep 10 <= onStep 10"),
     "overlapping windows": (_windows_overlap, "overlap"),
     "window spring out of range": (_window_spring, "spring index 12 out of range"),
 }

@@ -21,7 +21,7 @@ namespace OpenMMShell {
  *
  * then the time advances by dt and the step count by one.  Particles of mass 0 do not move.
  * The forces are those of the integration force groups (all groups by default).
- * Constraints are not supported.  Velocities are half a step behind the positions
+ * Constraints are not supported; particle masses must be finite and non-negative.  Velocities are half a step behind the positions
  * (getVelocityTimeOffset() is dt/2), and the kinetic energy is computed from them as they are.
  */
 class OPENMM_EXPORT_SHELL FrictionLeapfrogIntegrator : public OpenMM::Integrator {
@@ -29,10 +29,14 @@ public:
     /**
      * Create a FrictionLeapfrogIntegrator.
      *
-     * @param stepSize  the step size dt (ps)
-     * @param friction  the friction coefficient zeta (amu/ps)
+     * @param stepSize  the step size dt (ps), finite and positive
+     * @param friction  the friction coefficient zeta (amu/ps), finite and non-negative
      */
     FrictionLeapfrogIntegrator(double stepSize, double friction);
+    /**
+     * Set the step size dt (ps), finite and positive.
+     */
+    void setStepSize(double size);
     /**
      * Get the friction coefficient zeta (amu/ps).
      */
@@ -40,7 +44,7 @@ public:
         return friction;
     }
     /**
-     * Set the friction coefficient zeta (amu/ps).
+     * Set the friction coefficient zeta (amu/ps), finite and non-negative.
      */
     void setFriction(double friction);
     /**

@@ -38,6 +38,10 @@ namespace OpenMMShell {
  * Context's step count at the force evaluation.  Alternatively change a spring's parameters
  * with setSpringParameters() and call updateParametersInContext().
  *
+ * Every value given to the setters must be finite (NaN and inf are refused with an OpenMMException
+ * naming the argument), and particle indices must be non-negative; what depends on the System
+ * (particle indices in range, closed shells, overlapping windows) is checked at Context creation.
+ *
  * Every particle belongs to at most one shell (the shell whose triangles use it), and a
  * spring may not join two shells, nor a shell to a particle outside it.  Springs whose
  * particles are in no shell are allowed.
@@ -85,7 +89,7 @@ public:
     /**
      * Add a shell with a constant pressure.
      *
-     * @param pressure  the pressure, in kJ/mol/nm^3
+     * @param pressure  the pressure, in kJ/mol/nm^3 (finite)
      * @return the index of the shell
      */
     int addShell(double pressure);
@@ -104,7 +108,9 @@ public:
      * @param gain   -1 (negative feedback), +1 (positive feedback) or 0 (constant pressure)
      * @param p0     the pressure at A = A0
      * @param A0     the reference area
-     * @param Amax   the area scale, which must exceed A0
+     * @param Amax   the area scale, which must exceed A0 (with Amax - A0 finite) unless gain is 0
+     *
+     * p0, A0 and Amax must be finite.
      */
     void setShellFeedback(int shell, int gain, double p0, double A0, double Amax);
     /**
@@ -125,8 +131,13 @@ public:
      *
      * @param shell           the shell to copy
      * @param copies          how many copies (>= 0)
-     * @param particleStride  the particle offset of one copy from the next (>= 1)
+     * @param particleStride  the particle offset of one copy from the next, larger than the
+     *                        difference of the shell's largest and smallest particle index (so
+     *                        that the copies share no particle)
      * @return the index of the first new shell
+     *
+     * Refused when a copied particle index, or the number of shells, triangles or springs, would
+     * not fit a 32-bit int.
      */
     int addShellCopies(int shell, int copies, int particleStride);
     /**
@@ -136,10 +147,10 @@ public:
     /**
      * Add a spring.
      *
-     * @param particle1   the first particle
-     * @param particle2   the second particle
-     * @param stiffness   K (kJ/mol/nm^2), positive
-     * @param restLength  l (nm), positive
+     * @param particle1   the first particle (>= 0)
+     * @param particle2   the second particle (>= 0, not particle1)
+     * @param stiffness   K (kJ/mol/nm^2), finite and positive
+     * @param restLength  l (nm), finite and positive
      * @return the index of the spring
      */
     int addSpring(int particle1, int particle2, double stiffness, double restLength);
@@ -164,7 +175,8 @@ public:
      */
     void setSpringLaw(SpringLaw law);
     /**
-     * Set the parameters of excited springs: stiffness K_ex and rest length f l.
+     * Set the parameters of excited springs: stiffness K_ex and rest length f l (both finite
+     * and positive).
      */
     void setExcitation(double excitedStiffness, double lengthFactor);
     /**
@@ -181,7 +193,7 @@ public:
     }
     /**
      * Add an excitation window: the spring is excited while onStep <= stepCount < offStep.
-     * The windows of one spring must not overlap.
+     * The windows of one spring must not overlap; spring >= 0 and offStep > onStep.
      *
      * @return the index of the window
      */

@@ -4,6 +4,7 @@
 
 #include "FrictionLeapfrogIntegrator.h"
 #include "ShellKernels.h"
+#include "internal/ShellChecks.h"
 #include "openmm/Context.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
@@ -19,10 +20,12 @@ FrictionLeapfrogIntegrator::FrictionLeapfrogIntegrator(double stepSize, double f
     setConstraintTolerance(1e-5);
 }
 
+void FrictionLeapfrogIntegrator::setStepSize(double size) {
+    Integrator::setStepSize(checkValue(size, Sign::Positive, "FrictionLeapfrogIntegrator", "stepSize"));
+}
+
 void FrictionLeapfrogIntegrator::setFriction(double friction) {
-    if (friction < 0)
-        throw OpenMMException("FrictionLeapfrogIntegrator: friction must not be negative");
-    this->friction = friction;
+    this->friction = checkValue(friction, Sign::NonNegative, "FrictionLeapfrogIntegrator", "friction");
 }
 
 void FrictionLeapfrogIntegrator::initialize(ContextImpl& contextRef) {
@@ -30,6 +33,8 @@ void FrictionLeapfrogIntegrator::initialize(ContextImpl& contextRef) {
         throw OpenMMException("This Integrator is already bound to a context");
     if (contextRef.getSystem().getNumConstraints() > 0)
         throw OpenMMException("FrictionLeapfrogIntegrator does not support constraints");
+    for (int i = 0; i < contextRef.getSystem().getNumParticles(); i++)
+        checkValue(contextRef.getSystem().getParticleMass(i), Sign::NonNegative, "FrictionLeapfrogIntegrator", "mass of particle "+to_string(i));
     context = &contextRef;
     owner = &contextRef.getOwner();
     kernel = context->getPlatform().createKernel(IntegrateFrictionLeapfrogStepKernel::Name(), contextRef);

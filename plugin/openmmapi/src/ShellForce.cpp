@@ -3,6 +3,7 @@
  * -------------------------------------------------------------------------- */
 
 #include "ShellForce.h"
+#include "internal/ShellChecks.h"
 #include "internal/ShellForceImpl.h"
 #include "openmm/OpenMMException.h"
 #include <set>
@@ -20,19 +21,30 @@ void checkIndex(int index, int size, const char* what) {
         throw OpenMMException(string("ShellForce: ")+what+" index "+to_string(index)+" out of range (there are "+to_string(size)+")");
 }
 
+/** The particles and parameters of a spring, checked (particles distinct and not negative, K and l finite and positive). */
+void checkSpring(const string& where, int particle1, int particle2, double stiffness, double restLength) {
+    checkIndex32(particle1, where, "particle1");
+    checkIndex32(particle2, where, "particle2");
+    if (particle1 == particle2)
+        throw OpenMMException(where+": the spring joins particle "+to_string(particle1)+" to itself");
+    checkValue(stiffness, Sign::Positive, where, "stiffness");
+    checkValue(restLength, Sign::Positive, where, "restLength");
+}
+
 } // namespace
 
 ShellForce::ShellForce() : law(Cubic), excitedStiffness(10.0), excitedLengthFactor(0.5), windowsChanged(false) {
 }
 
 int ShellForce::addShell(double pressure) {
+    checkValue(pressure, Sign::Any, "ShellForce.addShell", "pressure");
     shells.push_back(ShellInfo(pressure));
     return shells.size()-1;
 }
 
 void ShellForce::setShellPressure(int shell, double pressure) {
     checkIndex(shell, shells.size(), "shell");
-    shells[shell].pressure = pressure;
+    shells[shell].pressure = checkValue(pressure, Sign::Any, "ShellForce.setShellPressure", "pressure");
 }
 
 double ShellForce::getShellPressure(int shell) const {
@@ -42,8 +54,15 @@ double ShellForce::getShellPressure(int shell) const {
 
 void ShellForce::setShellFeedback(int shell, int gain, double p0, double A0, double Amax) {
     checkIndex(shell, shells.size(), "shell");
+    const string where = "ShellForce.setShellFeedback";
     if (gain < -1 || gain > 1)
-        throw OpenMMException("ShellForce: feedback gain of shell "+to_string(shell)+" must be -1, 0 or 1, not "+to_string(gain));
+        throw OpenMMException(where+": gain of shell "+to_string(shell)+" must be -1, 0 or 1, not "+to_string(gain));
+    checkValue(p0, Sign::Any, where, "p0");
+    checkValue(A0, Sign::Any, where, "A0");
+    checkValue(Amax, Sign::Any, where, "Amax");
+    if (gain != 0 && !(std::isfinite(Amax-A0) && Amax > A0))
+        throw OpenMMException(where+": feedback of shell "+to_string(shell)+" needs Amax > A0 with Amax - A0 finite (Amax = "+
+                              formatValue(Amax)+", A0 = "+formatValue(A0)+")");
     ShellInfo& info = shells[shell];
     info.gain = gain;
     info.p0 = p0;
@@ -62,6 +81,9 @@ void ShellForce::getShellFeedback(int shell, int& gain, double& p0, double& A0, 
 
 int ShellForce::addTriangle(int shell, int particle1, int particle2, int particle3) {
     checkIndex(shell, shells.size(), "shell");
+    checkIndex32(particle1, "ShellForce.addTriangle", "particle1");
+    checkIndex32(particle2, "ShellForce.addTriangle", "particle2");
+    checkIndex32(particle3, "ShellForce.addTriangle", "particle3");
     triangles.push_back(TriangleInfo(shell, particle1, particle2, particle3));
     return triangles.size()-1;
 }
@@ -79,6 +101,7 @@ int ShellForce::addShellCopies(int shell, int copies, int particleStride) {
     checkIndex(shell, shells.size(), "shell");
     if (copies < 0 || particleStride < 1)
         throw OpenMMException("ShellForce: addShellCopies needs copies >= 0 and particleStride >= 1, got "+to_string(copies)+" and "+to_string(particleStride));
+    const string where = "ShellForce.addShellCopies";
     vector<TriangleInfo> shellTriangles;
     set<int> particles;
     for (const TriangleInfo& t : triangles)
@@ -90,6 +113,18 @@ int ShellForce::addShellCopies(int shell, int copies, int particleStride) {
     for (const SpringInfo& spring : springs)
         if (particles.count(spring.particle1) != 0 && particles.count(spring.particle2) != 0)
             shellSprings.push_back(spring);
+    if (copies > 0 && !particles.empty()) {
+        const long long span = *particles.rbegin()-*particles.begin();
+        if (particleStride <= span)
+            throw OpenMMException(where+": particleStride "+to_string(particleStride)+" must exceed the span of shell "+to_string(shell)+
+                                  "'s particle indices ("+to_string(span)+"), or the copies would share particles");
+        checkIndex32(*particles.rbegin()+(long long) copies*particleStride, where,
+                     "the last copy's largest particle index (copies "+to_string(copies)+" x particleStride "+to_string(particleStride)+" + "+
+                     to_string(*particles.rbegin())+")");
+    }
+    checkIndex32(shells.size()+(long long) copies, where, "the number of shells");
+    checkIndex32(triangles.size()+(long long) copies*shellTriangles.size(), where, "the number of triangles");
+    checkIndex32(springs.size()+(long long) copies*shellSprings.size(), where, "the number of springs");
     const int first = shells.size();
     triangles.reserve(triangles.size()+copies*shellTriangles.size());
     springs.reserve(springs.size()+copies*shellSprings.size());
@@ -105,6 +140,7 @@ int ShellForce::addShellCopies(int shell, int copies, int particleStride) {
 }
 
 int ShellForce::addSpring(int particle1, int particle2, double stiffness, double restLength) {
+    checkSpring("ShellForce.addSpring", particle1, particle2, stiffness, restLength);
     springs.push_back(SpringInfo(particle1, particle2, stiffness, restLength));
     return springs.size()-1;
 }
@@ -120,6 +156,7 @@ void ShellForce::getSpringParameters(int index, int& particle1, int& particle2, 
 
 void ShellForce::setSpringParameters(int index, int particle1, int particle2, double stiffness, double restLength) {
     checkIndex(index, springs.size(), "spring");
+    checkSpring("ShellForce.setSpringParameters (spring "+to_string(index)+")", particle1, particle2, stiffness, restLength);
     springs[index] = SpringInfo(particle1, particle2, stiffness, restLength);
     changedSprings.insert(index);
 }
@@ -131,11 +168,16 @@ void ShellForce::setSpringLaw(SpringLaw law) {
 }
 
 void ShellForce::setExcitation(double excitedStiffness, double lengthFactor) {
+    checkValue(excitedStiffness, Sign::Positive, "ShellForce.setExcitation", "excitedStiffness");
+    checkValue(lengthFactor, Sign::Positive, "ShellForce.setExcitation", "lengthFactor");
     this->excitedStiffness = excitedStiffness;
     this->excitedLengthFactor = lengthFactor;
 }
 
 int ShellForce::addWindow(int spring, long long onStep, long long offStep) {
+    checkIndex32(spring, "ShellForce.addWindow", "spring");
+    if (offStep <= onStep)
+        throw OpenMMException("ShellForce.addWindow: window of spring "+to_string(spring)+" has offStep "+to_string(offStep)+" <= onStep "+to_string(onStep));
     windows.push_back(WindowInfo(spring, onStep, offStep));
     windowsChanged = true;
     return windows.size()-1;

@@ -9,7 +9,6 @@
 #include <algorithm>
 #include <array>
 #include <map>
-#include <sstream>
 #include <string>
 #include <tuple>
 
@@ -23,13 +22,6 @@ namespace {
     throw OpenMMException("ShellForce: "+message);
 }
 
-string str(double x) {
-    stringstream s;
-    s.precision(17);
-    s << x;
-    return s.str();
-}
-
 } // namespace
 
 ShellForceImpl::ShellForceImpl(const ShellForce& owner) : owner(owner) {
@@ -38,38 +30,13 @@ ShellForceImpl::ShellForceImpl(const ShellForce& owner) : owner(owner) {
 ShellForceImpl::~ShellForceImpl() {
 }
 
-void ShellForceImpl::validateShells(const ShellForce& force) {
-    for (int shell = 0; shell < force.getNumShells(); shell++) {
-        int gain;
-        double p0, A0, Amax;
-        force.getShellFeedback(shell, gain, p0, A0, Amax);
-        if (gain < -1 || gain > 1)
-            fail("feedback gain of shell "+to_string(shell)+" must be -1, 0 or 1, not "+to_string(gain));
-        if (gain != 0 && !(Amax > A0))
-            fail("feedback of shell "+to_string(shell)+" needs Amax > A0 (Amax = "+str(Amax)+", A0 = "+str(A0)+")");
-    }
-}
-
 void ShellForceImpl::validateSpring(const ShellForce& force, int index, int numParticles) {
     int p1, p2;
     double stiffness, restLength;
     force.getSpringParameters(index, p1, p2, stiffness, restLength);
     for (int p : {p1, p2})
-        if (p < 0 || p >= numParticles)
+        if (p >= numParticles)
             fail("spring "+to_string(index)+" has particle index "+to_string(p)+" out of range (the System has "+to_string(numParticles)+" particles)");
-    if (p1 == p2)
-        fail("spring "+to_string(index)+" joins particle "+to_string(p1)+" to itself");
-    if (!(stiffness > 0))
-        fail("spring "+to_string(index)+" has non-positive stiffness "+str(stiffness));
-    if (!(restLength > 0))
-        fail("spring "+to_string(index)+" has non-positive rest length "+str(restLength));
-}
-
-void ShellForceImpl::validateExcitation(const ShellForce& force) {
-    if (!(force.getExcitedStiffness() > 0))
-        fail("non-positive excited stiffness "+str(force.getExcitedStiffness()));
-    if (!(force.getExcitedLengthFactor() > 0))
-        fail("non-positive excitation length factor "+str(force.getExcitedLengthFactor()));
 }
 
 void ShellForceImpl::validateWindows(const ShellForce& force) {
@@ -79,10 +46,8 @@ void ShellForceImpl::validateWindows(const ShellForce& force) {
         int spring;
         long long onStep, offStep;
         force.getWindowParameters(i, spring, onStep, offStep);
-        if (spring < 0 || spring >= force.getNumSprings())
+        if (spring >= force.getNumSprings())
             fail("window "+to_string(i)+" has spring index "+to_string(spring)+" out of range (there are "+to_string(force.getNumSprings())+" springs)");
-        if (offStep <= onStep)
-            fail("window "+to_string(i)+" of spring "+to_string(spring)+" has offStep "+to_string(offStep)+" <= onStep "+to_string(onStep));
         windows.push_back(make_tuple(spring, onStep, offStep, i));
     }
     sort(windows.begin(), windows.end());
@@ -120,8 +85,6 @@ void ShellForceImpl::groupWindows(const ShellForce& force, const vector<int>& sp
 
 void ShellForceImpl::validate(const ShellForce& force, int numParticles) {
     int numShells = force.getNumShells();
-    validateShells(force);
-    validateExcitation(force);
 
     // Triangles: particles, membership of particles in shells.
 
@@ -132,10 +95,8 @@ void ShellForceImpl::validate(const ShellForce& force, int numParticles) {
     for (int i = 0; i < force.getNumTriangles(); i++) {
         int shell, p[3];
         force.getTriangleParameters(i, shell, p[0], p[1], p[2]);
-        if (shell < 0 || shell >= numShells)
-            fail("triangle "+to_string(i)+" has shell index "+to_string(shell)+" out of range");
         for (int j = 0; j < 3; j++)
-            if (p[j] < 0 || p[j] >= numParticles)
+            if (p[j] >= numParticles)
                 fail("triangle "+to_string(i)+" has particle index "+to_string(p[j])+" out of range (the System has "+to_string(numParticles)+" particles)");
         if (p[0] == p[1] || p[1] == p[2] || p[2] == p[0])
             fail("triangle "+to_string(i)+" repeats a particle ("+to_string(p[0])+", "+to_string(p[1])+", "+to_string(p[2])+")");
@@ -223,8 +184,6 @@ vector<pair<int, int> > ShellForceImpl::getBondedParticles() const {
 
 void ShellForceImpl::updateParametersInContext(ContextImpl& context, const vector<int>& changedSprings, bool windowsChanged) {
     int numParticles = context.getSystem().getNumParticles();
-    validateShells(owner);
-    validateExcitation(owner);
     for (int index : changedSprings)
         validateSpring(owner, index, numParticles);
     if (windowsChanged)

@@ -6,6 +6,7 @@
 #include "FrictionLeapfrogIntegrator.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/serialization/SerializationNode.h"
+#include <memory>
 
 using namespace OpenMMShell;
 using namespace OpenMM;
@@ -25,8 +26,9 @@ void FrictionLeapfrogIntegratorProxy::serialize(const void* object, Serializatio
 void* FrictionLeapfrogIntegratorProxy::deserialize(const SerializationNode& node) const {
     if (node.getIntProperty("version") != 1)
         throw OpenMMException("FrictionLeapfrogIntegratorProxy: unsupported version number");
-    FrictionLeapfrogIntegrator* integrator = new FrictionLeapfrogIntegrator(node.getDoubleProperty("stepSize"), node.getDoubleProperty("friction"));
+    // Owned here until returned, so that a missing or invalid property later on leaks nothing.
+    std::unique_ptr<FrictionLeapfrogIntegrator> integrator(new FrictionLeapfrogIntegrator(node.getDoubleProperty("stepSize"), node.getDoubleProperty("friction")));
     integrator->setConstraintTolerance(node.getDoubleProperty("constraintTolerance"));
     integrator->setIntegrationForceGroups(node.getIntProperty("integrationForceGroups", 0xFFFFFFFF));
-    return integrator;
+    return integrator.release();
 }

@@ -6,6 +6,7 @@
 #include "ShellForce.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/serialization/SerializationNode.h"
+#include <memory>
 
 using namespace OpenMMShell;
 using namespace OpenMM;
@@ -55,26 +56,21 @@ void ShellForceProxy::serialize(const void* object, SerializationNode& node) con
 void* ShellForceProxy::deserialize(const SerializationNode& node) const {
     if (node.getIntProperty("version") != 1)
         throw OpenMMException("ShellForceProxy: unsupported version number");
-    ShellForce* force = new ShellForce();
-    try {
-        force->setForceGroup(node.getIntProperty("forceGroup", 0));
-        force->setName(node.getStringProperty("name", force->getName()));
-        force->setSpringLaw((ShellForce::SpringLaw) node.getIntProperty("springLaw"));
-        force->setExcitation(node.getDoubleProperty("excitedStiffness"), node.getDoubleProperty("excitedLengthFactor"));
-        for (const SerializationNode& shell : node.getChildNode("Shells").getChildren()) {
-            int index = force->addShell(shell.getDoubleProperty("p"));
-            force->setShellFeedback(index, shell.getIntProperty("gain"), shell.getDoubleProperty("p0"), shell.getDoubleProperty("A0"), shell.getDoubleProperty("Amax"));
-        }
-        for (const SerializationNode& triangle : node.getChildNode("Triangles").getChildren())
-            force->addTriangle(triangle.getIntProperty("s"), triangle.getIntProperty("p1"), triangle.getIntProperty("p2"), triangle.getIntProperty("p3"));
-        for (const SerializationNode& spring : node.getChildNode("Springs").getChildren())
-            force->addSpring(spring.getIntProperty("p1"), spring.getIntProperty("p2"), spring.getDoubleProperty("k"), spring.getDoubleProperty("l"));
-        for (const SerializationNode& window : node.getChildNode("Windows").getChildren())
-            force->addWindow(window.getIntProperty("spring"), window.getLongProperty("on"), window.getLongProperty("off"));
+    // Owned here until returned, so that a missing or invalid property later on leaks nothing.
+    std::unique_ptr<ShellForce> force(new ShellForce());
+    force->setForceGroup(node.getIntProperty("forceGroup", 0));
+    force->setName(node.getStringProperty("name", force->getName()));
+    force->setSpringLaw((ShellForce::SpringLaw) node.getIntProperty("springLaw"));
+    force->setExcitation(node.getDoubleProperty("excitedStiffness"), node.getDoubleProperty("excitedLengthFactor"));
+    for (const SerializationNode& shell : node.getChildNode("Shells").getChildren()) {
+        int index = force->addShell(shell.getDoubleProperty("p"));
+        force->setShellFeedback(index, shell.getIntProperty("gain"), shell.getDoubleProperty("p0"), shell.getDoubleProperty("A0"), shell.getDoubleProperty("Amax"));
     }
-    catch (...) {
-        delete force;
-        throw;
-    }
-    return force;
+    for (const SerializationNode& triangle : node.getChildNode("Triangles").getChildren())
+        force->addTriangle(triangle.getIntProperty("s"), triangle.getIntProperty("p1"), triangle.getIntProperty("p2"), triangle.getIntProperty("p3"));
+    for (const SerializationNode& spring : node.getChildNode("Springs").getChildren())
+        force->addSpring(spring.getIntProperty("p1"), spring.getIntProperty("p2"), spring.getDoubleProperty("k"), spring.getDoubleProperty("l"));
+    for (const SerializationNode& window : node.getChildNode("Windows").getChildren())
+        force->addWindow(window.getIntProperty("spring"), window.getLongProperty("on"), window.getLongProperty("off"));
+    return force.release();
 }

@@ -45,21 +45,15 @@ public:
      */
     static void validate(const ShellForce& force, int numParticles);
     /**
-     * Check the pressure feedback of every shell.
-     */
-    static void validateShells(const ShellForce& force);
-    /**
-     * Check the parameters of one spring (particles in range, distinct, positive K and l).
+     * Check that the particles of one spring are in the System (the setters of ShellForce have
+     * checked everything that does not depend on the System: finite values, signs, feedback, windows
+     * one by one).
      */
     static void validateSpring(const ShellForce& force, int index, int numParticles);
     /**
-     * Check the windows (spring in range, offStep > onStep, no overlap within a spring).
+     * Check the windows together (spring in range, no overlap within a spring).
      */
     static void validateWindows(const ShellForce& force);
-    /**
-     * Check the excitation parameters.
-     */
-    static void validateExcitation(const ShellForce& force);
     /**
      * The windows as the kernels store them: grouped by slot (spring i goes to slot springSlot[i],
      * one slot per spring) and sorted by onStep within a slot; slot s holds windows
