@@ -2,14 +2,14 @@
 
 Each example builds shells (a tetrahedron, an icosphere of 0 or 1 subdivisions, or a fullerene) with
 their springs, feedback, excitation, windows and copies, a System and a NativeFrictionLeapfrogIntegrator,
-from values that are either valid (finite, in bounded physical ranges, dt small against the friction's
-time scale), refused (NaN, inf, 0 or negative where the API needs a positive value, indices that
+from values that are either valid (finite, in bounded physical ranges: pressures in units of K / l so
+that the springs hold them, dt <= 0.01 so that zeta dt / m <= 0.2), refused (NaN, inf, 0 or negative where the API needs a positive value, indices that
 overflow 32 or 64 bits, windows that overlap, particles out of range) or accepted but violent (finite
 values of extreme size: 1e300 stiffness or pressure, a friction of 0). The property:
 
 * a draw with a refused value raises OpenMMException or OverflowError (SWIG) with one line, at the
   call that receives it or at Context creation, and never reaches a step;
-* a draw of accepted values only builds without a word and stores the values as given;
+* a draw with a violent value and none refused builds without a word and stores the values as given;
 * a draw of valid values only runs 100 steps on the named platform and every position stays finite.
 
 The API refuses by finiteness and sign, not by size (units are the user's), so an accepted but violent
