@@ -3,9 +3,10 @@
 Each example builds shells (a tetrahedron, an icosphere of 0 or 1 subdivisions, or a fullerene) with
 their springs, feedback, excitation, windows and copies, a System and a NativeFrictionLeapfrogIntegrator,
 from values that are either valid (finite, in bounded physical ranges: pressures in units of K / l so
-that the springs hold them, dt <= 0.01 so that zeta dt / m <= 0.2), refused (NaN, inf, 0 or negative where the API needs a positive value, indices that
-overflow 32 or 64 bits, windows that overlap, particles out of range) or accepted but violent (finite
-values of extreme size: 1e300 stiffness or pressure, a friction of 0). The property:
+that the springs hold them, dt <= 0.01 so that zeta dt / m <= 0.2), refused (NaN, inf, 0 or negative
+where the API needs a positive value, indices that overflow 32 or 64 bits, windows that overlap,
+particles out of range) or accepted but violent (finite values of extreme size: 1e300 stiffness or
+pressure, a friction of 0). The property:
 
 * a draw with a refused value raises OpenMMException or OverflowError (SWIG) with one line, at the
   call that receives it or at Context creation, and never reaches a step;
