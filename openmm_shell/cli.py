@@ -58,6 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     from openmm_shell.run.runner import RunError, resumed_run, start_run
 
     args = _parser().parse_args(argv)
+    out: Path | None = None
     try:
         if args.command in TOOLS:
             return args.tool.main(args)
@@ -87,7 +88,8 @@ def main(argv: list[str] | None = None) -> int:
               "`openmm-shell resume DIR`", file=sys.stderr)
         return 130
     except OSError as exc:
-        print(f"openmm-shell: cannot write output: {exc.strerror or exc} ({exc.filename or ''})", file=sys.stderr)
+        where = exc.filename or ("the run directory" if out is None else f"a file in {out}")
+        print(f"openmm-shell: cannot write output: {exc.strerror or exc} ({where})", file=sys.stderr)
         return 1
     except MemoryError:  # the estimate of load_scene let through a run that did not fit after all
         print("openmm-shell: error: out of memory (lower run.replicas or the network's size)", file=sys.stderr)

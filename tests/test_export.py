@@ -52,7 +52,7 @@ def test_export_every_and_refusals(run_dir, tmp_path, capsys):
     entries = ET.parse(run_dir / "trajectory.pvd").getroot().find("Collection").findall("DataSet")
     assert [e.get("file") for e in entries] == ["frames/frame_000000.vtu", "frames/frame_000003.vtu"]
     assert main(["export", str(tmp_path)]) == 2
-    assert "no scene.toml" in capsys.readouterr().out
+    assert "no scene.toml" in capsys.readouterr().err
     (tmp_path / "scene.toml").write_text((run_dir / "scene.toml").read_text())
     assert main(["export", str(tmp_path)]) == 2
-    assert "no trajectory.dcd" in capsys.readouterr().out
+    assert "no trajectory.dcd" in capsys.readouterr().err

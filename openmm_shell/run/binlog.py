@@ -109,6 +109,10 @@ class BinaryLog:
         self.flush()
         return HEADER_BYTES + self.rows * self.dtype.itemsize
 
+    def fileno(self) -> int:
+        """The file descriptor (to sync it to the disk, after :meth:`size` has written the buffer)."""
+        return self._file.fileno()
+
     def close(self) -> None:
         """Flush and close the file."""
         try:

@@ -9,10 +9,10 @@ units); a field is NaN on the cells it does not describe.
 
 Why VTU + PVD rather than XDMF: meshio writes XDMF time series with their data in HDF5 (h5py,
 one more dependency) and one file that a killed export leaves half-written; a VTU file per
-frame is self-contained, each written to a temporary name and renamed, so every frame on disk is
-whole. ParaView opens the ``.pvd`` as a time series; OVITO can open the numbered ``.vtu`` files as a
-file sequence (its VTK XML reader; neither viewer is installed here: the tests read the files
-back with meshio).
+frame is self-contained, each written to a hidden temporary name (``frames/.frame_<k>.vtu.tmp``,
+removed if the write fails) and renamed, so every frame on disk is whole. ParaView opens the
+``.pvd`` as a time series; OVITO can open the numbered ``.vtu`` files as a file sequence (its
+VTK XML reader; neither viewer is installed here: the tests read the files back with meshio).
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from openmm_shell.model.network import ShellNetwork, spring_lengths, triangle_areas
-from openmm_shell.run.scenes import load_scene, scene_network
+from openmm_shell.run.files import recorded_scene
 from openmm_shell.run.trajectory import DCDWriter
 
 
@@ -46,9 +46,18 @@ def shell_mesh(network: ShellNetwork, positions: np.ndarray):
 def _write_atomic(mesh, path: Path) -> None:
     import meshio
 
-    tmp = path.with_name(path.name + ".tmp.vtu")
-    meshio.write(tmp, mesh, file_format="vtu")
-    os.replace(tmp, path)
+    _replace_atomic(path, lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))
+
+
+def _replace_atomic(path: Path, write) -> None:
+    """Write ``path`` by ``write(tmp)`` to the hidden ``.<name>.tmp`` beside it, then rename;
+    the temporary file is removed if the write fails."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def dcd_positions(path: str | Path, n_atoms: int) -> np.ndarray:
@@ -58,6 +67,11 @@ def dcd_positions(path: str | Path, n_atoms: int) -> np.ndarray:
     frame_bytes = 3 * (4 + 4 * n_atoms + 4)
     with open(path, "rb") as handle:
         header = handle.read(DCDWriter._HEADER)
+        if len(header) < DCDWriter._HEADER or header[4:8] != b"CORD":
+            what = f"{len(header)} bytes, shorter than its {DCDWriter._HEADER}-byte header" if len(
+                header) < DCDWriter._HEADER else "no DCD header"
+            raise ValueError(f"{path} is truncated or not a DCD file ({what}; a disk that filled up, or a run "
+                             "killed while creating it): no frames to export")
         counted = struct.unpack("<i", header[8:12])[0]
         atoms = struct.unpack("<i", header[-8:-4])[0]
         if atoms != n_atoms:
@@ -82,6 +96,12 @@ def export_run(run_dir: str | Path, every: int = 1) -> Path:
     ------
     FileNotFoundError
         If the directory has no scene.toml or no trajectory.dcd (run with output.trajectory_interval > 0).
+    ValueError
+        If the DCD is truncated or holds another number of atoms.
+    RunError, SceneError
+        If the run directory is damaged (see :func:`~openmm_shell.run.files.recorded_scene`).
+
+    The network is the run's copy (``network.npz``), not the input mesh read again.
     """
     run = Path(run_dir)
     if not (run / "scene.toml").exists():
@@ -90,8 +110,7 @@ def export_run(run_dir: str | Path, every: int = 1) -> Path:
         raise FileNotFoundError(f"{run}: no trajectory.dcd (run with output.trajectory_interval > 0)")
     if not (isinstance(every, int) and every >= 1):
         raise ValueError(f"every must be an integer >= 1, got {every!r}")
-    scene = load_scene(run / "scene.toml")
-    network = scene_network(scene)
+    scene, network = recorded_scene(run)
     _write_atomic(shell_mesh(network, network.positions), run / "network.vtu")
     frames = dcd_positions(run / "trajectory.dcd", network.n_vertices)
     interval = scene["output"]["trajectory_interval"]
@@ -104,7 +123,5 @@ def export_run(run_dir: str | Path, every: int = 1) -> Path:
     pvd = run / "trajectory.pvd"
     text = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
             + "".join(e + "\n" for e in entries) + "  </Collection>\n</VTKFile>\n")
-    tmp = pvd.with_name(pvd.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, pvd)
+    _replace_atomic(pvd, lambda tmp: tmp.write_text(text))
     return pvd

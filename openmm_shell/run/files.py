@@ -1,5 +1,6 @@
-"""The run directory on disk: refusing an occupied one, atomic writes, trimming a half-written
-row, the checkpoint to resume from, and the versions a result depends on."""
+"""The run directory on disk: refusing an occupied one, atomic and synced writes, trimming a
+half-written row, the copy of the network a run was built from, the checkpoint to resume from
+(checked against the files on disk), and the versions a result depends on."""
 
 from __future__ import annotations
 
@@ -7,18 +8,28 @@ import json
 import os
 import platform as host
 import sys
+import tomllib
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 import openmm as mm
 
+from openmm_shell.model.network import ShellNetwork
 from openmm_shell.run.binlog import BINARY_FILES
-from openmm_shell.run.scenes import dump_scene
+from openmm_shell.run.scenes import NETWORK_ERRORS, dump_scene, load_scene, scene_network
 
+#: The copy of the network a run was built from, which resume and export read (never the mesh again).
+NETWORK_COPY = "network.npz"
 #: Every file a run directory can hold.
-RUN_FILES = ("scene.toml", "area.csv", "events.csv", "summary.json", "checkpoint.json", "topology.pdb",
-             "trajectory.dcd", *BINARY_FILES)
+RUN_FILES = ("scene.toml", NETWORK_COPY, "area.csv", "events.csv", "summary.json", "checkpoint.json",
+             "topology.pdb", "trajectory.dcd", *BINARY_FILES)
+#: The keys of checkpoint.json and their JSON types.
+CHECKPOINT_KEYS = {"step": int, "engine": dict, "events_written": int, "sizes": dict, "dcd_frames": int,
+                   "info": dict, "inverted_since": list, "wall_used": (int, float)}
+#: What to do with a run directory that cannot be resumed.
+START_AGAIN = "start the run again with `openmm-shell run ... --overwrite`"
 
 
 class RunError(RuntimeError):
@@ -31,25 +42,106 @@ def refuse_occupied(out: Path, files: tuple[str, ...], overwrite: bool) -> None:
         raise RunError(f"{out} already holds a run: use --overwrite to replace it, or `openmm-shell resume {out}`")
 
 
-def prepare_directory(out: Path, scene: dict[str, dict[str, Any]], files: tuple[str, ...]) -> None:
-    """Create ``out``, clear ``files`` from it and write the resolved ``scene.toml``."""
+def prepare_directory(out: Path, scene: dict[str, dict[str, Any]], files: tuple[str, ...],
+                      network: ShellNetwork) -> None:
+    """Create ``out``, clear ``files`` from it and write the resolved ``scene.toml`` and the
+    copy of ``network`` (:data:`NETWORK_COPY`)."""
     out.mkdir(parents=True, exist_ok=True)
     for name in files:
         (out / name).unlink(missing_ok=True)
-    (out / "scene.toml").write_text(dump_scene(scene))
+    write_atomic(out / "scene.toml", dump_scene(scene))
+    write_atomic(out / NETWORK_COPY, network.save)
+
+
+def recorded_scene(out: Path) -> tuple[dict[str, dict[str, Any]], ShellNetwork]:
+    """The scene of the run in ``out`` (``scene.toml``) and the network it was built from: the
+    copy :data:`NETWORK_COPY`, so that an input mesh edited or moved since is never read; a run
+    directory without a copy (written before copies were kept) builds it from the scene.
+
+    A scene with ``network.kind = "file"`` is validated against the copy; the scene returned
+    still names the original ``network.path``.
+    """
+    copy = out / NETWORK_COPY
+    try:
+        recorded = tomllib.loads((out / "scene.toml").read_text()).get("network")
+    except (OSError, ValueError):  # a damaged scene.toml: load_scene names what is wrong with it
+        recorded = None
+    by_copy = isinstance(recorded, dict) and recorded.get("kind") == "file" and copy.exists()
+    scene = load_scene(out / "scene.toml", [f"network.path={json.dumps(str(copy))}"] if by_copy else [])
+    if by_copy:
+        scene["network"]["path"] = recorded["path"]
+    if not copy.exists():
+        return scene, scene_network(scene)
+    try:
+        return scene, ShellNetwork.load(copy)
+    except NETWORK_ERRORS as exc:
+        raise RunError(f"{copy}: the copy of the run's network is damaged ({exc}); {START_AGAIN}") from None
+
+
+def read_json(path: Path) -> dict[str, Any]:
+    """The JSON object in ``path``; RunError naming the file if it is not one (cut off by a crash)."""
+    try:
+        data = json.loads(path.read_bytes())
+    except (ValueError, RecursionError) as exc:
+        raise RunError(f"{path} is damaged (not JSON: {exc}); {START_AGAIN}") from None
+    if not isinstance(data, dict):
+        raise RunError(f"{path} is damaged (not a JSON object); {START_AGAIN}")
+    return data
 
 
 def resumable_checkpoint(out: Path) -> dict[str, Any]:
-    """The last ``checkpoint.json`` of the unfinished run in ``out``; RunError if there is none to resume."""
+    """The last ``checkpoint.json`` of the unfinished run in ``out``, its keys checked; RunError
+    if there is none to resume, if the run completed or stopped, or if a file is damaged."""
     if not (out / "scene.toml").exists():
         raise RunError(f"{out} holds no run (no scene.toml)")
     summary = out / "summary.json"
-    if summary.exists() and json.loads(summary.read_text()).get("status") == "completed":
-        raise RunError(f"{out}: the run has already completed")
+    if summary.exists():
+        try:
+            status = read_json(summary)
+        except RunError as exc:
+            raise RunError(f"{exc} (or delete {summary} to resume from the last checkpoint)") from None
+        if status.get("status") == "completed":
+            raise RunError(f"{out}: the run has already completed")
+        if status.get("status") == "failed":
+            raise RunError(f"{out}: the run stopped ({status.get('error')}); a resume would stop again: change "
+                           "that setting and start the run again with --overwrite")
     if not (out / "checkpoint.json").exists():
         raise RunError(f"{out}: no checkpoint.json, the run died before its first checkpoint; "
                        "start it again with --overwrite")
-    return json.loads((out / "checkpoint.json").read_text())
+    checkpoint = read_json(out / "checkpoint.json")
+    for key, kind in CHECKPOINT_KEYS.items():
+        if not isinstance(checkpoint.get(key), kind) or isinstance(checkpoint[key], bool):
+            raise RunError(f"{out / 'checkpoint.json'} is damaged (key {key!r} missing or not a "
+                           f"{getattr(kind, '__name__', 'number')}); {START_AGAIN}")
+    return checkpoint
+
+
+def check_sizes(out: Path, sizes: dict[str, Any]) -> None:
+    """Refuse a checkpoint that records more of a file than is on disk: a file that lost writes
+    (a crash before its data reached the disk) cannot continue exactly, and cutting it to the
+    recorded size would pad it with NUL bytes.
+
+    Parameters
+    ----------
+    out : Path
+    sizes : dict
+        File name -> bytes (a checkpoint's ``sizes``, with the DCD's from its frame count).
+    """
+    for name, size in sizes.items():
+        if name not in RUN_FILES or not isinstance(size, int) or isinstance(size, bool) or size < 0:
+            raise RunError(f"{out / 'checkpoint.json'} is damaged (size {size!r} of {name!r}); {START_AGAIN}")
+        path = out / name
+        held = path.stat().st_size if path.exists() else None
+        if held is None or held < size:
+            has = "is missing" if held is None else f"holds {held} bytes"
+            raise RunError(f"{path} {has}, fewer than the {size} that checkpoint.json records (writes lost in a "
+                           f"crash?): the run cannot continue exactly; {START_AGAIN}")
+
+
+def sync(handle: IO) -> None:
+    """Flush ``handle`` and have the operating system write it to the disk (fsync)."""
+    handle.flush()
+    os.fsync(handle.fileno())
 
 
 def trim_partial_line(path: Path) -> None:
@@ -61,17 +153,26 @@ def trim_partial_line(path: Path) -> None:
         handle.truncate(size - len(tail) + tail.rfind(b"\n") + 1 if b"\n" in tail else size)
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename (never half-written)."""
+def write_atomic(path: Path, content: str | Callable[[IO[bytes]], None]) -> None:
+    """Write ``content`` (text, or a function writing to a binary file) to ``path`` through a
+    synced temporary file and a rename, then sync the directory: never half-written, and on disk
+    once this returns."""
     tmp = path.with_name(path.name + ".tmp")
     try:
-        with open(tmp, "w") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
+        with open(tmp, "wb") as handle:
+            if isinstance(content, str):
+                handle.write(content.encode())
+            else:
+                content(handle)
+            sync(handle)
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+    directory = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(directory)
+    finally:
+        os.close(directory)
 
 
 def versions() -> dict[str, str]:

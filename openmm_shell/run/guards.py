@@ -3,13 +3,46 @@ tripped and which setting to change."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+
 import numpy as np
+import openmm as mm
 
 from openmm_shell.model.network import ShellNetwork, spring_lengths, triangle_area_vectors
 
 
 class BlowUpError(RuntimeError):
-    """The run produced a state that is not physical; the message says what tripped and what to change."""
+    """The run produced a state that is not physical; the message says what tripped and what to change.
+    ``step``: the steps completed when it tripped, where that differs from the run's last record."""
+
+    def __init__(self, message: str, step: int | None = None) -> None:
+        super().__init__(message)
+        self.step = step
+
+
+def diverged(step: int, time_: float) -> BlowUpError:
+    """The error of a configuration whose positions (or area) are NaN/Inf at ``step``, time ``time_``."""
+    return BlowUpError(f"step {step} (t = {time_:g}): positions are NaN/Inf - the integration diverged; "
+                       "lower integrator.dt (stiff excited springs need a smaller step)", step)
+
+
+@contextmanager
+def divergence_stops(step: Callable[[], int], dt: float) -> Iterator[None]:
+    """Turn OpenMM's "Particle coordinate is NaN" into the guard's :func:`diverged` error.
+
+    The CPU platform (and OpenMM's other optimised ones) checks the positions before a force
+    evaluation and raises ``OpenMMException`` from ``integrator.step()``; the Reference platform
+    steps on and the guard finds the NaN at the next logged row. ``step()`` gives the steps
+    completed when the exception came (the Context's step count), ``dt`` the time per step.
+    """
+    try:
+        yield
+    except mm.OpenMMException as exc:
+        if "NaN" not in str(exc):
+            raise
+        n = step()
+        raise diverged(n, n * dt) from None
 
 
 class ShellGuard:
@@ -55,9 +88,8 @@ class ShellGuard:
         """Check one configuration: ``positions`` (N, 3), its total ``area``, the ``pressure``
         acting on it and, when the caller has them, its (T, 3) ``area_vectors``."""
         where = f"step {step} (t = {time_:g})"
-        if not np.all(np.isfinite(positions)):
-            raise BlowUpError(f"{where}: positions are NaN/Inf - the integration diverged; "
-                              "lower integrator.dt (stiff excited springs need a smaller step)")
+        if not (np.all(np.isfinite(positions)) and np.isfinite(area)):
+            raise diverged(step, time_)
         if pressure is not None and pressure < 0:
             raise BlowUpError(f"{where}: pressure {pressure:.6g} < 0 at area {area:.6g} - the area feedback drove "
                               "it negative (positive feedback below A = 2 A0 - Amax, negative above Amax) and the "
@@ -114,7 +146,8 @@ def replicas_to_check(guards: list[ShellGuard], positions: np.ndarray, areas: np
     """
     low = np.array([g.min_area for g in guards])
     high = np.array([g.max_area for g in guards])
-    flagged = ~np.isfinite(positions).all(axis=(1, 2)) | (pressures < 0) | (areas > high) | (areas < low)
+    flagged = ~np.isfinite(positions).all(axis=(1, 2)) | ~np.isfinite(areas) | (pressures < 0)
+    flagged |= (areas > high) | (areas < low)
     flagged |= np.array([g.tracking for g in guards], dtype=bool)
     flagged |= inverted_triangles(positions, area_vectors, guards[0].network.triangles).any(axis=1)
     return np.flatnonzero(flagged)

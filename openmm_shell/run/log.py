@@ -12,6 +12,7 @@ files up to its last complete row. A big shell's run that logs more than
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import IO
 
@@ -141,6 +142,13 @@ class RunLog:
             handle.flush()
         return {name: handle.tell() for name, handle in self.files.items()} | {
             name: log.size() for name, log in self.binary.items()}
+
+    def sync(self) -> dict[str, int]:
+        """Flush every log and sync it to the disk (fsync); returns :meth:`sizes`."""
+        sizes = self.sizes()
+        for handle in [*self.files.values(), *self.binary.values()]:
+            os.fsync(handle.fileno())
+        return sizes
 
     def close(self) -> None:
         """Close every log file (errors on close are ignored: the rows are already flushed)."""

@@ -1,21 +1,29 @@
 """One run loop for every engine: equilibrate, log, guard, checkpoint, resume, summarise.
 
 Data flows one way: scene -> network -> engine -> :class:`Run` -> files. A run directory holds
-``scene.toml`` (the resolved scene), ``area.csv``, ``events.csv`` (when the scene has
-excitations), ``topology.pdb`` + ``trajectory.dcd`` (when asked, R = 1), ``checkpoint.json``
-and, at the end, ``summary.json``.
+``scene.toml`` (the resolved scene), ``network.npz`` (the network it was built from),
+``area.csv``, ``events.csv`` (when the scene has excitations), ``topology.pdb`` +
+``trajectory.dcd`` (when asked, R = 1), ``checkpoint.json`` and, at the end, ``summary.json``;
+``.lock`` keeps a second process out while one runs (:mod:`openmm_shell.run.lock`).
+
+A checkpoint never records more than is on disk: every data file is flushed and synced (fsync)
+before ``checkpoint.json`` is written (atomically), and a resume refuses files shorter than
+their checkpoint's sizes.
 """
 
 from __future__ import annotations
 
+import binascii
 import json
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import openmm as mm
 
 from openmm_shell.model.excitations import merged_events
+from openmm_shell.model.network import ShellNetwork
 from openmm_shell.run.build import (
     area_reference,
     create_engine,
@@ -29,14 +37,17 @@ from openmm_shell.run.build import (
 from openmm_shell.run.files import (
     RUN_FILES,
     RunError,
+    check_sizes,
     prepare_directory,
+    recorded_scene,
     refuse_occupied,
     resumable_checkpoint,
     trim_partial_line,
     versions,
     write_atomic,
 )
-from openmm_shell.run.guards import BlowUpError
+from openmm_shell.run.guards import BlowUpError, divergence_stops
+from openmm_shell.run.lock import lock_run
 from openmm_shell.run.log import RunLog
 from openmm_shell.run.progress import progress_bar
 from openmm_shell.run.scenes import load_scene, scene_network
@@ -56,9 +67,10 @@ class Run:
     feedback, the event log only with excitations, the trajectory only when asked.
     """
 
-    def __init__(self, scene: dict[str, dict[str, Any]], out_dir: str | Path, progress: bool = True) -> None:
+    def __init__(self, scene: dict[str, dict[str, Any]], out_dir: str | Path, progress: bool = True,
+                 network: ShellNetwork | None = None) -> None:
         self.scene, self.out, self.progress = scene, Path(out_dir), progress
-        self.network = scene_network(scene)
+        self.network = scene_network(scene) if network is None else network
         create_platform(scene)  # an absent platform is refused before anything is written
         self.dt, self.replicas = scene["integrator"]["dt"], scene["run"]["replicas"]
         self.total_steps = steps_of(scene["run"]["duration"], self.dt)
@@ -67,6 +79,7 @@ class Run:
         self.info: dict[str, Any] = {}
         self.wall_used = 0.0
         self.dcd: DCDWriter | None = None
+        self.unlock = lambda: None  # releases the directory's lock once taken
 
     # --- starting ----------------------------------------------------------------------------
     @classmethod
@@ -77,10 +90,21 @@ class Run:
         out = Path(out_dir)
         refuse_occupied(out, RUN_FILES, overwrite)
         self = cls(scene, out, progress)
-        prepare_directory(out, scene, RUN_FILES)
-        positions, velocities = equilibrate(scene, self.network)
-        steady = self.network.total_area(positions)
+        self.unlock = lock_run(out)
         try:
+            return self._start(overwrite)
+        except BaseException:
+            self.unlock()
+            raise
+
+    def _start(self, overwrite: bool) -> Run:
+        scene, out = self.scene, self.out
+        refuse_occupied(out, RUN_FILES, overwrite)  # again, now that no other process can start one
+        prepare_directory(out, scene, RUN_FILES, self.network)
+        try:
+            with divergence_stops(lambda: 0, self.dt):  # OpenMM's NaN while equilibrating: as the guard at t = 0
+                positions, velocities = equilibrate(scene, self.network)
+            steady = self.network.total_area(positions)
             self.guards[0](0, 0.0, positions, steady)
         except BlowUpError as exc:  # stopped before t = 0: record it as run() records later stops
             message = f"{exc} (while equilibrating for run.equilibrate = {scene['run']['equilibrate']:g})"
@@ -106,15 +130,36 @@ class Run:
         the same schedules, the checkpoint restores the engine, the guards and the logs (cut
         back to their sizes then)."""
         out = Path(out_dir)
-        checkpoint = resumable_checkpoint(out)
-        self = cls(load_scene(out / "scene.toml"), out, progress)
-        self.info, self.wall_used = checkpoint["info"], checkpoint["wall_used"]
-        self._build_engine()
-        self.engine.load_state(checkpoint["engine"])
-        for guard, state in zip(self.guards, checkpoint["inverted_since"], strict=True):
-            guard.restore_inverted(state)
-        self._open_outputs(resume=checkpoint)
+        resumable_checkpoint(out)  # refuse what holds no run before taking its lock
+        unlock = lock_run(out)
+        try:
+            checkpoint = resumable_checkpoint(out)  # read again, now that no other process writes it
+            scene, network = recorded_scene(out)
+            self = cls(scene, out, progress, network)
+            self.unlock = unlock
+            self._restore(checkpoint)
+        except BaseException:
+            unlock()
+            raise
         return self
+
+    def _restore(self, checkpoint: dict[str, Any]) -> None:
+        """The engine, the guards and the logs of ``checkpoint``, checked against the files on disk."""
+        sizes = dict(checkpoint["sizes"])
+        if self.scene["output"]["trajectory_interval"] > 0:
+            sizes["trajectory.dcd"] = DCDWriter.file_bytes(self.network.n_vertices, checkpoint["dcd_frames"])
+        check_sizes(self.out, sizes)
+        self.info, self.wall_used = checkpoint["info"], checkpoint["wall_used"]
+        try:
+            self._build_engine()
+            self.engine.load_state(checkpoint["engine"])
+            for guard, state in zip(self.guards, checkpoint["inverted_since"], strict=True):
+                guard.restore_inverted(state)
+        except (mm.OpenMMException, binascii.Error, LookupError, TypeError, ValueError) as exc:
+            detail = " ".join(str(exc).splitlines()) or type(exc).__name__
+            raise RunError(f"{self.out / 'checkpoint.json'}: its state cannot be restored ({detail}); "
+                           "start the run again with `openmm-shell run ... --overwrite`") from None
+        self._open_outputs(resume=checkpoint)
 
     def _build_engine(self) -> None:
         self.engine = create_engine(self.scene, self.network, self.info["A0"], self.timelines)
@@ -141,8 +186,15 @@ class Run:
 
         A :class:`~openmm_shell.run.guards.BlowUpError` stops the run: the files written so far
         stay valid, ``summary.json`` records the failure and the error is raised again. An
-        OSError (disk full) keeps every complete row and drops a partial one.
+        OSError (disk full) keeps every complete row and drops a partial one. The directory's
+        lock is released at the end, whatever the end.
         """
+        try:
+            return self._integrate()
+        finally:
+            self.unlock()
+
+    def _integrate(self) -> dict[str, Any]:
         run = self.scene["run"]
         every = steps_of(run["checkpoint_interval"], self.dt) or self.total_steps
         wall_every = run["checkpoint_wall"] or float("inf")
@@ -154,7 +206,8 @@ class Run:
             while (step := self.engine.step_count) < self.total_steps:
                 stops = [self.total_steps, step + MAX_CHUNK] + [(step // k + 1) * k
                                                                 for k in (interval, every, self.frame_interval) if k]
-                self.engine.step(min(stops) - step)
+                with divergence_stops(self.engine.context.getStepCount, self.dt):
+                    self.engine.step(min(stops) - step)
                 step = self.engine.step_count
                 self._record(step, log=step % interval == 0)
                 now = time.perf_counter()
@@ -164,7 +217,7 @@ class Run:
                 bar.update(step - bar.n)
         except BlowUpError as exc:
             bar.close()
-            self._finish("failed", str(exc), time.perf_counter() - started, first_step)
+            self._finish("failed", str(exc), time.perf_counter() - started, first_step, exc.step)
             raise
         except OSError:
             bar.close()
@@ -182,10 +235,11 @@ class Run:
         frame = self.dcd is not None and step > 0 and step % self.frame_interval == 0
         if log or frame:
             positions = self.engine.positions()
-            if log:
-                vectors = self.engine.area_vectors(positions)
-                self.log.row(step, positions, vectors, self.engine.triangle_areas(vectors),
-                             self.engine.n_excited(np.array([step]))[0])
+            if log:  # a diverging shell overflows the areas: the guards say so in one line, NumPy need not
+                with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                    vectors = self.engine.area_vectors(positions)
+                    self.log.row(step, positions, vectors, self.engine.triangle_areas(vectors),
+                                 self.engine.n_excited(np.array([step]))[0])
             if frame:
                 self.dcd.write(positions[0])
         self.log.events_upto(step)
@@ -195,6 +249,7 @@ class Run:
         state (:meth:`~openmm_shell.engines.base.Engine.save_state`), the events written, A0
         and the steady area, the guards' inverted triangles (per replica: triangle, since) and
         the size of every output file."""
+        self._sync_files()
         payload = {
             "step": self.engine.step_count,
             "engine": self.engine.save_state(),
@@ -207,10 +262,19 @@ class Run:
         }
         write_atomic(self.out / "checkpoint.json", json.dumps(payload))
 
-    def _close_files(self) -> None:
-        self.log.close()
+    def _sync_files(self) -> None:
+        """Flush every data file and sync it to the disk (before a checkpoint or summary records it)."""
+        self.log.sync()
         if self.dcd is not None:
-            self.dcd.close()
+            self.dcd.sync()
+
+    def _close_files(self) -> None:
+        try:
+            self._sync_files()
+        finally:
+            self.log.close()
+            if self.dcd is not None:
+                self.dcd.close()
 
     def _steady_area(self) -> float | None:
         """A_s, the area relaxed at p0 without excitations: the area at t = 0 after an
@@ -222,9 +286,12 @@ class Run:
             return float(self.log.last_areas[0])
         return None
 
-    def _finish(self, status: str, message: str | None, wall: float, first_step: int) -> dict[str, Any]:
+    def _finish(self, status: str, message: str | None, wall: float, first_step: int,
+                steps: int | None = None) -> dict[str, Any]:
+        """Close the files and write ``summary.json``; ``steps``: the steps completed, when they
+        differ from the engine's count (a step that raised)."""
         self._close_files()
-        steps, engine = self.engine.step_count, self.engine
+        steps, engine = self.engine.step_count if steps is None else steps, self.engine
         session = steps - first_step
         final = None if self.log.last_areas is None else self.log.last_areas.tolist()
         summary = {

@@ -2,7 +2,9 @@
 
 :func:`load_scene` reads a path or a built-in name, applies ``--set`` overrides, fills the
 defaults and refuses unknown keys, wrong types, out-of-range values and runs that would not fit
-in this machine's memory with one line naming the key, before anything runs. :func:`dump_scene`
+in this machine's memory with one line naming the key, before anything runs. A relative
+``network.path`` is read from the scene file's folder (from the current one in an override or a
+dict) and the resolved scene holds it absolute. :func:`dump_scene`
 writes the resolved scene back as TOML.
 """
 
@@ -123,8 +125,8 @@ def _read_toml(scene: str | Path) -> dict:
     except (ValueError, RecursionError):  # tomllib lets these through
         raise SceneError(f"{path}: invalid TOML: an integer of too many digits or arrays nested too deeply") from None
     network = data.get("network")
-    if path.parent == BUILTIN_DIR and isinstance(network, dict) and isinstance(network.get("path"), str):
-        network["path"] = str(BUILTIN_DIR / network["path"])  # a built-in scene's mesh ships beside it
+    if isinstance(network, dict) and isinstance(network.get("path"), str):  # the mesh beside the scene file
+        network["path"] = str(path.parent.absolute() / network["path"])  # (an absolute path stays as it is)
     return data
 
 
@@ -219,8 +221,11 @@ def _check_relations(s: dict[str, dict[str, Any]]) -> None:
         raise SceneError("network.radius and network.scale both set: give one length scale for kind = \"voronoi\"")
     if net["kind"] == "file" and not net["path"]:
         raise SceneError("network.path is required when network.kind = \"file\"")
-    if net["kind"] == "file" and not _is_file(Path(net["path"])):
-        raise SceneError(f"network.path: no such file (or not a file) {show(net['path'])}")
+    if net["kind"] == "file":  # a path given by --set or in a dict is read from the current directory
+        net["path"] = str(Path(net["path"]).absolute())
+        if not _is_file(Path(net["path"])):
+            raise SceneError(f"network.path: no such file (or not a file) {show(net['path'], 4096)} (a relative path "
+                             "is read from the scene file's folder, or from the current one for --set)")
     if integ["precision"] is None:
         integ["precision"] = PRECISIONS[integ["platform"]][0]
     if integ["precision"] not in PRECISIONS[integ["platform"]]:

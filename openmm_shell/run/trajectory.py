@@ -97,6 +97,16 @@ class DCDWriter:
         self._file.write(struct.pack("<i", self.frames * self.interval))
         self._file.flush()
 
+    @classmethod
+    def file_bytes(cls, n_atoms: int, frames: int) -> int:
+        """The size of a file of ``frames`` frames of ``n_atoms`` atoms."""
+        return cls._HEADER + frames * 3 * (4 + 4 * n_atoms + 4)
+
+    def sync(self) -> None:
+        """Have the operating system write the file to the disk (fsync; every frame is flushed already)."""
+        self._file.flush()
+        os.fsync(self._file.fileno())
+
     def close(self) -> None:
         """Close the DCD file."""
         self._file.close()

@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 HELP = "write a run's network and trajectory as a VTU time series (trajectory.pvd) for ParaView and OVITO"
 
@@ -16,16 +17,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    """``openmm-shell export``: write a run's trajectory as VTU + PVD."""
+    """``openmm-shell export``: write a run's trajectory as VTU + PVD; errors on one stderr line
+    (2: not an exportable run, 1: a file that cannot be written)."""
     from openmm_shell.run.export import export_run
+    from openmm_shell.run.files import RunError
+    from openmm_shell.run.scenes import SceneError
 
     if args.every < 1:
-        print(f"openmm-shell export: error: --every must be >= 1, got {args.every}")
-        return 2
+        return _error(f"--every must be >= 1, got {args.every}", 2)
     try:
         pvd = export_run(args.dir, args.every)
-    except (FileNotFoundError, ValueError) as exc:
-        print(f"openmm-shell export: error: {' '.join(str(exc).splitlines())}")
-        return 2
+    except (FileNotFoundError, ValueError, RunError, SceneError) as exc:
+        return _error(str(exc), 2)
+    except OSError as exc:
+        return _error(f"cannot write output: {exc.strerror or exc} ({exc.filename or args.dir})", 1)
     print(f"wrote {pvd} (open in ParaView; in OVITO, open the frames/frame_*.vtu sequence)")
     return 0
+
+
+def _error(message: str, status: int) -> int:
+    print(f"openmm-shell export: error: {' '.join(message.splitlines())}", file=sys.stderr)
+    return status
