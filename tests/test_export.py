@@ -11,6 +11,7 @@ from openmm_shell.cli import main
 from openmm_shell.model.network import spring_lengths, triangle_areas
 from openmm_shell.run.export import dcd_positions, export_run
 from openmm_shell.run.scenes import load_scene, scene_network
+from openmm_shell.run.trajectory import DCDWriter
 
 
 @pytest.fixture(scope="module")
@@ -56,3 +57,52 @@ def test_export_every_and_refusals(run_dir, tmp_path, capsys):
     (tmp_path / "scene.toml").write_text((run_dir / "scene.toml").read_text())
     assert main(["export", str(tmp_path)]) == 2
     assert "no trajectory.dcd" in capsys.readouterr().err
+
+
+def export_copy(run_dir, tmp_path):
+    """A copy of the run directory without its export (a fresh one for each attack)."""
+    import shutil
+
+    out = tmp_path / "copy"
+    shutil.copytree(run_dir, out, ignore=shutil.ignore_patterns("frames", "*.pvd", "network.vtu"))
+    return out
+
+
+@pytest.mark.parametrize("size", [0, 3, 100, DCDWriter._HEADER - 1])
+def test_truncated_dcd_refused_in_one_line(run_dir, tmp_path, capsys, size):
+    """A DCD cut inside its header (a disk that filled while creating it): one stderr line that says
+    it is truncated (not a wrong atom count), exit 2, nothing on stdout."""
+    out = export_copy(run_dir, tmp_path)
+    with open(out / "trajectory.dcd", "r+b") as handle:
+        handle.truncate(size)
+    assert main(["export", str(out)]) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert captured.out == "" and len(lines) == 1 and "Traceback" not in captured.err
+    assert "trajectory.dcd is truncated" in lines[0] and f"{size} bytes" in lines[0] and "atom" not in lines[0]
+
+
+def test_failed_export_leaves_no_temporary_frame(run_dir, tmp_path, capsys, monkeypatch):
+    """The disk fills while the third frame is written (part of it reaches the disk): exit 1, one
+    stderr line naming the error, and the documented frames/frame_*.vtu glob finds only whole frames
+    (no temporary file left anywhere)."""
+    out = export_copy(run_dir, tmp_path)
+    real_write, calls = meshio.write, []
+
+    def filling(path, mesh, **kwargs):
+        calls.append(path)
+        if len(calls) == 4:  # network.vtu, then frames 0 and 1
+            with open(path, "wb") as handle:
+                handle.write(b"<?xml")
+            raise OSError(28, "No space left on device")
+        real_write(path, mesh, **kwargs)
+
+    monkeypatch.setattr(meshio, "write", filling)
+    assert main(["export", str(out)]) == 1
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "No space left on device" in lines[0], lines
+    frames = sorted(p.name for p in out.glob("frames/frame_*.vtu"))
+    assert frames == ["frame_000000.vtu", "frame_000001.vtu"]
+    for name in frames:
+        assert meshio.read(out / "frames" / name).points.shape == (116, 3)
+    assert not [p for p in out.rglob("*") if "tmp" in p.name]

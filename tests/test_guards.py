@@ -9,11 +9,13 @@ import csv
 import io
 import json
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from openmm_shell import native
 from openmm_shell.cli import main
 from openmm_shell.run.scenes import load_scene
 
@@ -134,3 +136,56 @@ def test_divergence_while_equilibrating_writes_a_failed_summary(tmp_path, capsys
     run_cli(["run", EQUILIBRATION_BLOWUP[0], "--out", str(tmp_path / "run"), *EQUILIBRATION_BLOWUP[1:]], capsys)
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["status"] == "failed" and "integrator.dt" in summary["error"]
+
+
+CPU_ENGINES = ["per-event", "windowed", pytest.param("native", marks=pytest.mark.skipif(
+    not native.AVAILABLE or "CPU" not in native.PLATFORMS, reason="the native plugin has no CPU kernels here"))]
+
+
+@pytest.mark.parametrize("engine", CPU_ENGINES)
+def test_divergence_on_cpu_ends_as_on_reference(tmp_path, capsys, engine):
+    """The CPU platform raises OpenMM's "Particle coordinate is NaN" from integrator.step() instead
+    of stepping on: the run ends as on Reference (test_divergence_names_the_time_step): one line
+    naming integrator.dt, exit 3, a failed summary at the step the NaN appeared, every file valid,
+    and a resume answered in one line."""
+    out = tmp_path / "run"
+    status, _, err = run_cli(["run", "single-tr1", "--out", str(out), "--platform", "CPU", "--set",
+                              f"integrator.engine=\"{engine}\"", "--set", "integrator.dt=0.15", "--set",
+                              "output.interval=1.5", "--set", f"excitations.spring={STIFFEST}", "--set",
+                              "run.duration=5", "--quiet"], capsys)
+    assert status == 3
+    step, time_, what, cause = stop_line(err).groups()
+    assert 1 <= int(step) <= 10 and float(time_) == pytest.approx(0.15 * int(step))  # Reference sees it at 10
+    assert "NaN" in what and "integrator.dt" in cause
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and err.strip() == f"openmm-shell: run stopped: {summary['error']}"
+    assert (summary["final_step"], summary["platform"], summary["engine"]) == (int(step), "CPU", engine)
+    rows = np.loadtxt(out / "area.csv", delimiter=",", skiprows=1, ndmin=2)
+    assert rows.shape[0] == 1 and np.all(np.isfinite(rows))  # the row of t = 0, before the excitation diverged
+    assert json.loads((out / "checkpoint.json").read_text())["step"] == 0
+    assert main(["resume", str(out)]) == 2
+    line = capsys.readouterr().err.strip().splitlines()
+    assert len(line) == 1 and "run stopped" in line[0] and "integrator.dt" in line[0] and "--overwrite" in line[0]
+
+
+def test_divergence_while_equilibrating_on_cpu_ends_as_on_reference(tmp_path, capsys):
+    status, _, err = run_cli(["run", EQUILIBRATION_BLOWUP[0], "--out", str(tmp_path / "run"), "--platform", "CPU",
+                              *EQUILIBRATION_BLOWUP[1:]], capsys)
+    assert status == 3
+    step, _, what, cause = stop_line(err).groups()
+    assert step == "0" and "NaN" in what and "integrator.dt" in cause and "while equilibrating" in cause
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["status"] == "failed"
+
+
+def test_overflowing_shell_stops_without_numpy_warnings(tmp_path, capsys):
+    """Undamped at dt = 0.6 without equilibration the positions reach about 1e300 at step 13 (t = 7.8,
+    measured): the areas overflow to inf/NaN while the positions are still finite. The guard's line
+    is all that is printed (no RuntimeWarning: here they are errors)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        status, _, err = run_cli(["run", "pressure-step", "--out", str(tmp_path / "run"), "--set",
+                                  "model.friction=0", "--set", "integrator.dt=0.6", "--set", "output.interval=7.8",
+                                  "--set", "integrator.platform=\"Reference\"", "--quiet"], capsys)
+    assert status == 3
+    step, _, what, cause = stop_line(err).groups()
+    assert step == "13" and "NaN/Inf" in what and "integrator.dt" in cause

@@ -221,7 +221,7 @@ class Run:
             raise
         except OSError:
             bar.close()
-            self._close_files()
+            self._close_files(sync=False)
             for name in self.log.files:
                 trim_partial_line(self.out / name)
             raise
@@ -268,9 +268,11 @@ class Run:
         if self.dcd is not None:
             self.dcd.sync()
 
-    def _close_files(self) -> None:
+    def _close_files(self, sync: bool = True) -> None:
+        """Close every data file, synced first unless ``sync`` is False (a full disk: keep what is there)."""
         try:
-            self._sync_files()
+            if sync:
+                self._sync_files()
         finally:
             self.log.close()
             if self.dcd is not None:

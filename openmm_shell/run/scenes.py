@@ -100,15 +100,22 @@ def load_scene(scene: str | Path | dict, overrides: list[str] | None = None) -> 
     openmm_shell.run.schema.SceneError: run.duration out of range (simulated time after t = 0): -1.0
     """
     if isinstance(scene, dict):
-        data = {k: dict(v) if isinstance(v, dict) else v for k, v in scene.items()}
+        data, folder = {k: dict(v) if isinstance(v, dict) else v for k, v in scene.items()}, None
     else:
-        data = _read_toml(scene)
+        data, folder = _read_toml(scene)
+    network = data.get("network")
+    written = network.get("path") if isinstance(network, dict) else None
     for item in overrides or []:
         _apply_override(data, item)
+    network = data.get("network")
+    if (folder is not None and isinstance(network, dict) and network.get("kind") == "file"
+            and isinstance(written, str) and network.get("path") is written):  # the file's path, not a --set one
+        network["path"] = str(folder / written)  # the mesh beside the scene file (an absolute path stays)
     return validate(data)
 
 
-def _read_toml(scene: str | Path) -> dict:
+def _read_toml(scene: str | Path) -> tuple[dict, Path]:
+    """The TOML of a scene file or built-in scene, and the folder its relative paths are read from."""
     path = Path(scene)
     if not _is_file(path) and _is_file(BUILTIN_DIR / f"{scene}.toml"):
         path = BUILTIN_DIR / f"{scene}.toml"
@@ -124,10 +131,7 @@ def _read_toml(scene: str | Path) -> dict:
         raise SceneError(f"{path}: invalid TOML: {exc}") from None
     except (ValueError, RecursionError):  # tomllib lets these through
         raise SceneError(f"{path}: invalid TOML: an integer of too many digits or arrays nested too deeply") from None
-    network = data.get("network")
-    if isinstance(network, dict) and isinstance(network.get("path"), str):  # the mesh beside the scene file
-        network["path"] = str(path.parent.absolute() / network["path"])  # (an absolute path stays as it is)
-    return data
+    return data, path.parent.absolute()
 
 
 def _is_file(path: Path) -> bool:
