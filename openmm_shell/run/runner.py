@@ -16,6 +16,8 @@ from __future__ import annotations
 import binascii
 import json
 import time
+import weakref
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -90,7 +92,7 @@ class Run:
         out = Path(out_dir)
         refuse_occupied(out, RUN_FILES, overwrite)
         self = cls(scene, out, progress)
-        self.unlock = lock_run(out)
+        self._hold(lock_run(out))
         try:
             return self._start(overwrite)
         except BaseException:
@@ -136,7 +138,7 @@ class Run:
             checkpoint = resumable_checkpoint(out)  # read again, now that no other process writes it
             scene, network = recorded_scene(out)
             self = cls(scene, out, progress, network)
-            self.unlock = unlock
+            self._hold(unlock)
             self._restore(checkpoint)
         except BaseException:
             unlock()
@@ -160,6 +162,10 @@ class Run:
             raise RunError(f"{self.out / 'checkpoint.json'}: its state cannot be restored ({detail}); "
                            "start the run again with `openmm-shell run ... --overwrite`") from None
         self._open_outputs(resume=checkpoint)
+
+    def _hold(self, release: Callable[[], None]) -> None:
+        """Keep the directory's lock until :meth:`run` ends or this Run is dropped unrun."""
+        self.unlock = weakref.finalize(self, release)
 
     def _build_engine(self) -> None:
         self.engine = create_engine(self.scene, self.network, self.info["A0"], self.timelines)
