@@ -322,3 +322,27 @@ def test_second_process_refused_naming_the_first(tmp_path, capsys):
         proc.wait()
     lock_run(out)()  # taken and released at once: the killed process holds nothing
     assert b"\x00" not in (out / "area.csv").read_bytes()
+
+
+def test_short_binary_log_is_refused(tmp_path, capsys):
+    """A big shell's per-triangle log (triangle_areas.npy, 1280 areas per row) that lost its last
+    record's bytes below the checkpoint's size is refused like the CSV logs."""
+    out = tmp_path / "run"
+    assert main(["run", "pressure-step", "--out", str(out), "--quiet", "--set", "network.kind=\"icosphere\"",
+                 "--set", "network.subdivisions=3", "--set", "output.triangles=\"all\"", "--set", "run.duration=1.0",
+                 "--set", "run.checkpoint_interval=0.5", "--set", "integrator.platform=\"Reference\""]) == 0
+    unfinish(out, 2.0)
+    size = checkpoint_of(out)["sizes"]["triangle_areas.npy"]
+    assert size == (out / "triangle_areas.npy").stat().st_size == 256 + 11 * 8 * (1 + 1280)  # t = 0, 0.1, .., 1
+    with open(out / "triangle_areas.npy", "r+b") as handle:
+        handle.truncate(size - 8)
+    assert main(["resume", str(out), "--quiet"]) == 2
+    one_line(capsys, "triangle_areas.npy", f"fewer than the {size}")
+
+
+def test_run_directory_without_a_network_copy_resumes_from_its_scene(runs, cut):
+    """A run directory written before network copies were kept builds the network from its scene."""
+    (cut / "network.npz").unlink()
+    assert main(["resume", str(cut), "--quiet"]) == 0
+    for name in DATA:
+        assert (cut / name).read_bytes() == (runs[0] / name).read_bytes(), name
