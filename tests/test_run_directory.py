@@ -346,3 +346,9 @@ def test_run_directory_without_a_network_copy_resumes_from_its_scene(runs, cut):
     assert main(["resume", str(cut), "--quiet"]) == 0
     for name in DATA:
         assert (cut / name).read_bytes() == (runs[0] / name).read_bytes(), name
+
+
+def test_missing_data_file_is_named(cut, capsys):
+    (cut / "events.csv").unlink()
+    assert main(["resume", str(cut), "--quiet"]) == 2
+    one_line(capsys, str(cut / "events.csv"), "is missing", "--overwrite")

@@ -131,11 +131,12 @@ def check_sizes(out: Path, sizes: dict[str, Any]) -> None:
         if name not in RUN_FILES or not isinstance(size, int) or isinstance(size, bool) or size < 0:
             raise RunError(f"{out / 'checkpoint.json'} is damaged (size {size!r} of {name!r}); {START_AGAIN}")
         path = out / name
-        held = path.stat().st_size if path.exists() else None
-        if held is None or held < size:
-            has = "is missing" if held is None else f"holds {held} bytes"
-            raise RunError(f"{path} {has}, fewer than the {size} that checkpoint.json records (writes lost in a "
-                           f"crash?): the run cannot continue exactly; {START_AGAIN}")
+        if not path.exists():
+            raise RunError(f"{path} is missing, though checkpoint.json records {size} bytes of it; {START_AGAIN}")
+        held = path.stat().st_size
+        if held < size:
+            raise RunError(f"{path} holds {held} bytes, fewer than the {size} that checkpoint.json records "
+                           f"(writes lost in a crash?): the run cannot continue exactly; {START_AGAIN}")
 
 
 def sync(handle: IO) -> None:

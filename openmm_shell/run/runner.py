@@ -38,6 +38,7 @@ from openmm_shell.run.build import (
 )
 from openmm_shell.run.files import (
     RUN_FILES,
+    START_AGAIN,
     RunError,
     check_sizes,
     prepare_directory,
@@ -159,8 +160,8 @@ class Run:
                 guard.restore_inverted(state)
         except (mm.OpenMMException, binascii.Error, LookupError, TypeError, ValueError) as exc:
             detail = " ".join(str(exc).splitlines()) or type(exc).__name__
-            raise RunError(f"{self.out / 'checkpoint.json'}: its state cannot be restored ({detail}); "
-                           "start the run again with `openmm-shell run ... --overwrite`") from None
+            raise RunError(f"{self.out / 'checkpoint.json'}: its state cannot be restored ({detail}); {START_AGAIN}"
+                           ) from None
         self._open_outputs(resume=checkpoint)
 
     def _hold(self, release: Callable[[], None]) -> None:
