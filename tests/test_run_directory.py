@@ -115,7 +115,7 @@ DAMAGE = {
     "size of a foreign file": (edit_checkpoint(lambda c: c["sizes"].update({"../x": 0})), "'../x'"),
     "inverted triangles of another R": (edit_checkpoint(lambda c: c.update(inverted_since=[[], []])),
                                         "cannot be restored"),
-    "network of another vertex count": (other_network, "checkpoint.json"),
+    "network of another vertex count": (other_network, "not the run's network"),
     "network copy truncated": (lambda out: truncate_half(out / "network.npz"), "network.npz"),
 }
 
@@ -352,3 +352,17 @@ def test_missing_data_file_is_named(cut, capsys):
     (cut / "events.csv").unlink()
     assert main(["resume", str(cut), "--quiet"]) == 2
     one_line(capsys, str(cut / "events.csv"), "is missing", "--overwrite")
+
+
+def test_changed_mesh_without_a_network_copy_is_refused(mesh_inputs, tmp_path, capsys):
+    """A run directory written before network copies were kept reads its input mesh again: one that
+    changed its vertex count since (162 -> 642) is refused in one line, not continued."""
+    out = tmp_path / "cut"
+    assert main(["run", str(mesh_inputs / "half.toml"), "--out", str(out), "--quiet"]) == 0
+    unfinish(out, 2.0)
+    (out / "network.npz").unlink()
+    icosphere(3, 5.0).save(mesh_inputs / "shell.npz")
+    before = contents(out)
+    assert main(["resume", str(out), "--quiet"]) == 2
+    one_line(capsys, "frames of 162 atoms", "642 vertices", "--overwrite")
+    assert contents(out) == before

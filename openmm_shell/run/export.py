@@ -26,7 +26,7 @@ import numpy as np
 
 from openmm_shell.model.network import ShellNetwork, spring_lengths, triangle_areas
 from openmm_shell.run.files import recorded_scene
-from openmm_shell.run.trajectory import DCDWriter
+from openmm_shell.run.trajectory import DCDWriter, dcd_atoms
 
 
 def shell_mesh(network: ShellNetwork, positions: np.ndarray):
@@ -73,7 +73,7 @@ def dcd_positions(path: str | Path, n_atoms: int) -> np.ndarray:
             raise ValueError(f"{path} is truncated or not a DCD file ({what}; a disk that filled up, or a run "
                              "killed while creating it): no frames to export")
         counted = struct.unpack("<i", header[8:12])[0]
-        atoms = struct.unpack("<i", header[-8:-4])[0]
+        atoms = dcd_atoms(header)
         if atoms != n_atoms:
             raise ValueError(f"{path}: frames of {atoms} atoms, the network has {n_atoms} vertices")
         data = np.fromfile(handle, dtype="<f4")

@@ -37,6 +37,7 @@ from openmm_shell.run.build import (
     timelines,
 )
 from openmm_shell.run.files import (
+    NETWORK_COPY,
     RUN_FILES,
     START_AGAIN,
     RunError,
@@ -54,7 +55,7 @@ from openmm_shell.run.lock import lock_run
 from openmm_shell.run.log import RunLog
 from openmm_shell.run.progress import progress_bar
 from openmm_shell.run.scenes import load_scene, scene_network
-from openmm_shell.run.trajectory import DCDWriter, write_topology_pdb
+from openmm_shell.run.trajectory import DCDWriter, dcd_atoms, write_topology_pdb
 
 __all__ = ["Run", "RunError", "resume_run", "resumed_run", "run_scene", "start_run"]
 
@@ -151,6 +152,7 @@ class Run:
         sizes = dict(checkpoint["sizes"])
         if self.scene["output"]["trajectory_interval"] > 0:
             sizes["trajectory.dcd"] = DCDWriter.file_bytes(self.network.n_vertices, checkpoint["dcd_frames"])
+            self._check_trajectory_atoms()
         check_sizes(self.out, sizes)
         self.info, self.wall_used = checkpoint["info"], checkpoint["wall_used"]
         try:
@@ -163,6 +165,19 @@ class Run:
             raise RunError(f"{self.out / 'checkpoint.json'}: its state cannot be restored ({detail}); {START_AGAIN}"
                            ) from None
         self._open_outputs(resume=checkpoint)
+
+    def _check_trajectory_atoms(self) -> None:
+        """Refuse a trajectory of another atom count than the network (a run directory without a
+        network copy whose input mesh changed since the run)."""
+        path = self.out / "trajectory.dcd"
+        if not path.exists():
+            return  # check_sizes names it
+        with open(path, "rb") as handle:
+            header = handle.read(DCDWriter._HEADER)
+        if len(header) == DCDWriter._HEADER and dcd_atoms(header) != self.network.n_vertices:
+            raise RunError(f"{path} holds frames of {dcd_atoms(header)} atoms, the network has "
+                           f"{self.network.n_vertices} vertices: it is not the run's network ({NETWORK_COPY} "
+                           f"or the input mesh changed since the run?); {START_AGAIN}")
 
     def _hold(self, release: Callable[[], None]) -> None:
         """Keep the directory's lock until :meth:`run` ends or this Run is dropped unrun."""

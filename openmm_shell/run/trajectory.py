@@ -39,6 +39,12 @@ def write_topology_pdb(network: ShellNetwork, positions: np.ndarray, path: str |
         handle.write("END\n")
 
 
+def dcd_atoms(header: bytes) -> int:
+    """The atom count in the header of a DCD file written by :class:`DCDWriter` (its first
+    ``DCDWriter._HEADER`` bytes)."""
+    return struct.unpack("<i", header[DCDWriter._HEADER - 8: DCDWriter._HEADER - 4])[0]
+
+
 class DCDWriter:
     """A CHARMM/OpenMM-style DCD file (float32 Angstrom, as OpenMM writes it) that stays valid
     after a kill: each frame is written and flushed before the header's frame count is raised,
