@@ -18,6 +18,7 @@ import pytest
 
 from openmm_shell.cli import main
 from openmm_shell.model.network import ShellNetwork, icosphere
+from openmm_shell.run.files import checksum
 from openmm_shell.run.lock import lock_run
 from openmm_shell.run.scenes import load_scene
 from openmm_shell.run.trajectory import DCDWriter
@@ -87,16 +88,26 @@ def truncate_half(path: Path) -> None:
     path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
 
 
-def edit_checkpoint(change):
+def edit_checkpoint(change, seal: bool = True):
+    """An attack that changes the checkpoint's content; ``seal``: with its checksum recomputed (the
+    checks behind the checksum: a checkpoint written wrong), else kept (damage after writing)."""
     def attack(out: Path) -> None:
         checkpoint = checkpoint_of(out)
         change(checkpoint)
+        if seal:
+            checkpoint["sha256"] = checksum(checkpoint)
         (out / "checkpoint.json").write_text(json.dumps(checkpoint))
     return attack
 
 
 def garbage_state(checkpoint: dict) -> None:
     checkpoint["engine"]["openmm"] = base64.b64encode(b"\x07" * 300).decode()
+
+
+def cut_state(checkpoint: dict) -> None:
+    """Half the OpenMM checkpoint, then filler: OpenMM loads this without a word."""
+    state = base64.b64decode(checkpoint["engine"]["openmm"])
+    checkpoint["engine"]["openmm"] = base64.b64encode(state[: len(state) // 2] + b"\x07" * 50).decode()
 
 
 def other_network(out: Path) -> None:
@@ -109,6 +120,9 @@ DAMAGE = {
     "checkpoint missing a key": (edit_checkpoint(lambda c: c.pop("sizes")), "'sizes'"),
     "checkpoint not an object": (lambda out: (out / "checkpoint.json").write_text("[1, 2]"), "checkpoint.json"),
     "engine state corrupt": (edit_checkpoint(garbage_state), "cannot be restored"),
+    "engine state cut after writing": (edit_checkpoint(cut_state, seal=False), "sha256 checksum"),
+    "a size changed after writing": (edit_checkpoint(lambda c: c["sizes"].update({"area.csv": 10}), seal=False),
+                                     "sha256 checksum"),
     "engine state not base64": (edit_checkpoint(lambda c: c["engine"].update(openmm="#!")), "cannot be restored"),
     "engine state missing a key": (edit_checkpoint(lambda c: c["engine"].pop("step")), "cannot be restored"),
     "negative size": (edit_checkpoint(lambda c: c["sizes"].update({"area.csv": -5})), "size -5"),

@@ -4,6 +4,7 @@ half-written row, the copy of the network a run was built from, the checkpoint t
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import platform as host
@@ -109,11 +110,21 @@ def resumable_checkpoint(out: Path) -> dict[str, Any]:
         raise RunError(f"{out}: no checkpoint.json, the run died before its first checkpoint; "
                        "start it again with --overwrite")
     checkpoint = read_json(out / "checkpoint.json")
+    if "sha256" in checkpoint and checkpoint["sha256"] != checksum(checkpoint):  # absent: an older checkpoint
+        raise RunError(f"{out / 'checkpoint.json'} is damaged (its content does not match its sha256 checksum); "
+                       f"{START_AGAIN}")
     for key, kind in CHECKPOINT_KEYS.items():
         if not isinstance(checkpoint.get(key), kind) or isinstance(checkpoint[key], bool):
             raise RunError(f"{out / 'checkpoint.json'} is damaged (key {key!r} missing or not a "
                            f"{getattr(kind, '__name__', 'number')}); {START_AGAIN}")
     return checkpoint
+
+
+def checksum(checkpoint: dict[str, Any]) -> str:
+    """The SHA-256 of a checkpoint's content (its JSON with sorted keys, the ``sha256`` key left out):
+    OpenMM loads some damaged engine states without a word, so the checkpoint carries this."""
+    content = {key: value for key, value in checkpoint.items() if key != "sha256"}
+    return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()
 
 
 def check_sizes(out: Path, sizes: dict[str, Any]) -> None:

@@ -42,6 +42,7 @@ from openmm_shell.run.files import (
     START_AGAIN,
     RunError,
     check_sizes,
+    checksum,
     prepare_directory,
     recorded_scene,
     refuse_occupied,
@@ -270,7 +271,8 @@ class Run:
         """Write ``checkpoint.json`` atomically (temporary file, then rename): the engine's
         state (:meth:`~openmm_shell.engines.base.Engine.save_state`), the events written, A0
         and the steady area, the guards' inverted triangles (per replica: triangle, since) and
-        the size of every output file."""
+        the size of every output file, with the SHA-256 of all that (``sha256``). The data files
+        are synced to the disk first, so the checkpoint never records more than is there."""
         self._sync_files()
         payload = {
             "step": self.engine.step_count,
@@ -282,6 +284,7 @@ class Run:
             "inverted_since": [guard.inverted_state() for guard in self.guards],
             "wall_used": self.wall_used + wall_this_session,
         }
+        payload["sha256"] = checksum(payload)
         write_atomic(self.out / "checkpoint.json", json.dumps(payload))
 
     def _sync_files(self) -> None:
