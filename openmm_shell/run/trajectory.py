@@ -39,6 +39,12 @@ def write_topology_pdb(network: ShellNetwork, positions: np.ndarray, path: str |
         handle.write("END\n")
 
 
+def dcd_atoms(header: bytes) -> int:
+    """The atom count in the header of a DCD file written by :class:`DCDWriter` (its first
+    ``DCDWriter._HEADER`` bytes)."""
+    return struct.unpack("<i", header[DCDWriter._HEADER - 8: DCDWriter._HEADER - 4])[0]
+
+
 class DCDWriter:
     """A CHARMM/OpenMM-style DCD file (float32 Angstrom, as OpenMM writes it) that stays valid
     after a kill: each frame is written and flushed before the header's frame count is raised,
@@ -96,6 +102,16 @@ class DCDWriter:
         self._file.seek(20)
         self._file.write(struct.pack("<i", self.frames * self.interval))
         self._file.flush()
+
+    @classmethod
+    def file_bytes(cls, n_atoms: int, frames: int) -> int:
+        """The size of a file of ``frames`` frames of ``n_atoms`` atoms."""
+        return cls._HEADER + frames * 3 * (4 + 4 * n_atoms + 4)
+
+    def sync(self) -> None:
+        """Have the operating system write the file to the disk (fsync; every frame is flushed already)."""
+        self._file.flush()
+        os.fsync(self._file.fileno())
 
     def close(self) -> None:
         """Close the DCD file."""
