@@ -109,10 +109,11 @@ def load_scene(scene: str | Path | dict, overrides: list[str] | None = None) -> 
 
 
 def read_scene(scene: str | Path) -> dict:
-    """The tables of a scene file or built-in scene as written, not yet validated, with a relative
-    ``network.path`` made absolute against the scene file's folder (a mesh beside the scene file;
-    a path given with ``--set`` or in a dict is read from the current directory). :func:`load_scene`
-    of the result with overrides validates it. SceneError for a missing or unreadable file."""
+    """The tables of a scene file or built-in scene as written, not yet validated, with the relative
+    ``network.path`` of a ``kind = "file"`` network made absolute against the scene file's folder (a
+    mesh beside the scene file; a path given with ``--set`` or in a dict is read from the current
+    directory). :func:`load_scene` of the result with overrides validates it. SceneError for a
+    missing or unreadable file."""
     path = Path(scene)
     if not _is_file(path) and _is_file(BUILTIN_DIR / f"{scene}.toml"):
         path = BUILTIN_DIR / f"{scene}.toml"
@@ -129,7 +130,8 @@ def read_scene(scene: str | Path) -> dict:
     except (ValueError, RecursionError):  # tomllib lets these through
         raise SceneError(f"{path}: invalid TOML: an integer of too many digits or arrays nested too deeply") from None
     network = data.get("network")
-    if isinstance(network, dict) and isinstance(network.get("path"), str) and network["path"]:
+    if (isinstance(network, dict) and network.get("kind") == "file" and isinstance(network.get("path"), str)
+            and network["path"]):
         network["path"] = str(path.parent.absolute() / network["path"])  # an absolute path stays as it is
     return data
 
