@@ -136,7 +136,7 @@ else()
     file(GLOB SHELL_API_HEADERS openmmapi/include/*.h openmmapi/include/internal/*.h)
     add_custom_command(
         OUTPUT "${SHELL_SWIG_OUTPUT}" "${CMAKE_CURRENT_BINARY_DIR}/shellplugin.py"
-        COMMAND "${SWIG_EXECUTABLE}" -python -c++ -w314,325,453
+        COMMAND "${SWIG_EXECUTABLE}" -python -c++ -doxygen -w314,325,453
             "-I${OPENMM_INCLUDE_DIR}" "-I${CMAKE_CURRENT_SOURCE_DIR}/openmmapi/include"
             -outdir "${CMAKE_CURRENT_BINARY_DIR}" -o "${SHELL_SWIG_OUTPUT}"
             "${CMAKE_CURRENT_SOURCE_DIR}/python/shellplugin.i"

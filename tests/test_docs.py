@@ -132,3 +132,52 @@ def test_a_public_name_without_a_docstring_is_reported(monkeypatch):
                                         "openmm_shell.model.network.Documented.method"]
     assert "undocumented" in api.public_names(network.__name__)[0]
     assert "_private" not in api.public_names(network.__name__)[0]
+
+
+def _native_or_skip():
+    from openmm_shell import native
+
+    if not native.AVAILABLE:
+        pytest.skip(f"native plugin not built: {native.UNAVAILABLE_REASON}")
+    return native
+
+
+def test_native_by_hand_example_prints_what_the_page_says(capsys):
+    """docs/native-plugin.md's ShellForce beside a HarmonicBondForce: the block runs, its two
+    energies agree to 1e-9 relative (Hooke's springs + -3 p V against OpenMM's own bonds and the
+    NumPy volume), and it prints the numbers the page shows."""
+    _native_or_skip()
+    text = (ROOT / "docs" / "native-plugin.md").read_text()
+    section = text.split("## Building a ShellForce by hand", 1)[1]
+    code = section.split("```python\n", 1)[1].split("```", 1)[0]
+    shown = section.split("```text\n", 1)[1].split("```", 1)[0]
+    namespace: dict = {}
+    exec(compile(code, "native-plugin.md", "exec"), namespace)
+    printed = capsys.readouterr().out
+    assert printed == shown
+    shell_energy, bond_energy = (float(line.split(":")[1].split()[0]) for line in printed.splitlines()[:2])
+    assert shell_energy == pytest.approx(bond_energy, rel=1e-9)
+    assert bond_energy < -1.0  # the pressure term dominates: the example is not at an energy of zero
+    context, force = namespace["context"], namespace["force"]
+    assert force.getShellAreas(context)[0] == pytest.approx(namespace["network"].total_area(namespace["positions"]),
+                                                            rel=1e-12)
+
+
+def test_native_classes_have_the_headers_docstrings_with_units():
+    """swig -doxygen turns the header's comments into __doc__ for every public method of ShellForce
+    and NativeFrictionLeapfrogIntegrator, parameters and units included; the API page lists them."""
+    native = _native_or_skip()
+    api = _extension("api_pages")
+    force_methods = api.native_members(native.ShellForce)
+    assert {"addShell", "addShellCopies", "addWindow", "setShellFeedback", "setExcitation",
+            "getShellAreas", "cast"} <= set(force_methods)
+    for cls in (native.ShellForce, native.NativeFrictionLeapfrogIntegrator):
+        for name in ["__init__", *api.native_members(cls)]:
+            assert (getattr(cls, name).__doc__ or "").strip(), f"{cls.__name__}.{name}"
+    assert ":param pressure:  the pressure, in kJ/mol/nm^3" in native.ShellForce.addShell.__doc__
+    assert "A0 and Amax in nm^2" in native.ShellForce.getShellFeedback.__doc__
+    integrator_doc = native.NativeFrictionLeapfrogIntegrator.__init__.__doc__
+    assert ":param friction:  the friction coefficient zeta (amu/ps)" in integrator_doc
+    page = api.page("openmm_shell.native")
+    assert ".. autoclass:: openmm_shell.native::ShellForce" in page
+    assert "getShellAreas" in page and ".. autoclass:: openmm_shell.native::NativeFrictionLeapfrogIntegrator" in page

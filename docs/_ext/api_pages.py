@@ -114,12 +114,13 @@ def page(module_name: str) -> str:
             if not (inspect.isclass(value) or inspect.isfunction(value)):
                 canonical = _canonical(value, name)
                 lines += [f"   * - :data:`~{canonical}`", f"     - {_constant_summary(canonical)}"]
-            elif value.__module__ in SKIP:  # a SWIG class: its Python docstring is OpenMM's base class's
-                lines += [f"   * - ``{name}``", "     - see the description above and :doc:`/native-plugin`"]
+            elif value.__module__ in SKIP:  # a SWIG class of the plugin: documented below
+                lines += [f"   * - :class:`~{module_name}.{name}`", f"     - {_summary(value)}"]
             else:
                 kind = "class" if inspect.isclass(value) else "func"
                 lines += [f"   * - :{kind}:`~{value.__module__}.{value.__qualname__}`", f"     - {_summary(value)}"]
         lines.append("")
+        lines += _native_classes(module, reexported)
     elif module_name == "openmm_shell.native":
         lines += [f".. automodule:: {module_name}", "   :no-members:", ""]
     else:
@@ -130,6 +131,26 @@ def page(module_name: str) -> str:
         lines += [f"   {m}" for m in submodules]
         lines.append("")
     return "\n".join(lines)
+
+
+def native_members(cls: type) -> list[str]:
+    """The public methods of a SWIG class of the plugin, in the header's order (not ``thisown``,
+    SWIG's ownership flag, nor the ``SpringLaw`` values, which are plain ints)."""
+    return [n for n, v in vars(cls).items() if not n.startswith("_") and callable(getattr(cls, n))
+            and not isinstance(v, int)]
+
+
+def _native_classes(module, names: list[str]) -> list[str]:
+    """autoclass sections for the plugin's SWIG classes: their docstrings are the C++ header's
+    Doxygen comments, translated by ``swig -doxygen``."""
+    lines = []
+    for name in names:
+        value = getattr(module, name)
+        if not inspect.isclass(value) or value.__module__ not in SKIP:
+            continue
+        lines += [f".. autoclass:: {module.__name__}::{name}", f"   :members: {', '.join(native_members(value))}",
+                  "   :special-members: __init__", "   :undoc-members:", ""]
+    return lines
 
 
 def write_pages(app) -> None:
@@ -156,8 +177,13 @@ def missing_docstrings() -> list[str]:
         module = importlib.import_module(module_name)
         if not inspect.getdoc(module):
             missing.append(f"module {module_name}")
-        if module_name == "openmm_shell.native":
-            continue  # SWIG classes: the module docstring describes them, plugin/README.md their C++ API
+        if module_name == "openmm_shell.native":  # SWIG classes: their docstrings come from the C++ header
+            native = importlib.import_module(module_name)
+            for name in ("ShellForce", "NativeFrictionLeapfrogIntegrator") if native.AVAILABLE else ():
+                cls = getattr(native, name)
+                missing += [f"{module_name}.{name}.{attr}" for attr in ["__init__", *native_members(cls)]
+                            if not (getattr(cls, attr).__doc__ or "").strip()]
+            continue
         for name in public_names(module_name)[0]:
             value = getattr(module, name)
             if not (inspect.isclass(value) or inspect.isfunction(value)):

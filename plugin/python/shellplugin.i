@@ -73,112 +73,60 @@ OUTPUT_TUPLE(OpenMMShell::ShellForce::getWindowParameters)
     val._cast_source = integrator
 %}
 
-namespace OpenMMShell {
+/* The classes come from the headers themselves, so their Doxygen comments become the Python
+   docstrings (swig -doxygen, plugin/CMakeLists.txt).  The output arguments of the get...Parameters
+   and getShellFeedback methods come back as tuples. */
+#define OPENMM_EXPORT_SHELL
+%typemap(doctype) OpenMM::Context& "openmm.Context";
+%typemap(doctype) OpenMM::Force& "openmm.Force";
+%typemap(doctype) OpenMM::Integrator& "openmm.Integrator";
+%typemap(doctype) std::vector<double> "tuple of float";
+%apply int& OUTPUT {int& gain, int& shell, int& particle1, int& particle2, int& particle3, int& spring};
+%apply double& OUTPUT {double& p0, double& A0, double& Amax, double& stiffness, double& restLength};
+%apply long long& OUTPUT {long long& onStep, long long& offStep};
+%ignore OpenMMShell::ShellForce::ShellInfo;
+%ignore OpenMMShell::ShellForce::TriangleInfo;
+%ignore OpenMMShell::ShellForce::SpringInfo;
+%ignore OpenMMShell::ShellForce::WindowInfo;
+%rename(NativeFrictionLeapfrogIntegrator) OpenMMShell::FrictionLeapfrogIntegrator;
 
-class ShellForce : public OpenMM::Force {
-public:
-    enum SpringLaw {
-        Cubic = 0,
-        Hookean = 1
-    };
-    ShellForce();
-
-    int getNumShells() const;
-    int getNumTriangles() const;
-    int getNumSprings() const;
-    int getNumWindows() const;
-
-    int addShell(double pressure);
-    void setShellPressure(int shell, double pressure);
-    double getShellPressure(int shell) const;
-    void setShellFeedback(int shell, int gain, double p0, double A0, double Amax);
-    %apply int& OUTPUT {int& gain};
-    %apply double& OUTPUT {double& p0};
-    %apply double& OUTPUT {double& A0};
-    %apply double& OUTPUT {double& Amax};
-    void getShellFeedback(int shell, int& gain, double& p0, double& A0, double& Amax) const;
-    %clear int& gain;
-    %clear double& p0;
-    %clear double& A0;
-    %clear double& Amax;
-
-    int addTriangle(int shell, int particle1, int particle2, int particle3);
-    int addShellCopies(int shell, int copies, int particleStride);
-    %apply int& OUTPUT {int& shell};
-    %apply int& OUTPUT {int& particle1};
-    %apply int& OUTPUT {int& particle2};
-    %apply int& OUTPUT {int& particle3};
-    void getTriangleParameters(int index, int& shell, int& particle1, int& particle2, int& particle3) const;
-    %clear int& shell;
-    %clear int& particle3;
-
-    int addSpring(int particle1, int particle2, double stiffness, double restLength);
-    %apply double& OUTPUT {double& stiffness};
-    %apply double& OUTPUT {double& restLength};
-    void getSpringParameters(int index, int& particle1, int& particle2, double& stiffness, double& restLength) const;
-    %clear int& particle1;
-    %clear int& particle2;
-    %clear double& stiffness;
-    %clear double& restLength;
-    void setSpringParameters(int index, int particle1, int particle2, double stiffness, double restLength);
-
-    OpenMMShell::ShellForce::SpringLaw getSpringLaw() const;
-    void setSpringLaw(OpenMMShell::ShellForce::SpringLaw law);
-
-    void setExcitation(double excitedStiffness, double lengthFactor);
-    double getExcitedStiffness() const;
-    double getExcitedLengthFactor() const;
-
-    int addWindow(int spring, long long onStep, long long offStep);
-    %apply int& OUTPUT {int& spring};
-    %apply long long& OUTPUT {long long& onStep};
-    %apply long long& OUTPUT {long long& offStep};
-    void getWindowParameters(int index, int& spring, long long& onStep, long long& offStep) const;
-    %clear int& spring;
-    %clear long long& onStep;
-    %clear long long& offStep;
-    void clearWindows();
-
-    void updateParametersInContext(OpenMM::Context& context);
-    std::vector<double> getShellAreas(OpenMM::Context& context) const;
-    std::vector<double> getShellPressures(OpenMM::Context& context) const;
-    bool usesPeriodicBoundaryConditions() const;
-
-    %extend {
-        /* Cast an openmm.Force (e.g. from System.getForce()) that is a ShellForce to one. */
-        static OpenMMShell::ShellForce& cast(OpenMM::Force& force) {
-            OpenMMShell::ShellForce* result = dynamic_cast<OpenMMShell::ShellForce*>(&force);
-            if (result == NULL)
-                throw OpenMM::OpenMMException("ShellForce.cast: the Force is not a ShellForce");
-            return *result;
-        }
-        static bool isinstance(OpenMM::Force& force) {
-            return (dynamic_cast<OpenMMShell::ShellForce*>(&force) != NULL);
-        }
+%extend OpenMMShell::ShellForce {
+    /**
+     * Get the ShellForce that an openmm.Force (e.g. from System.getForce()) is; raises
+     * OpenMMException if it is not one.
+     */
+    static OpenMMShell::ShellForce& cast(OpenMM::Force& force) {
+        OpenMMShell::ShellForce* result = dynamic_cast<OpenMMShell::ShellForce*>(&force);
+        if (result == NULL)
+            throw OpenMM::OpenMMException("ShellForce.cast: the Force is not a ShellForce");
+        return *result;
     }
-};
-
-%rename(NativeFrictionLeapfrogIntegrator) FrictionLeapfrogIntegrator;
-
-class FrictionLeapfrogIntegrator : public OpenMM::Integrator {
-public:
-    FrictionLeapfrogIntegrator(double stepSize, double friction);
-    double getFriction() const;
-    void setFriction(double friction);
-    virtual void step(int steps);
-
-    %extend {
-        /* Cast an openmm.Integrator that is a FrictionLeapfrogIntegrator to one. */
-        static OpenMMShell::FrictionLeapfrogIntegrator& cast(OpenMM::Integrator& integrator) {
-            OpenMMShell::FrictionLeapfrogIntegrator* result = dynamic_cast<OpenMMShell::FrictionLeapfrogIntegrator*>(&integrator);
-            if (result == NULL)
-                throw OpenMM::OpenMMException("NativeFrictionLeapfrogIntegrator.cast: the Integrator is not a FrictionLeapfrogIntegrator");
-            return *result;
-        }
-        static bool isinstance(OpenMM::Integrator& integrator) {
-            return (dynamic_cast<OpenMMShell::FrictionLeapfrogIntegrator*>(&integrator) != NULL);
-        }
+    /**
+     * Whether an openmm.Force is a ShellForce.
+     */
+    static bool isinstance(OpenMM::Force& force) {
+        return (dynamic_cast<OpenMMShell::ShellForce*>(&force) != NULL);
     }
-};
+}
 
-} // namespace OpenMMShell
+%extend OpenMMShell::FrictionLeapfrogIntegrator {
+    /**
+     * Get the FrictionLeapfrogIntegrator that an openmm.Integrator is; raises OpenMMException
+     * if it is not one.
+     */
+    static OpenMMShell::FrictionLeapfrogIntegrator& cast(OpenMM::Integrator& integrator) {
+        OpenMMShell::FrictionLeapfrogIntegrator* result = dynamic_cast<OpenMMShell::FrictionLeapfrogIntegrator*>(&integrator);
+        if (result == NULL)
+            throw OpenMM::OpenMMException("NativeFrictionLeapfrogIntegrator.cast: the Integrator is not a FrictionLeapfrogIntegrator");
+        return *result;
+    }
+    /**
+     * Whether an openmm.Integrator is a FrictionLeapfrogIntegrator.
+     */
+    static bool isinstance(OpenMM::Integrator& integrator) {
+        return (dynamic_cast<OpenMMShell::FrictionLeapfrogIntegrator*>(&integrator) != NULL);
+    }
+}
+
+%include "ShellForce.h"
+%include "FrictionLeapfrogIntegrator.h"

@@ -40,7 +40,9 @@ public:
         return friction;
     }
     /**
-     * Set the friction coefficient zeta (amu/ps).
+     * Set the friction coefficient zeta.
+     *
+     * @param friction  zeta (amu/ps), not negative
      */
     void setFriction(double friction);
     /**

@@ -91,29 +91,43 @@ public:
     int addShell(double pressure);
     /**
      * Set the constant pressure of a shell (used while its feedback gain is 0).
+     *
+     * @param shell     the index of the shell
+     * @param pressure  the pressure, in kJ/mol/nm^3
      */
     void setShellPressure(int shell, double pressure);
     /**
      * Get the constant pressure of a shell.
+     *
+     * @param shell  the index of the shell
+     * @return the pressure, in kJ/mol/nm^3
      */
     double getShellPressure(int shell) const;
     /**
      * Set the area feedback of a shell: p = p0 (1 + gain (A - A0) / (Amax - A0)).
      *
-     * @param shell  the shell
-     * @param gain   -1 (negative feedback), +1 (positive feedback) or 0 (constant pressure)
-     * @param p0     the pressure at A = A0
-     * @param A0     the reference area
-     * @param Amax   the area scale, which must exceed A0
+     * @param shell  the index of the shell
+     * @param gain   -1 (negative feedback, Eq. 12), +1 (positive feedback, Eq. 13) or 0 (constant pressure)
+     * @param p0     the pressure at A = A0, in kJ/mol/nm^3
+     * @param A0     the reference area, in nm^2
+     * @param Amax   the area scale, in nm^2, which must exceed A0
      */
     void setShellFeedback(int shell, int gain, double p0, double A0, double Amax);
     /**
      * Get the area feedback of a shell (see setShellFeedback()).
+     *
+     * Returns (gain, p0, A0, Amax): the gain (-1, 0 or +1), p0 in kJ/mol/nm^3, A0 and Amax in nm^2.
+     *
+     * @param shell  the index of the shell
      */
     void getShellFeedback(int shell, int& gain, double& p0, double& A0, double& Amax) const;
     /**
      * Add a triangle to a shell, counter-clockwise seen from outside.
      *
+     * @param shell      the index of the shell
+     * @param particle1  the index of the triangle's first particle (corner a)
+     * @param particle2  the index of its second particle (corner b)
+     * @param particle3  the index of its third particle (corner c)
      * @return the index of the triangle
      */
     int addTriangle(int shell, int particle1, int particle2, int particle3);
@@ -131,6 +145,10 @@ public:
     int addShellCopies(int shell, int copies, int particleStride);
     /**
      * Get the shell and the particles of a triangle.
+     *
+     * Returns (shell, particle1, particle2, particle3): the indices of its shell and its corners.
+     *
+     * @param index  the index of the triangle
      */
     void getTriangleParameters(int index, int& shell, int& particle1, int& particle2, int& particle3) const;
     /**
@@ -145,30 +163,47 @@ public:
     int addSpring(int particle1, int particle2, double stiffness, double restLength);
     /**
      * Get the parameters of a spring.
+     *
+     * Returns (particle1, particle2, stiffness, restLength): its particles, K in kJ/mol/nm^2 and l in nm.
+     *
+     * @param index  the index of the spring
      */
     void getSpringParameters(int index, int& particle1, int& particle2, double& stiffness, double& restLength) const;
     /**
      * Set the parameters of a spring.  The spring is marked as changed, and the next call to
      * updateParametersInContext() copies it (and only the changed springs) to the Context.
      * The particles of a spring cannot be changed once a Context exists.
+     *
+     * @param index       the index of the spring
+     * @param particle1   the first particle
+     * @param particle2   the second particle
+     * @param stiffness   K (kJ/mol/nm^2), positive
+     * @param restLength  l (nm), positive
      */
     void setSpringParameters(int index, int particle1, int particle2, double stiffness, double restLength);
     /**
      * Get the force law of the springs.
+     *
+     * @return ShellForce.Cubic (0) or ShellForce.Hookean (1)
      */
     SpringLaw getSpringLaw() const {
         return law;
     }
     /**
-     * Set the force law of the springs.
+     * Set the force law of the springs (for all springs of this force).
+     *
+     * @param law  ShellForce.Cubic (0, Eq. 8) or ShellForce.Hookean (1, Eq. 3)
      */
     void setSpringLaw(SpringLaw law);
     /**
      * Set the parameters of excited springs: stiffness K_ex and rest length f l.
+     *
+     * @param excitedStiffness  K_ex, in kJ/mol/nm^2 (the paper's 10), positive
+     * @param lengthFactor      f, dimensionless (the paper's 0.5), positive
      */
     void setExcitation(double excitedStiffness, double lengthFactor);
     /**
-     * Get the stiffness of an excited spring, K_ex.
+     * Get the stiffness of an excited spring, K_ex (kJ/mol/nm^2).
      */
     double getExcitedStiffness() const {
         return excitedStiffness;
@@ -183,11 +218,18 @@ public:
      * Add an excitation window: the spring is excited while onStep <= stepCount < offStep.
      * The windows of one spring must not overlap.
      *
+     * @param spring   the index of the spring
+     * @param onStep   the first step of the window (a step count, not a time)
+     * @param offStep  the first step after the window, greater than onStep
      * @return the index of the window
      */
     int addWindow(int spring, long long onStep, long long offStep);
     /**
      * Get the parameters of a window.
+     *
+     * Returns (spring, onStep, offStep): the spring and the window's steps.
+     *
+     * @param index  the index of the window
      */
     void getWindowParameters(int index, int& spring, long long& onStep, long long& offStep) const;
     /**
@@ -201,16 +243,24 @@ public:
      *
      * The record of changed springs is kept in this Force, so with one Force in several
      * Contexts, each change reaches only the first Context updated after it.
+     *
+     * @param context  a Context whose System holds this force
      */
     void updateParametersInContext(OpenMM::Context& context);
     /**
      * Get the area of each shell at the last force evaluation in a Context (no new
      * evaluation; NaN before the first one).
+     *
+     * @param context  a Context whose System holds this force
+     * @return the area of each shell, in nm^2, in the order of addShell()
      */
     std::vector<double> getShellAreas(OpenMM::Context& context) const;
     /**
      * Get the pressure each shell used at the last force evaluation in a Context (no new
      * evaluation; NaN before the first one).
+     *
+     * @param context  a Context whose System holds this force
+     * @return the pressure of each shell, in kJ/mol/nm^3, in the order of addShell()
      */
     std::vector<double> getShellPressures(OpenMM::Context& context) const;
     /**
