@@ -24,9 +24,43 @@ TOOLS = {"bench": "openmm_shell.tools.bench", "tradeoff": "openmm_shell.tools.tr
          "export": "openmm_shell.tools.export"}
 
 
+#: What ``openmm-shell --help`` says above the list of commands (plain words, no markup).
+DESCRIPTION = ("Simulate the Maji-Rabin network model of active elastic shells swollen by hydrostatic pressure "
+               "with OpenMM: run a scene, continue it, list the built-in scenes, run sweeps, benchmarks and "
+               "the paper's figures, export a run for ParaView.")
+#: Under the list of commands.
+EPILOG = ("Each command has its own help: openmm-shell COMMAND --help. Built-in scenes: openmm-shell scenes; "
+          "built-in sweeps: openmm-shell sweep --list. Exit status: 0 done, 1 input/output failure, 2 bad "
+          "input, 3 a run stopped by a guard.")
+
+
+def _version() -> str:
+    """``openmm-shell --version``: the package, OpenMM, and whether the native plugin is loaded."""
+    import openmm
+
+    from openmm_shell import __version__, native
+
+    plugin = (f"native plugin with kernels for {', '.join(native.PLATFORMS)}" if native.AVAILABLE
+              else f"no native plugin: {native.UNAVAILABLE_REASON}")
+    return f"openmm-shell {__version__} (OpenMM {openmm.__version__}; {plugin})"
+
+
+class _VersionAction(argparse.Action):
+    """--version, computed only when asked (it imports openmm and loads the plugin)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(_version())
+        parser.exit()
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="openmm-shell", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = argparse.ArgumentParser(prog="openmm-shell", description=DESCRIPTION, epilog=EPILOG)
+    parser.add_argument("--version", action=_VersionAction,
+                        help="print the versions of openmm-shell and OpenMM and the native plugin's platforms")
+    sub = parser.add_subparsers(dest="command", required=True, title="commands", metavar="COMMAND")
     run = sub.add_parser("run", help="run a scene (a TOML path or a built-in name)")
     run.add_argument("scene")
     run.add_argument("--out", help="output directory (default runs/<scene name>)")

@@ -84,7 +84,7 @@ def test_occupied_directory_needs_overwrite(tmp_path, capsys):
     capsys.readouterr()
 
     refused_with_one_line(capsys, ["resume", str(out), "--quiet"], "completed")
-    refused_with_one_line(capsys, ["resume", str(tmp_path / "empty"), "--quiet"], "scene.toml")
+    refused_with_one_line(capsys, ["resume", str(tmp_path / "empty"), "--quiet"], "no such directory")
 
 
 def test_run_writes_the_resolved_scene(tmp_path, capsys):
@@ -128,3 +128,55 @@ def test_scenes_lists_every_builtin(capsys):
         name, description = line.split(maxsplit=1)
         assert name == path.stem
         assert description == path.read_text().splitlines()[0].lstrip("# ").strip() != ""
+
+
+def test_version_names_the_package_openmm_and_the_plugin(capsys):
+    import openmm_shell
+    from openmm_shell import native
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--version"])
+    assert exit_info.value.code == 0
+    line = capsys.readouterr().out.strip()
+    assert line.startswith(f"openmm-shell {openmm_shell.__version__} (OpenMM {mm.__version__}; ")
+    assert ("native plugin with kernels for Reference" in line) == native.AVAILABLE
+
+
+def test_help_lists_every_command_in_plain_words(capsys):
+    from openmm_shell.cli import _parser
+
+    commands = _parser()._subparsers._group_actions[0].choices
+    assert {"run", "resume", "scenes", "bench", "tradeoff", "figures", "sweep", "export"} <= set(commands)
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = capsys.readouterr().out
+    listed = {line.split()[0] for line in text.split("commands:", 1)[1].splitlines()
+              if line.startswith("    ") and not line.startswith("     ")}
+    assert listed == set(commands)
+    for marker in ("``", ":func:", ":class:", ":mod:", "`~"):
+        assert marker not in text
+
+
+def test_sweep_list_names_every_builtin_sweep(capsys):
+    from openmm_shell.sweep.spec import BUILTIN_SWEEPS
+
+    assert main(["sweep", "--list"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    files = sorted(BUILTIN_SWEEPS.glob("*.toml"))
+    assert [line.split()[0] for line in lines] == [path.stem for path in files] != []
+    for line, path in zip(lines, files, strict=True):
+        assert line.split(maxsplit=1)[1] == path.read_text().splitlines()[0].lstrip("# ").strip()
+    refused_with_one_line(capsys, ["sweep"], "sweep --list")
+
+
+def test_resume_hints_what_it_takes(tmp_path, capsys):
+    """A missing folder, a sweep folder and a folder without a run each get a hint, one line each."""
+    assert "--out directory of a run" in refused_with_one_line(capsys, ["resume", str(tmp_path / "absent")],
+                                                                 "no such directory")
+    sweep_dir = tmp_path / "sweep"
+    sweep_dir.mkdir()
+    (sweep_dir / "sweep.toml").write_text("")
+    line = refused_with_one_line(capsys, ["resume", str(sweep_dir)], "is a sweep directory")
+    assert "openmm-shell sweep" in line and f"resume {sweep_dir}/points/NAME" in line
+    assert "openmm-shell run SCENE --out DIR" in refused_with_one_line(capsys, ["resume", str(tmp_path)],
+                                                                         "holds no run (no scene.toml)")

@@ -178,7 +178,7 @@ def test_resume_refuses_completed_and_empty(tmp_path, capsys):
     assert main(["resume", str(tmp_path)]) == 2
     assert main(["resume", str(tmp_path / "nothing")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert "already completed" in err[-2] and "no run" in err[-1]
+    assert "already completed" in err[-2] and "no such directory" in err[-1]
 
 
 def mount_tmpfs(path: Path, options: str) -> bool:

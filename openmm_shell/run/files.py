@@ -41,8 +41,15 @@ def prepare_directory(out: Path, scene: dict[str, dict[str, Any]], files: tuple[
 
 def resumable_checkpoint(out: Path) -> dict[str, Any]:
     """The last ``checkpoint.json`` of the unfinished run in ``out``; RunError if there is none to resume."""
+    if not out.is_dir():
+        raise RunError(f"{out}: no such directory; resume takes the --out directory of a run "
+                       "(`openmm-shell run SCENE --out DIR`)")
+    if (out / "sweep.toml").exists():
+        raise RunError(f"{out} is a sweep directory: run the same `openmm-shell sweep` command again to go on "
+                       f"(finished points are kept), or resume one point with `openmm-shell resume {out}/points/NAME`")
     if not (out / "scene.toml").exists():
-        raise RunError(f"{out} holds no run (no scene.toml)")
+        raise RunError(f"{out} holds no run (no scene.toml): resume takes the --out directory of "
+                       "`openmm-shell run SCENE --out DIR`")
     summary = out / "summary.json"
     if summary.exists() and json.loads(summary.read_text()).get("status") == "completed":
         raise RunError(f"{out}: the run has already completed")

@@ -23,7 +23,9 @@ HELP = "run a parameter sweep (a sweep file or a built-in sweep) on a Dask clust
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``openmm-shell sweep``."""
-    parser.add_argument("sweep", help="a sweep TOML file, or a built-in sweep name (e.g. pressure-feedback)")
+    parser.add_argument("sweep", nargs="?",
+                        help="a sweep TOML file, or a built-in sweep name (e.g. pressure-feedback; see --list)")
+    parser.add_argument("--list", action="store_true", help="list the built-in sweeps and exit")
     parser.add_argument("--out", help="sweep directory (default sweeps/<sweep name>)")
     cluster = parser.add_mutually_exclusive_group()
     cluster.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: one per core)")
@@ -39,8 +41,14 @@ def _error(message: str, status: int) -> int:
 
 def main(args: argparse.Namespace) -> int:
     """Run the sweep ``args.sweep`` into ``args.out``; returns the exit status."""
-    from openmm_shell.sweep.spec import SweepError, check_directories, read_sweep
+    from openmm_shell.sweep.spec import SweepError, builtin_sweeps, check_directories, read_sweep
 
+    if args.list:
+        for name, description in builtin_sweeps().items():
+            print(f"{name:24s} {description}")
+        return 0
+    if args.sweep is None:
+        return _error("sweep: give a sweep file or a built-in sweep name (openmm-shell sweep --list)", 2)
     if args.workers is not None and args.workers < 1:
         return _error(f"--workers must be >= 1, got {args.workers}", 2)
     try:

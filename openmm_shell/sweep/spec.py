@@ -122,6 +122,12 @@ class Sweep:
     blocks: int
 
 
+def builtin_sweeps() -> dict[str, str]:
+    """Built-in sweep names -> their one-line description (the file's first comment)."""
+    return {path.stem: path.read_text().splitlines()[0].lstrip("# ").strip()
+            for path in sorted(BUILTIN_SWEEPS.glob("*.toml"))}
+
+
 def sweep_path(sweep: str | Path) -> Path:
     """The sweep file a name on the command line means: a path, else a built-in sweep."""
     path = Path(sweep)
