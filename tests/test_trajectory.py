@@ -1,5 +1,6 @@
 """Trajectories: topology.pdb + trajectory.dcd of a run read by mdtraj (frames, bonds, residue
-names, coordinates), and DCDWriter's truncation on resume (Reference platform)."""
+names, coordinates), the simulated time of each frame in MDAnalysis and mdtraj, the frame at t = 0
+(output.trajectory_t0), and DCDWriter's truncation on resume (Reference platform)."""
 
 from __future__ import annotations
 
@@ -12,8 +13,8 @@ import pytest
 
 from openmm_shell.model.network import fullerene, spring_lengths, triangle_areas
 from openmm_shell.run.runner import Run
-from openmm_shell.run.scenes import load_scene
-from openmm_shell.run.trajectory import DCDWriter, write_topology_pdb
+from openmm_shell.run.scenes import SceneError, load_scene
+from openmm_shell.run.trajectory import DCDWriter, dcd_times, load_trajectory, write_topology_pdb
 
 NETWORK = fullerene()
 #: 5 time units with a frame and a row every 0.5: 10 frames (none at t = 0), 11 rows.
@@ -96,3 +97,42 @@ def test_dcd_resume_truncates_to_the_given_frames(tmp_path):
     resumed = mdtraj.load(str(path), top=str(pdb))
     assert resumed.n_frames == 5 and frame_count(path) == 5 and path.stat().st_size == full_size
     np.testing.assert_allclose(resumed.xyz, np.array(written[:3] + more), rtol=1e-6, atol=1e-6)
+
+
+def test_frame_times_in_mdanalysis_and_mdtraj(run):
+    """The header's ISTART, NSAVC and DELTA give frame k the time 0.5 (k + 1): MDAnalysis reads
+    them itself, mdtraj through load_trajectory; both match area.csv's times of the same rows."""
+    out, _, area = run
+    expected = area["time"][1:]
+    np.testing.assert_allclose(expected, 0.5 * np.arange(1, 11), rtol=1e-12)
+    np.testing.assert_allclose(dcd_times(out / "trajectory.dcd"), expected, rtol=1e-7)
+    loaded = load_trajectory(out)
+    np.testing.assert_allclose(loaded.time, expected, rtol=1e-7)
+    assert loaded.n_frames == 10
+    mda = pytest.importorskip("MDAnalysis", reason="MDAnalysis not installed (the docs extra)")
+    universe = mda.Universe(str(out / "topology.pdb"), str(out / "trajectory.dcd"))
+    np.testing.assert_allclose([ts.time for ts in universe.trajectory], expected, rtol=1e-7)
+    assert universe.trajectory.dt == pytest.approx(0.5, rel=1e-7)
+    np.testing.assert_allclose(universe.trajectory[-1].positions / 10.0, loaded.xyz[-1], atol=1e-6)
+
+
+def test_trajectory_t0_adds_the_start_as_first_frame(tmp_path):
+    """output.trajectory_t0 = true: 11 frames at t = 0, 0.5, ..., 5; the first is the t = 0 state of
+    area.csv's first row, and both readers give it t = 0. A non-boolean is refused naming the key."""
+    out = tmp_path / "t0"
+    Run.start(load_scene("single-tr1", [*SCENE, "output.trajectory_t0=true"]), out, progress=False).run()
+    area = np.genfromtxt(out / "area.csv", delimiter=",", names=True)
+    loaded = load_trajectory(out)
+    assert loaded.n_frames == 11
+    np.testing.assert_allclose(loaded.time, area["time"], rtol=1e-7, atol=1e-12)
+    assert loaded.time[0] == 0.0
+    areas = [triangle_areas(x, NETWORK.triangles).sum() for x in loaded.xyz.astype(np.float64)]
+    np.testing.assert_allclose(areas, area["area"], rtol=1e-6)
+    mda = pytest.importorskip("MDAnalysis", reason="MDAnalysis not installed (the docs extra)")
+    universe = mda.Universe(str(out / "topology.pdb"), str(out / "trajectory.dcd"))
+    np.testing.assert_allclose([ts.time for ts in universe.trajectory], area["time"], rtol=1e-7, atol=1e-12)
+
+
+def test_trajectory_t0_must_be_a_boolean():
+    with pytest.raises(SceneError, match=r"output\.trajectory_t0 must be bool"):
+        load_scene("single-tr1", ["output.trajectory_t0=1"])

@@ -132,7 +132,8 @@ class Run:
             if resume is None:
                 write_topology_pdb(self.network, self.engine.positions()[0], self.out / "topology.pdb")
             self.dcd = DCDWriter(self.out / "trajectory.dcd", self.network.n_vertices, self.dt, self.frame_interval,
-                                 resume_frames=None if resume is None else resume["dcd_frames"])
+                                 resume_frames=None if resume is None else resume["dcd_frames"],
+                                 first_step=0 if self.scene["output"]["trajectory_t0"] else None)
 
     # --- running -----------------------------------------------------------------------------
     def run(self) -> dict[str, Any]:
@@ -178,8 +179,9 @@ class Run:
 
     def _record(self, step: int, log: bool = True) -> None:
         """The records of ``step``: the guarded area rows (when ``log``), the excitation actions
-        due by then, and a trajectory frame at its interval (never at t = 0)."""
-        frame = self.dcd is not None and step > 0 and step % self.frame_interval == 0
+        due by then, and a trajectory frame at its interval (at t = 0 only with output.trajectory_t0)."""
+        frame = (self.dcd is not None and step % self.frame_interval == 0
+                 and (step > 0 or self.scene["output"]["trajectory_t0"]))
         if log or frame:
             positions = self.engine.positions()
             if log:

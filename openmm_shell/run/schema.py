@@ -127,6 +127,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
         "triangles": ([], (list, str), None, f"triangle areas to log: {INDEX_LIST}"),
         "springs": ([], (list, str), None, f"spring lengths to log: {INDEX_LIST}"),
         "trajectory_interval": (0.0, NUMBER, _non_negative, "DCD frame interval (0: no trajectory)"),
+        "trajectory_t0": (False, bool, None, "also write a DCD frame at t = 0 (the equilibrated state)"),
     },
     "guards": {
         "max_area_factor": (20.0, NUMBER, _positive, "stop when area > factor x ground-state area"),
@@ -157,7 +158,7 @@ def key_name(*parts: Any) -> str:
 def check_value(name: str, value: Any, types: Any, check: Any, what: str) -> Any:
     """``value`` checked against a schema entry (types, allowed values or range check), as a float for
     a number; SceneError naming ``name`` otherwise (``what`` is the key's description)."""
-    if isinstance(value, bool) or not isinstance(value, types):
+    if (isinstance(value, bool) and types is not bool) or not isinstance(value, types):
         expected = types.__name__ if isinstance(types, type) else " or ".join(t.__name__ for t in types)
         raise SceneError(f"{name} must be {expected} ({what}), got {show(value)}")
     if types is int and not INT64[0] <= value <= INT64[1]:

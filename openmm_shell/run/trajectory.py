@@ -39,10 +39,19 @@ def write_topology_pdb(network: ShellNetwork, positions: np.ndarray, path: str |
         handle.write("END\n")
 
 
+#: One AKMA time unit (the DCD header's unit of time), in ps.
+AKMA_PS = 0.04888821
+
+
 class DCDWriter:
     """A CHARMM/OpenMM-style DCD file (float32 Angstrom, as OpenMM writes it) that stays valid
     after a kill: each frame is written and flushed before the header's frame count is raised,
     so the count never exceeds the frames on disk.
+
+    The header carries the time of every frame, as CHARMM defines it: ISTART (the step of the
+    first frame), NSAVC (steps between frames) and DELTA (the step, in AKMA units); frame k is at
+    step ISTART + k NSAVC. MDAnalysis reads them (``ts.time``, in ps = the model's time unit);
+    mdtraj does not (its ``time`` is the frame index): :func:`load_trajectory` sets it.
 
     Parameters
     ----------
@@ -54,19 +63,23 @@ class DCDWriter:
         Steps between frames.
     resume_frames : int, optional
         Reopen an existing file keeping only its first ``resume_frames`` frames.
+    first_step : int, optional
+        The step of the first frame: ``interval`` by default (no frame at t = 0), 0 for a run that
+        writes one at t = 0 (``output.trajectory_t0``).
     """
 
     _HEADER = 4 + 84 + 4 + 4 + 164 + 4 + 4 + 4 + 4
 
     def __init__(self, path: str | Path, n_atoms: int, dt: float, interval: int,
-                 resume_frames: int | None = None) -> None:
+                 resume_frames: int | None = None, first_step: int | None = None) -> None:
         self.n_atoms, self.interval = n_atoms, interval
+        self.first_step = interval if first_step is None else first_step
         self.frame_bytes = 3 * (4 + 4 * n_atoms + 4)
         if resume_frames is None:
             self.frames = 0
             self._file = open(path, "w+b")
-            header = struct.pack("<i4c9if", 84, b"C", b"O", b"R", b"D", 0, interval, interval, 0, 0, 0, 0, 0, 0,
-                                 dt / 0.04888821)
+            header = struct.pack("<i4c9if", 84, b"C", b"O", b"R", b"D", 0, self.first_step, interval, 0, 0, 0, 0, 0,
+                                 0, dt / AKMA_PS)
             header += struct.pack("<13i", 0, 0, 0, 0, 0, 0, 0, 0, 0, 24, 84, 164, 2)
             header += struct.pack("<80s", b"Created by openmm-shell")
             header += struct.pack("<80s", b"Maji-Rabin shell network; coordinates in Angstrom")
@@ -93,8 +106,8 @@ class DCDWriter:
     def _write_count(self) -> None:
         self._file.seek(8)
         self._file.write(struct.pack("<i", self.frames))
-        self._file.seek(20)
-        self._file.write(struct.pack("<i", self.frames * self.interval))
+        self._file.seek(20)  # NSTEP: the step of the last frame
+        self._file.write(struct.pack("<i", self.first_step + (self.frames - 1) * self.interval if self.frames else 0))
         self._file.flush()
 
     def close(self) -> None:
@@ -106,3 +119,42 @@ class DCDWriter:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def dcd_times(path: str | Path) -> np.ndarray:
+    """The time of every frame of a DCD file, from its header (ISTART, NSAVC, DELTA).
+
+    Returns
+    -------
+    numpy.ndarray
+        (frames,) float64, in time units (ps); DELTA is float32 in the file, so the times are good to
+        about 1e-7 relative.
+    """
+    with open(path, "rb") as handle:
+        header = handle.read(48)
+    frames, first_step, interval = struct.unpack("<3i", header[8:20])
+    (delta,) = struct.unpack("<f", header[44:48])
+    return (first_step + interval * np.arange(frames)) * (float(delta) * AKMA_PS)
+
+
+def load_trajectory(run: str | Path):
+    """A run's ``trajectory.dcd`` with its ``topology.pdb`` as an ``mdtraj.Trajectory`` whose
+    ``time`` is the simulated time of each frame (in ps = time units; mdtraj's own DCD reader
+    gives the frame index).
+
+    Parameters
+    ----------
+    run : str or Path
+        A run directory written with ``output.trajectory_interval`` > 0.
+
+    Returns
+    -------
+    mdtraj.Trajectory
+        Positions in nm, ``time`` from :func:`dcd_times`.
+    """
+    import mdtraj
+
+    run = Path(run)
+    trajectory = mdtraj.load_dcd(str(run / "trajectory.dcd"), top=str(run / "topology.pdb"))
+    trajectory.time = dcd_times(run / "trajectory.dcd")[: trajectory.n_frames]
+    return trajectory
