@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import warnings
 from pathlib import Path
 
 from openmm_shell.model.network import NetworkError
@@ -87,10 +88,16 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def one_line_warning(message: Warning | str, category: type[Warning], *_: object) -> str:
+    """How the command line shows a warning (``warnings.formatwarning``): one line, no source."""
+    return f"openmm-shell: warning: {' '.join(str(message).splitlines())}\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     from openmm_shell.run.runner import RunError, resumed_run, start_run
 
+    warnings.formatwarning = one_line_warning
     args = _parser().parse_args(argv)
     try:
         if args.command in TOOLS:

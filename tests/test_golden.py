@@ -35,7 +35,7 @@ FILES = ("area.csv", "events.csv", "topology.pdb", "trajectory.dcd")
 #: Summary values that depend on the machine's speed or the installed versions.
 UNTIMED = ("steps_per_second", "replica_steps_per_second", "wall_seconds", "versions", "scene")
 #: Summary keys added after the golden outputs were recorded.
-ADDED_KEYS = {"engine", "replicas", "replica_steps", "replica_steps_per_second", "final_area"}
+ADDED_KEYS = {"engine", "replicas", "replica_steps", "replica_steps_per_second", "final_area", "steady_state"}
 
 
 def cases() -> list[tuple[str, list[str]]]:

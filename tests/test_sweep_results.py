@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from openmm_shell.sweep.results import OBSERVABLES, point_observables, results_table
+from openmm_shell.sweep.results import OBSERVABLES, STEADY_STATE, point_observables, results_table
 from openmm_shell.sweep.spec import read_sweep
 
 TAU, DT, STEADY = 4.0, 0.5, 650.0
@@ -53,7 +53,13 @@ def test_moments_and_counts_match_numpy_and_scipy(tmp_path):
     assert got["skewness_A_bar"] > 1.0  # the squared noise skews it to the right
     assert got["mean_n_excited"] == pytest.approx(excited[0, 200:].mean(), rel=1e-12)
     assert got["max_n_excited"] == excited[0, 200:].max()
-    assert list(got) == list(OBSERVABLES)
+    assert list(got) == [*OBSERVABLES, STEADY_STATE]
+    assert got[STEADY_STATE] == "not checked"  # fake_run's summary.json has no steady_state record
+    for settled, shown in ((True, "settled"), (False, "not settled"), (None, "not checked")):
+        summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+        summary["steady_state"] = {"settled": settled}
+        (tmp_path / "run" / "summary.json").write_text(json.dumps(summary))
+        assert point_observables(tmp_path / "run", discard, blocks=8)[STEADY_STATE] == shown
 
 
 def test_tau_c_and_its_error_are_honest(tmp_path):
@@ -96,13 +102,13 @@ def test_results_table_order_and_columns(tmp_path):
                     '"Reference"\n[sweep.vary]\n"pressure.value" = [0.1, 0.05]\n')
     sweep = read_sweep(path)
     names = [p.name for p in sweep.points]
-    observed = dict.fromkeys(OBSERVABLES, 1.5)
+    observed = {**dict.fromkeys(OBSERVABLES, 1.5), STEADY_STATE: "not settled"}
     outcomes = {names[3]: {"status": "failed", "reason": "area 1e9 > 3000 at t = 2"},
                 names[0]: {"status": "completed", "observables": observed, "wall_seconds": 9.0}}
     lines = results_table(sweep, dict(reversed(outcomes.items()))).splitlines()
     assert lines[0] == ("pressure.value,seed,steady_area,mean_A_bar,std_A_bar,skewness_A_bar,tau_c,tau_c_err,"
-                        "mean_n_excited,max_n_excited,status,reason,dir")
+                        "mean_n_excited,max_n_excited,steady_state,status,reason,dir")
     assert [line.split(",")[:2] for line in lines[1:]] == [["0.1", "2"], ["0.1", "1"], ["0.05", "2"], ["0.05", "1"]]
-    assert lines[1].startswith("0.1,2," + ",".join(["1.5"] * 8) + ",completed,,")
+    assert lines[1].startswith("0.1,2," + ",".join(["1.5"] * 8) + ",not settled,completed,,")
     assert ",failed,area 1e9 > 3000 at t = 2," in lines[4] and ",missing,not run," in lines[2]
     assert "9.0" not in "".join(lines)  # no timings

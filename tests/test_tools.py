@@ -40,6 +40,20 @@ def test_bench_table_on_tiny_settings(tmp_path, capsys):
     assert "| feedback + excitations + logging | per-event | Reference | double |" in capsys.readouterr().out
 
 
+def test_bench_quick_times_two_workloads_with_progress(tmp_path, capsys):
+    """--quick: the plain and the full workload, 2 x 300 steps after 50, a progress bar on stderr,
+    and a table naming engine, platform and precision."""
+    assert main(["bench", "--quick", "--out", str(tmp_path), "--platforms", "Reference"]) == 0
+    captured = capsys.readouterr()
+    with open(tmp_path / "bench.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    assert list(dict.fromkeys(r["workload"] for r in rows)) == ["plain", "feedback + excitations + logging"]
+    assert {r["platform"] for r in rows} <= {"numpy", "Reference", "none (C++)"}
+    assert "median of 2 x 300 steps after 50" in captured.out
+    assert "| workload | engine | platform | precision |" in captured.out
+    assert "bench: 100%" in captured.err
+
+
 def test_dt_ladder_error_grows_with_dt():
     """Against the gold run (dt = 0.0025), the single-excitation trace's error, the area trace's
     and the steady area's grow with dt: about doubling per doubling (first order)."""

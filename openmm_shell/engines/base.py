@@ -11,7 +11,7 @@ its state in checkpoints through :meth:`Engine.save_state` / :meth:`Engine.load_
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -173,15 +173,24 @@ def wait_for_device(context: mm.Context) -> None:
 def equilibrated_shell(network: ShellNetwork, steps: int, platform: mm.Platform,
                        properties: dict[str, str] | None = None, *, mass: float = 1.0, spring_law: str = "cubic",
                        spring_constant: float = 1.0, friction: float = 6.0, dt: float = 0.01,
-                       pressure: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+                       pressure: float = 0.1, monitor: Callable[[int, np.ndarray], None] | None = None,
+                       monitor_steps: Sequence[int] = ()) -> tuple[np.ndarray, np.ndarray]:
     """One shell relaxed at constant ``pressure`` for ``steps`` steps from its ground state, in a
     Context of its own: positions (N, 3) nm and velocities v(-dt/2) (N, 3) nm/ps. Every engine
-    starts its replicas from it."""
+    starts its replicas from it.
+
+    ``monitor(step, positions)``, when given, is called at each of ``monitor_steps`` below ``steps``
+    and at ``steps`` (positions (N, 3) nm): for a progress bar and the steady-state check."""
     system = shell_system(network, mass, spring_law, spring_constant, pressure)
     integrator = FrictionLeapfrogIntegrator(dt, friction)
     context = mm.Context(system, integrator, platform, properties or {})
     context.setPositions(network.positions)
-    integrator.step(steps)
+    done = 0
+    for stop in sorted({s for s in monitor_steps if 0 < s < steps} | {steps}) if monitor else [steps]:
+        integrator.step(stop - done)
+        done = stop
+        if monitor is not None:
+            monitor(done, np.asarray(context.getState(getPositions=True).getPositions(asNumpy=True)._value))
     state = context.getState(getPositions=True, getVelocities=True)
     return (np.asarray(state.getPositions(asNumpy=True)._value),
             np.asarray(state.getVelocities(asNumpy=True)._value))

@@ -14,8 +14,10 @@ from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.run.files import RunError
 from openmm_shell.run.guards import ShellGuard
+from openmm_shell.run.progress import progress_bar
 from openmm_shell.run.resources import ALL_WINDOWS_PLATFORMS
 from openmm_shell.run.schedules import replica_onsets
+from openmm_shell.run.steady import check_window
 
 
 def steps_of(time_: float, dt: float) -> int:
@@ -73,11 +75,31 @@ def timelines(scene: dict[str, dict[str, Any]], network: ShellNetwork) -> list[E
     return [ExcitationTimeline.from_onsets(o, lifetime, dt) for o in replica_onsets(scene, network.n_springs)]
 
 
-def equilibrate(scene: dict[str, dict[str, Any]], network: ShellNetwork) -> tuple[np.ndarray, np.ndarray]:
+def equilibrate(scene: dict[str, dict[str, Any]], network: ShellNetwork, progress: bool = False,
+                samples: list[tuple[float, float]] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The shell relaxed at constant p0 for [run] equilibrate from its ground state: positions
-    (N, 3) nm and velocities (N, 3) nm/ps, the start of every replica."""
-    steps = steps_of(scene["run"]["equilibrate"], scene["integrator"]["dt"])
-    return equilibrated_shell(network, steps, *create_platform(scene), **physics(scene))
+    (N, 3) nm and velocities (N, 3) nm/ps, the start of every replica.
+
+    With ``progress``, a progress bar on stderr; ``samples``, when given, receives (time, total area)
+    pairs along the way, among them those that :func:`~openmm_shell.run.steady.steady_state` needs."""
+    dt = scene["integrator"]["dt"]
+    steps = steps_of(scene["run"]["equilibrate"], dt)
+    if not (progress or samples is not None):
+        return equilibrated_shell(network, steps, *create_platform(scene), **physics(scene))
+    bar = progress_bar(steps, dt, enabled=progress, desc=f"equilibrating, t = {steps * dt:g}")
+    stops = {*range(max(100, steps // 100), steps, max(100, steps // 100)),
+             steps - steps_of(check_window(scene["run"]["equilibrate"]), dt)}
+
+    def monitor(step: int, positions: np.ndarray) -> None:
+        if samples is not None:
+            samples.append((step * dt, network.total_area(positions)))
+        bar.update(step - bar.n)
+
+    try:
+        return equilibrated_shell(network, steps, *create_platform(scene), **physics(scene), monitor=monitor,
+                                  monitor_steps=sorted(stops))
+    finally:
+        bar.close()
 
 
 def create_engine(scene: dict[str, dict[str, Any]], network: ShellNetwork, A0: float,

@@ -40,6 +40,7 @@ from openmm_shell.run.guards import BlowUpError
 from openmm_shell.run.log import RunLog
 from openmm_shell.run.progress import progress_bar
 from openmm_shell.run.scenes import load_scene, scene_network
+from openmm_shell.run.steady import steady_state, warn_if_unsettled
 from openmm_shell.run.trajectory import DCDWriter, write_topology_pdb
 
 __all__ = ["Run", "RunError", "resume_run", "resumed_run", "run_scene", "start_run"]
@@ -78,7 +79,8 @@ class Run:
         refuse_occupied(out, RUN_FILES, overwrite)
         self = cls(scene, out, progress)
         prepare_directory(out, scene, RUN_FILES)
-        positions, velocities = equilibrate(scene, self.network)
+        samples: list[tuple[float, float]] = []
+        positions, velocities = equilibrate(scene, self.network, progress, samples)
         steady = self.network.total_area(positions)
         try:
             self.guards[0](0, 0.0, positions, steady)
@@ -88,7 +90,9 @@ class Run:
                                                            "final_time": 0.0, "versions": versions(),
                                                            "scene": scene}, indent=2))
             raise BlowUpError(message) from None
-        self.info = area_reference(scene, steady)
+        self.info = {**area_reference(scene, steady),
+                     "steady_state": steady_state(samples, scene["run"]["equilibrate"])}
+        warn_if_unsettled(self.info["steady_state"], scene["run"]["equilibrate"])
         self._build_engine()
         self.engine.set_state(positions, velocities)
         self._open_outputs(resume=None)
@@ -235,6 +239,7 @@ class Run:
             "engine": engine.name,
             "replicas": self.replicas,
             "steady_area": self._steady_area(),
+            "steady_state": self.info.get("steady_state"),
             "final_area": final[0] if final is not None and self.replicas == 1 else final,
             "A0": self.info.get("A0"),
             "final_step": steps,

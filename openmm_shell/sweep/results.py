@@ -11,7 +11,10 @@ The observables of one run (:func:`point_observables`), from its ``area.csv`` af
   for an ensemble), and its standard error from the scatter of the same fit over ``blocks`` equal
   blocks of the run (:func:`~openmm_shell.analysis.statistics.decay_time_with_error`, batch means:
   blocks much longer than tau_c are nearly independent, unlike the lags of one correlation);
-* ``mean_n_excited``, ``max_n_excited``: the number of springs excited at the logged times.
+* ``mean_n_excited``, ``max_n_excited``: the number of springs excited at the logged times;
+* ``steady_state``: ``settled``, ``not settled`` (the area was still changing when the
+  equilibration ended: ``steady_area`` and the A-bar statistics are off; raise ``run.equilibrate``)
+  or ``not checked`` (no equilibration), from summary.json (:mod:`openmm_shell.run.steady`).
 
 ``results.csv`` holds no wall times, so a sweep interrupted and finished later writes the same bytes
 as one never interrupted; ``timings.csv`` has them.
@@ -38,6 +41,8 @@ from openmm_shell.sweep.spec import Sweep, toml_value
 #: The physics columns of ``results.csv``, in order.
 OBSERVABLES = ("steady_area", "mean_A_bar", "std_A_bar", "skewness_A_bar", "tau_c", "tau_c_err", "mean_n_excited",
                "max_n_excited")
+#: The column after them: the equilibration's steady-state check (module docstring).
+STEADY_STATE = "steady_state"
 #: Axis labels of the plots.
 LABELS = {"steady_area": r"$A_s$", "mean_A_bar": r"mean $\bar A$", "std_A_bar": r"std $\bar A$",
           "skewness_A_bar": r"skewness of $\bar A$", "tau_c": r"$\tau_c$", "mean_n_excited": r"mean $n_{ex}$",
@@ -102,9 +107,11 @@ def decay_time(series: Sequence[np.ndarray], interval: float, blocks: int) -> tu
     return float(np.mean(whole)), pooled.stderr
 
 
-def point_observables(run_dir: str | Path, discard: float, blocks: int) -> dict[str, float | int]:
-    """The observables of :data:`OBSERVABLES` for the completed run in ``run_dir`` (module docstring)."""
+def point_observables(run_dir: str | Path, discard: float, blocks: int) -> dict[str, float | int | str]:
+    """The observables of :data:`OBSERVABLES` and :data:`STEADY_STATE` for the completed run in
+    ``run_dir`` (module docstring)."""
     summary = json.loads((Path(run_dir) / "summary.json").read_text())
+    settled = (summary.get("steady_state") or {}).get("settled")
     steady = summary["steady_area"]
     interval, areas, excited = area_series(run_dir, discard)
     a_bar = areas / (np.nan if steady is None else steady)
@@ -112,7 +119,8 @@ def point_observables(run_dir: str | Path, discard: float, blocks: int) -> dict[
         tau, tau_err = decay_time(list(a_bar), interval, blocks)
     return {"steady_area": np.nan if steady is None else float(steady), "mean_A_bar": float(a_bar.mean()),
             "std_A_bar": float(a_bar.std()), "skewness_A_bar": skewness(a_bar), "tau_c": tau, "tau_c_err": tau_err,
-            "mean_n_excited": float(excited.mean()), "max_n_excited": int(excited.max())}
+            "mean_n_excited": float(excited.mean()), "max_n_excited": int(excited.max()),
+            STEADY_STATE: "not checked" if settled is None else "settled" if settled else "not settled"}
 
 
 def _cell(value: Any) -> str:
@@ -124,18 +132,20 @@ def _cell(value: Any) -> str:
 
 def results_table(sweep: Sweep, outcomes: dict[str, dict[str, Any]]) -> str:
     """``results.csv`` as text: a row per point and seed in the sweep's fixed order; columns the
-    swept keys, ``seed``, :data:`OBSERVABLES`, ``status`` (completed, failed, missing), ``reason``
-    (the one-line error of a failed point) and ``dir`` (the point's run directory, relative).
+    swept keys, ``seed``, :data:`OBSERVABLES`, :data:`STEADY_STATE`, ``status`` (completed, failed,
+    missing), ``reason`` (the one-line error of a failed point) and ``dir`` (the point's run
+    directory, relative).
 
     ``outcomes`` maps point names to ``{"status", "reason", "observables"}``.
     """
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow([*sweep.keys, "seed", *OBSERVABLES, "status", "reason", "dir"])
+    writer.writerow([*sweep.keys, "seed", *OBSERVABLES, STEADY_STATE, "status", "reason", "dir"])
     for point in sweep.points:
         outcome = outcomes.get(point.name, {"status": "missing", "reason": "not run"})
         physics = outcome.get("observables") or {}
-        writer.writerow([*map(_cell, point.values), point.seed, *(_cell(physics.get(k, "")) for k in OBSERVABLES),
+        columns = (*OBSERVABLES, STEADY_STATE)
+        writer.writerow([*map(_cell, point.values), point.seed, *(_cell(physics.get(k, "")) for k in columns),
                          outcome["status"], outcome.get("reason") or "", f"points/{point.name}"])
     return buffer.getvalue()
 

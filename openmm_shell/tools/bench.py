@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import functools
 import statistics
+import sys
 import tempfile
 import time
 from collections.abc import Callable
@@ -26,6 +27,7 @@ from typing import IO, Any
 import numpy as np
 import openmm as mm
 import openmm.app as app
+from tqdm import tqdm
 
 from openmm_shell.engines import ENGINES
 from openmm_shell.engines.base import wait_for_device
@@ -82,6 +84,8 @@ class Workload:
 
 
 WORKLOADS = [Workload(f, e, g) for f in (False, True) for e in (False, True) for g in (False, True)]
+#: The platforms of ``bench --quick`` (OpenCL's and CUDA's first Context takes seconds).
+QUICK_PLATFORMS = ("Reference", "CPU")
 
 
 def present_platforms(wanted: list[str] | None = None) -> tuple[list[str], list[str]]:
@@ -135,15 +139,17 @@ CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
 
 
 def interleaved_rates(engines: dict[Any, Callable[[int], None]], steps: int, repeats: int,
-                      warmup: int) -> dict[Any, dict[str, list[float]]]:
+                      warmup: int, tick: Callable[[], Any] = lambda: None) -> dict[Any, dict[str, list[float]]]:
     """Steps per second of each ``advance(steps)`` in ``engines``, timed in turn ``repeats`` times
     after ``advance(warmup)`` each, so that a change in the machine's load hits all of them alike.
+    ``tick()`` is called after each engine's warm-up and timed chunk (a progress bar).
 
     Returns name -> {"wall": ``repeats`` rates in steps per wall second, "cpu": in steps per second
     of this process's CPU time}.
     """
     for advance in engines.values():
         advance(warmup)
+        tick()
     rates: dict[Any, dict[str, list[float]]] = {name: {clock: [] for clock in CLOCKS} for name in engines}
     for _ in range(repeats):
         for name, advance in engines.items():
@@ -151,6 +157,7 @@ def interleaved_rates(engines: dict[Any, Callable[[int], None]], steps: int, rep
             advance(steps)
             for clock, read in CLOCKS.items():
                 rates[name][clock].append(steps / max(read() - start[clock], 1e-9))
+            tick()
     return rates
 
 
@@ -298,11 +305,12 @@ def _write_rows(reporter: AreaReporter, positions: np.ndarray, n: int) -> None:
 
 def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_interval: int,
               workloads: list[Workload] = WORKLOADS, network: ShellNetwork | None = None,
-              dt: float = DT) -> tuple[list[dict[str, Any]], dict[str, float]]:
+              dt: float = DT, progress: bool = False) -> tuple[list[dict[str, Any]], dict[str, float]]:
     """Steps per second of every (platform, precision) and of NumPy for each workload.
 
     The engines of one workload are timed in turn (:func:`interleaved_rates`); a rate is the median
     over repeats, a ratio the median of the per-repeat ratios to NumPy, by wall and by CPU time.
+    With ``progress``, a bar on stderr counts the timed chunks, naming the workload.
 
     Returns
     -------
@@ -324,7 +332,10 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
         timeline = ExcitationTimeline.from_onsets(nonperiodic_schedule(network, (total + 1) * dt),
                                                   PAPER_EXCITATION.lifetime, dt)
         setup = BenchSetup(network, start, timeline, log_interval, log, dt)
+        bar = tqdm(total=len(workloads) * (len(engines) + 1) * (repeats + 1), unit="chunk", file=sys.stderr,
+                   disable=not progress, desc="bench")
         for workload in workloads:
+            bar.set_postfix_str(workload.label)
             build = {"NumPy": lambda s, w, *_: ReferenceEngine(s, w), "per-event": openmm_engine,
                      "native": native_engine}
             advance = {(engine, name, precision): build[engine](setup, workload, name, precision)
@@ -332,7 +343,8 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
             if yardstick.available() and not (workload.excitations or workload.logging):
                 advance[("compiled loop", "none (C++)", "double")] = functools.partial(
                     _yardstick_steps, setup, setup.feedback if workload.feedback else None)
-            rates = interleaved_rates(advance, steps, repeats, warmup)
+            bar.total += (len(advance) - len(engines) - 1) * (repeats + 1)  # the compiled loop, or not
+            rates = interleaved_rates(advance, steps, repeats, warmup, bar.update)
             numpy_rates = {clock: np.array(r) for clock, r in rates[engines[0]].items()}
             for key in advance:
                 engine, name, precision = key
@@ -344,6 +356,7 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
                              "ratio": float(np.median(wall / numpy_rates["wall"])),
                              "cpu_steps_per_second": float(np.median(cpu)),
                              "cpu_ratio": float(np.median(cpu / numpy_rates["cpu"]))})
+        bar.close()
         guard = guard_cost(setup)
     return rows, guard
 
@@ -368,6 +381,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--log-interval", type=positive_int, default=10,
                         help="steps between logged rows in the logging workloads (default 10 = 0.1 time units)")
     parser.add_argument("--platforms", nargs="+", choices=PLATFORMS, help="platforms to try (default: all present)")
+    parser.add_argument("--quick", action="store_true", help="a first look in about half a minute: the plain and the "
+                        f"full workload, {' and '.join(QUICK_PLATFORMS)} unless --platforms, 300 steps x 2 repeats")
     parser.add_argument("--replicas", type=_replica_counts, metavar="N,N,...",
                         help="also time N shells in one Context on every engine (openmm_shell.tools.bench_replicas)")
     parser.add_argument("--engines", nargs="+", choices=sorted(ENGINES), default=sorted(ENGINES),
@@ -407,7 +422,14 @@ def main(args: argparse.Namespace) -> int:
         return bench_traffic.run(args.traffic, platforms, out)
     if args.gpu:
         return bench_gpu.run(args.gpu, out)
-    rows, guard = benchmark(platforms, args.steps, args.repeats, args.warmup, args.log_interval)
+    workloads = WORKLOADS
+    if args.quick:
+        for name in [p for p in platforms if not args.platforms and p not in QUICK_PLATFORMS]:
+            print(f"{name}: left out by --quick (name it with --platforms)")
+        platforms = [p for p in platforms if args.platforms or p in QUICK_PLATFORMS]
+        args.steps, args.repeats, args.warmup, workloads = 300, 2, 50, [WORKLOADS[0], WORKLOADS[-1]]
+    rows, guard = benchmark(platforms, args.steps, args.repeats, args.warmup, args.log_interval, workloads,
+                            progress=True)
     caption = (f"{machine_line()}; fullerene (92 vertices), dt {DT}, median of {args.repeats} x {args.steps} steps "
                f"after {args.warmup}; logging every {args.log_interval} steps")
     text = [caption, "", bench_table(rows), "", "Guard cost per logged row:", "",

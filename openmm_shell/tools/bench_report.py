@@ -62,8 +62,9 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
         ax.axhline(1.0, color="k", lw=0.8, ls="--", label="NumPy reference")
         ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2, labels, rotation=25, ha="right", fontsize=8)
         ax.set_title(f"steps/s relative to NumPy, by {clock}", fontsize=9)
-        ax.legend(fontsize=8, loc="upper right")
+    # one legend, beside the plots, where it hides no bar
+    axes[1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     fig.suptitle(f"openmm-shell bench: {machine_line()}", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)
