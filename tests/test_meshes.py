@@ -140,3 +140,21 @@ def test_scene_reads_a_mesh_file_and_names_network_path(tmp_path, sphere):
     meshio.write(tmp_path / "open.ply", meshio.Mesh(points, [("triangle", faces.astype(np.int32))]))
     with pytest.raises(SceneError, match=r"^network.path: not a valid shell network: .*open.ply: the surface is open"):
         load_scene({"network": {"kind": "file", "path": str(tmp_path / "open.ply")}})
+
+
+def test_errors_say_their_indices_are_0_based_and_how_to_find_them_in_an_obj(tmp_path):
+    """An OBJ counts from 1: the message says its indices are 0-based and to add 1; the face and
+    edge it names, plus one, are the OBJ's face line and point numbers."""
+    points, faces, _ = _bad_meshes()["open"]
+    meshio.write(tmp_path / "open.obj", meshio.Mesh(points, [("triangle", faces)]))
+    with pytest.raises(NetworkError, match=r"edge \(0, 2\) belongs to face 3 only \(0-based indices; add 1 for the "
+                                           r"numbers in the \.obj file, which counts from 1\)$"):
+        read_mesh(tmp_path / "open.obj")
+    obj_faces = [line.split()[1:] for line in (tmp_path / "open.obj").read_text().splitlines()
+                 if line.startswith("f ")]
+    numbers = {int(v.split("/")[0]) for v in obj_faces[3]}  # face 3 (0-based) is the 4th f line
+    assert {0 + 1, 2 + 1} <= numbers
+    extra = np.vstack([points, [[9.0, 9.0, 9.0]]])  # a point no face uses: the numbers skip it
+    meshio.write(tmp_path / "open.vtu", meshio.Mesh(extra, [("triangle", faces)]))
+    with pytest.raises(NetworkError, match=r"\(0-based indices, points counted among those the faces use\)$"):
+        read_mesh(tmp_path / "open.vtu")

@@ -146,10 +146,23 @@ def read_mesh(path: str | Path, scale: float = 1.0) -> ShellNetwork:
     try:
         inward = check_mesh(points, triangles)
     except NetworkError as exc:
-        raise NetworkError(f"{path}: {exc}") from None
+        raise NetworkError(f"{path}: {exc} ({index_note(path, bool(used.all()))})") from None
     if inward:
         triangles = triangles[:, ::-1].copy()
     return ShellNetwork(points * scale, triangles)
+
+
+#: Mesh formats whose files number their points from 1 (Wavefront OBJ, Medit .mesh).
+ONE_BASED = (".obj", ".mesh")
+
+
+def index_note(path: str | Path, all_points_used: bool) -> str:
+    """How :func:`read_mesh`'s messages number faces and points: from 0, faces in file order, points
+    among those the faces use when the file has others; for a 1-based format, how to find them there."""
+    note = "0-based indices" + ("" if all_points_used else ", points counted among those the faces use")
+    if Path(path).suffix.lower() in ONE_BASED:
+        note += f"; add 1 for the numbers in the {Path(path).suffix.lower()} file, which counts from 1"
+    return note
 
 
 def write_mesh(network: ShellNetwork, path: str | Path, positions: np.ndarray | None = None) -> None:

@@ -81,7 +81,7 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
         "bond_5_6": (1.455, NUMBER, _positive, "C60 pentagon-edge bond length"),
         "bond_6_6": (1.40, NUMBER, _positive, "C60 bond shared by two hexagons"),
         "cells": (32, int, lambda c: c >= 4, "voronoi cells (generator points), >= 4"),
-        "lloyd_iterations": (0, int, _non_negative, "voronoi Lloyd iterations of the random generators"),
+        "lloyd_iterations": (5, int, _non_negative, "voronoi Lloyd iterations of the random generators"),
         "seed": (0, int, _non_negative, "voronoi generators' seed"),
         "scale": (None, NUMBER, _positive, "length factor: voronoi (default: mean rest 1.388), file (default 1)"),
     },
