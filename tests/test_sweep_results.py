@@ -2,13 +2,14 @@
 area series has C_AA(k dt) = phi^k exactly, so tau_c = -dt / ln(phi); and the reported error of
 tau_c must match the scatter of tau_c over independent series. No OpenMM run happens here."""
 
+import csv
 import json
 
 import numpy as np
 import pytest
 from scipy import stats
 
-from openmm_shell.sweep.results import OBSERVABLES, STEADY_STATE, point_observables, results_table
+from openmm_shell.sweep.results import OBSERVABLES, STEADY_STATE, point_observables, results_table, write_timings
 from openmm_shell.sweep.spec import read_sweep
 
 TAU, DT, STEADY = 4.0, 0.5, 650.0
@@ -112,3 +113,23 @@ def test_results_table_order_and_columns(tmp_path):
     assert lines[1].startswith("0.1,2," + ",".join(["1.5"] * 8) + ",not settled,completed,,")
     assert ",failed,area 1e9 > 3000 at t = 2," in lines[4] and ",missing,not run," in lines[2]
     assert "9.0" not in "".join(lines)  # no timings
+
+
+def test_timings_keep_the_session_that_ran_a_point_on_a_rerun(tmp_path):
+    """A second invocation that finds every point finished says ran = no, and keeps the first
+    session's from_step, session_seconds and worker (the run's wall_seconds come from summary.json)."""
+    path = tmp_path / "s.toml"
+    path.write_text('[sweep]\nscene = "nonperiodic"\n[sweep.vary]\n"pressure.value" = [0.1, 0.05]\n')
+    sweep = read_sweep(path)
+    first = {p.name: {"status": "completed", "ran": "yes", "from_step": k * 100, "session_seconds": 2.5 + k,
+                      "wall_seconds": 7.0 + k, "steps_per_second": 900.0, "worker": f"host:{k}"}
+             for k, p in enumerate(sweep.points)}
+    write_timings(sweep, tmp_path, first)
+    rerun = {name: {**o, "ran": "no", "from_step": None, "session_seconds": None, "worker": "host:99"}
+             for name, o in first.items()}
+    write_timings(sweep, tmp_path, rerun)
+    with open(tmp_path / "timings.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert [r["ran"] for r in rows] == ["no", "no"]
+    assert [(r["from_step"], r["session_seconds"], r["worker"], r["wall_seconds"]) for r in rows] == \
+        [("0", "2.5", "host:0", "7.0"), ("100", "3.5", "host:1", "8.0")]

@@ -157,17 +157,25 @@ def write_results(sweep: Sweep, out: Path, outcomes: dict[str, dict[str, Any]]) 
     return path
 
 
+#: The timings of the session that ran a point, which a later invocation that did not run it keeps.
+SESSION_COLUMNS = ("from_step", "session_seconds", "worker")
+
+
 def write_timings(sweep: Sweep, out: Path, outcomes: dict[str, dict[str, Any]]) -> Path:
     """Write ``out/timings.csv``: per point its status, whether this invocation ran it, the step it
-    started from (> 0: resumed from a checkpoint), this session's and the run's total wall seconds,
-    the steps per second of its last session and the worker that ran it."""
+    started from (> 0: resumed from a checkpoint), the wall seconds of the session that ran it and
+    of the whole run, the steps per second of its last session and the worker that ran it. A point
+    this invocation did not run keeps the :data:`SESSION_COLUMNS` of the previous ``timings.csv``."""
+    path = Path(out) / "timings.csv"
+    previous = {row["point"]: row for row in read_results(path)} if path.is_file() else {}
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(TIMING_COLUMNS)
     for point in sweep.points:
         outcome = outcomes.get(point.name, {"status": "missing"})
+        if outcome.get("ran") == "no" and point.name in previous:
+            outcome = {**outcome, **{k: previous[point.name].get(k, "") for k in SESSION_COLUMNS}}
         writer.writerow([point.name, outcome["status"], *(_cell(outcome.get(k, "")) for k in TIMING_COLUMNS[2:])])
-    path = Path(out) / "timings.csv"
     write_atomic(path, buffer.getvalue())
     return path
 
