@@ -63,3 +63,19 @@ def test_main_job_prints_the_steady_area(tmp_path, capsys):
     line = capsys.readouterr().out.strip().splitlines()[-1]
     steady = float(line.split("A_s = ")[1].split(";")[0])
     assert abs(steady - 651.0797) < 1e-3
+
+
+def test_every_builtin_scene_and_sweep_is_named_in_the_scenes_section():
+    """README's "Scenes and the command line" (also docs/scenes.md) names every built-in scene,
+    the paper's and the others, and the commands that list them and the sweeps."""
+    from openmm_shell.run.scenes import builtin_scenes
+    from openmm_shell.sweep.spec import builtin_sweeps
+
+    section = README.split("## Scenes and the command line", 1)[1].split("### Scene keys", 1)[0]
+    for name in builtin_scenes():
+        assert f"`{name}`" in section, name
+    assert "`openmm-shell scenes`" in section and "`openmm-shell sweep --list`" in section
+    sweeps = (ROOT / "docs" / "sweeps.md").read_text()
+    for name in builtin_sweeps():
+        assert name in sweeps, name
+
