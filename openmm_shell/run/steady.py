@@ -39,7 +39,7 @@ def steady_state(samples: list[tuple[float, float]], equilibrate: float) -> dict
     -------
     dict
         ``settled`` (bool, or None without an equilibration), ``relative_change`` (float or None:
-        |A(end) - A(end - window)| / A(end)), ``window`` (time units) and ``tolerance``.
+        ``abs(A(end) - A(end - window)) / A(end)``), ``window`` (time units) and ``tolerance``.
     """
     window = check_window(equilibrate)
     record = {"settled": None, "relative_change": None, "window": window, "tolerance": TOLERANCE}
