@@ -93,8 +93,15 @@ def read_json(path: Path) -> dict[str, Any]:
 def resumable_checkpoint(out: Path) -> dict[str, Any]:
     """The last ``checkpoint.json`` of the unfinished run in ``out``, its keys checked; RunError
     if there is none to resume, if the run completed or stopped, or if a file is damaged."""
+    if not out.is_dir():
+        raise RunError(f"{out}: no such directory; resume takes the --out directory of a run "
+                       "(`openmm-shell run SCENE --out DIR`)")
+    if (out / "sweep.toml").exists():
+        raise RunError(f"{out} is a sweep directory: run the same `openmm-shell sweep` command again to go on "
+                       f"(finished points are kept), or resume one point with `openmm-shell resume {out}/points/NAME`")
     if not (out / "scene.toml").exists():
-        raise RunError(f"{out} holds no run (no scene.toml)")
+        raise RunError(f"{out} holds no run (no scene.toml): resume takes the --out directory of "
+                       "`openmm-shell run SCENE --out DIR`")
     summary = out / "summary.json"
     if summary.exists():
         try:

@@ -56,6 +56,7 @@ from openmm_shell.run.lock import lock_run
 from openmm_shell.run.log import RunLog
 from openmm_shell.run.progress import progress_bar
 from openmm_shell.run.scenes import load_scene, scene_network
+from openmm_shell.run.steady import steady_state, warn_if_unsettled
 from openmm_shell.run.trajectory import DCDWriter, dcd_atoms, write_topology_pdb
 
 __all__ = ["Run", "RunError", "resume_run", "resumed_run", "run_scene", "start_run"]
@@ -106,9 +107,10 @@ class Run:
         scene, out = self.scene, self.out
         refuse_occupied(out, RUN_FILES, overwrite)  # again, now that no other process can start one
         prepare_directory(out, scene, RUN_FILES, self.network)
+        samples: list[tuple[float, float]] = []
         try:
             with divergence_stops(lambda: 0, self.dt):  # OpenMM's NaN while equilibrating: as the guard at t = 0
-                positions, velocities = equilibrate(scene, self.network)
+                positions, velocities = equilibrate(scene, self.network, self.progress, samples)
             steady = self.network.total_area(positions)
             self.guards[0](0, 0.0, positions, steady)
         except BlowUpError as exc:  # stopped before t = 0: record it as run() records later stops
@@ -117,7 +119,9 @@ class Run:
                                                            "final_time": 0.0, "versions": versions(),
                                                            "scene": scene}, indent=2))
             raise BlowUpError(message) from None
-        self.info = area_reference(scene, steady)
+        self.info = {**area_reference(scene, steady),
+                     "steady_state": steady_state(samples, scene["run"]["equilibrate"])}
+        warn_if_unsettled(self.info["steady_state"], scene["run"]["equilibrate"])
         self._build_engine()
         self.engine.set_state(positions, velocities)
         self._open_outputs(resume=None)
@@ -200,7 +204,8 @@ class Run:
             if resume is None:
                 write_topology_pdb(self.network, self.engine.positions()[0], self.out / "topology.pdb")
             self.dcd = DCDWriter(self.out / "trajectory.dcd", self.network.n_vertices, self.dt, self.frame_interval,
-                                 resume_frames=None if resume is None else resume["dcd_frames"])
+                                 resume_frames=None if resume is None else resume["dcd_frames"],
+                                 first_step=0 if self.scene["output"]["trajectory_t0"] else None)
 
     # --- running -----------------------------------------------------------------------------
     def run(self) -> dict[str, Any]:
@@ -254,8 +259,9 @@ class Run:
 
     def _record(self, step: int, log: bool = True) -> None:
         """The records of ``step``: the guarded area rows (when ``log``), the excitation actions
-        due by then, and a trajectory frame at its interval (never at t = 0)."""
-        frame = self.dcd is not None and step > 0 and step % self.frame_interval == 0
+        due by then, and a trajectory frame at its interval (at t = 0 only with output.trajectory_t0)."""
+        frame = (self.dcd is not None and step % self.frame_interval == 0
+                 and (step > 0 or self.scene["output"]["trajectory_t0"]))
         if log or frame:
             positions = self.engine.positions()
             if log:  # a diverging shell overflows the areas: the guards say so in one line, NumPy need not
@@ -327,6 +333,7 @@ class Run:
             "engine": engine.name,
             "replicas": self.replicas,
             "steady_area": self._steady_area(),
+            "steady_state": self.info.get("steady_state"),
             "final_area": final[0] if final is not None and self.replicas == 1 else final,
             "A0": self.info.get("A0"),
             "final_step": steps,

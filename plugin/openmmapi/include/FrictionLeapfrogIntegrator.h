@@ -44,7 +44,9 @@ public:
         return friction;
     }
     /**
-     * Set the friction coefficient zeta (amu/ps), finite and non-negative.
+     * Set the friction coefficient zeta.
+     *
+     * @param friction  zeta (amu/ps), finite and not negative
      */
     void setFriction(double friction);
     /**
