@@ -165,6 +165,10 @@ public:
     FrictionLeapfrogIntegrator(double stepSize, double friction);
     double getFriction() const;
     void setFriction(double friction);
+    double getTemperature() const;
+    void setTemperature(double temperature);
+    long long getNoiseSeed() const;
+    void setNoiseSeed(long long seed);
     virtual void step(int steps);
 
     %extend {

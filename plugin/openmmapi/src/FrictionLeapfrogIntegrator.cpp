@@ -7,6 +7,7 @@
 #include "openmm/Context.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
+#include <cmath>
 #include <string>
 
 using namespace OpenMMShell;
@@ -23,6 +24,12 @@ void FrictionLeapfrogIntegrator::setFriction(double friction) {
     if (friction < 0)
         throw OpenMMException("FrictionLeapfrogIntegrator: friction must not be negative");
     this->friction = friction;
+}
+
+void FrictionLeapfrogIntegrator::setTemperature(double temperature) {
+    if (!std::isfinite(temperature) || temperature < 0)
+        throw OpenMMException("FrictionLeapfrogIntegrator: temperature must be finite and not negative");
+    this->temperature = temperature;
 }
 
 void FrictionLeapfrogIntegrator::initialize(ContextImpl& contextRef) {

@@ -14,19 +14,26 @@ FrictionLeapfrogIntegratorProxy::FrictionLeapfrogIntegratorProxy() : Serializati
 }
 
 void FrictionLeapfrogIntegratorProxy::serialize(const void* object, SerializationNode& node) const {
-    node.setIntProperty("version", 1);
+    node.setIntProperty("version", 2);
     const FrictionLeapfrogIntegrator& integrator = *reinterpret_cast<const FrictionLeapfrogIntegrator*>(object);
     node.setDoubleProperty("stepSize", integrator.getStepSize());
     node.setDoubleProperty("constraintTolerance", integrator.getConstraintTolerance());
     node.setDoubleProperty("friction", integrator.getFriction());
     node.setIntProperty("integrationForceGroups", integrator.getIntegrationForceGroups());
+    node.setDoubleProperty("temperature", integrator.getTemperature());
+    node.setLongProperty("noiseSeed", integrator.getNoiseSeed());
 }
 
 void* FrictionLeapfrogIntegratorProxy::deserialize(const SerializationNode& node) const {
-    if (node.getIntProperty("version") != 1)
+    const int version = node.getIntProperty("version");
+    if (version < 1 || version > 2)
         throw OpenMMException("FrictionLeapfrogIntegratorProxy: unsupported version number");
     FrictionLeapfrogIntegrator* integrator = new FrictionLeapfrogIntegrator(node.getDoubleProperty("stepSize"), node.getDoubleProperty("friction"));
     integrator->setConstraintTolerance(node.getDoubleProperty("constraintTolerance"));
     integrator->setIntegrationForceGroups(node.getIntProperty("integrationForceGroups", 0xFFFFFFFF));
+    if (version >= 2) {
+        integrator->setTemperature(node.getDoubleProperty("temperature"));
+        integrator->setNoiseSeed(node.getLongProperty("noiseSeed"));
+    }
     return integrator;
 }

@@ -16,7 +16,8 @@ namespace OpenMMShell {
  * This kernel is invoked by FrictionLeapfrogIntegrator to take one time step on a GPU platform
  * (OpenCL, CUDA): one kernel over the particles.  The per-particle factors exp(-zeta dt/m) and
  * exp(-zeta dt/(2m)) dt/m are computed on the host in double precision and uploaded only when dt
- * or the friction changes.
+ * or the friction changes; the thermal noise's amplitudes likewise when the temperature changes, and
+ * its normals are drawn on the device as the host platforms draw them (ShellNoise.h).
  */
 class CommonIntegrateFrictionLeapfrogStepKernel : public IntegrateFrictionLeapfrogStepKernel {
 public:
@@ -32,6 +33,8 @@ private:
     double lastStepSize, lastFriction;
     std::vector<double> masses;
     OpenMM::ComputeArray scales; // mixed2 per particle
+    OpenMM::ComputeArray noiseScales; // mixed per particle: sqrt(kT/m (1 - exp(-2 zeta dt/m)))
+    double lastNoiseStepSize = 0.0, lastNoiseFriction = -1.0, lastTemperature = -1.0;
     OpenMM::ComputeKernel kernel;
 };
 

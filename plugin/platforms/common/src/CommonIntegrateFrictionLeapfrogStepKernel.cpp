@@ -4,6 +4,7 @@
 
 #include "CommonIntegrateFrictionLeapfrogStepKernel.h"
 #include "ShellCommonKernelSources.h"
+#include "internal/ShellNoise.h"
 #include "openmm/common/ContextSelector.h"
 #include "openmm/common/IntegrationUtilities.h"
 #include "openmm/internal/ContextImpl.h"
@@ -23,6 +24,7 @@ void CommonIntegrateFrictionLeapfrogStepKernel::initialize(const System& system,
         masses[i] = system.getParticleMass(i);
     const int mixedSize = (cc.getUseDoublePrecision() || cc.getUseMixedPrecision() ? sizeof(double) : sizeof(float));
     scales.initialize(cc, cc.getPaddedNumAtoms(), 2*mixedSize, "frictionLeapfrogScales");
+    noiseScales.initialize(cc, cc.getPaddedNumAtoms(), mixedSize, "frictionLeapfrogNoiseScales");
     map<string, string> defines;
     defines["PADDED_NUM_ATOMS"] = cc.intToString(cc.getPaddedNumAtoms());
     ComputeProgram program = cc.compileProgram(ShellCommonKernelSources::frictionLeapfrog, defines);
@@ -42,6 +44,10 @@ void CommonIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& /*context*/
         kernel->addArg(cc.getVelm());
         kernel->addArg(cc.getLongForceBuffer());
         kernel->addArg(scales);
+        kernel->addArg(cc.getAtomIndexArray());
+        kernel->addArg(noiseScales);
+        kernel->addArg(); // stepKey
+        kernel->addArg(); // thermal
         if (cc.getUseMixedPrecision())
             kernel->addArg(cc.getPosqCorrection());
     }
@@ -54,6 +60,19 @@ void CommonIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& /*context*/
         lastStepSize = dt;
         lastFriction = friction;
     }
+    const double temperature = integrator.getTemperature();
+    if (temperature > 0 && (dt != lastNoiseStepSize || friction != lastNoiseFriction || temperature != lastTemperature)) {
+        vector<double> values(cc.getPaddedNumAtoms(), 0.0);
+        for (int i = 0; i < (int) masses.size(); i++)
+            if (masses[i] != 0.0)
+                values[i] = shellNoiseScale(temperature, friction, dt, masses[i]);
+        noiseScales.upload(values, true);
+        lastNoiseStepSize = dt;
+        lastNoiseFriction = friction;
+        lastTemperature = temperature;
+    }
+    kernel->setArg(8, (uint64_t) shellNoiseStepKey(integrator.getNoiseSeed(), cc.getStepCount()));
+    kernel->setArg(9, (int) (temperature > 0));
     if (mixedIsDouble)
         kernel->setArg(1, dt);
     else

@@ -4,6 +4,7 @@
 
 #include "CpuIntegrateFrictionLeapfrogStepKernel.h"
 #include "CpuShellTargetClones.h"
+#include "internal/ShellNoise.h"
 #include "openmm/internal/ContextImpl.h"
 
 using namespace OpenMMShell;
@@ -20,6 +21,19 @@ SHELL_TARGET_CLONES void leapfrog(int n, double dt, const double* velocityScale,
 #pragma omp simd
     for (int i = 0; i < n; i++) {
         v[i] = v[i]*velocityScale[i]+f[i]*forceScale[i];
+        x[i] += v[i]*dt;
+    }
+}
+
+/**
+ * v <- v*velocityScale + f*forceScale + noise, x <- x + v*dt for n coordinates.
+ */
+SHELL_TARGET_CLONES void thermalLeapfrog(int n, double dt, const double* velocityScale, const double* forceScale,
+        const double* f, const double* noise, double* v, double* x) {
+#pragma omp simd
+    for (int i = 0; i < n; i++) {
+        v[i] = v[i]*velocityScale[i]+f[i]*forceScale[i];
+        v[i] += noise[i];
         x[i] += v[i]*dt;
     }
 }
@@ -49,7 +63,19 @@ void CpuIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& context, const
                 coordinateVelocityScale[3*i+k] = velocityScale[i];
                 coordinateForceScale[3*i+k] = forceScale[i];
             }
-    if (numParticles > 0)
+    if (integrator.getTemperature() > 0 && numParticles > 0) {
+        updateNoiseScales(dt, integrator.getFriction(), integrator.getTemperature());
+        const uint64_t stepKey = shellNoiseStepKey(integrator.getNoiseSeed(), data.stepCount);
+        coordinateNoise.resize(3*numParticles);
+        for (int i = 0; i < numParticles; i++) {
+            const Vec3 noise = thermalNoise(stepKey, i);
+            for (int k = 0; k < 3; k++)
+                coordinateNoise[3*i+k] = noise[k];
+        }
+        thermalLeapfrog(3*numParticles, dt, coordinateVelocityScale.data(), coordinateForceScale.data(), &(*data.forces)[0][0],
+                        coordinateNoise.data(), &(*data.velocities)[0][0], &(*data.positions)[0][0]);
+    }
+    else if (numParticles > 0)
         leapfrog(3*numParticles, dt, coordinateVelocityScale.data(), coordinateForceScale.data(), &(*data.forces)[0][0],
                  &(*data.velocities)[0][0], &(*data.positions)[0][0]);
     data.time += dt;

@@ -7,6 +7,7 @@
 
 #include "ShellKernels.h"
 #include "openmm/reference/ReferencePlatform.h"
+#include <cstdint>
 #include <vector>
 
 namespace OpenMMShell {
@@ -28,11 +29,21 @@ protected:
      * Recompute velocityScale and forceScale if dt or the friction changed; returns whether they did.
      */
     bool updateScales(double dt, double friction);
+    /**
+     * Recompute noiseScale if dt, the friction or the temperature changed.
+     */
+    void updateNoiseScales(double dt, double friction, double temperature);
+    /**
+     * The thermal noise of this step, noiseScale times a standard normal, per coordinate.
+     */
+    OpenMM::Vec3 thermalNoise(uint64_t stepKey, int particle) const;
     OpenMM::ReferencePlatform::PlatformData& data;
     std::vector<double> masses;
     std::vector<double> velocityScale, forceScale; // exp(-zeta dt/m) and exp(-zeta dt/(2m)) dt/m, per particle
+    std::vector<double> noiseScale; // sqrt(kT/m (1 - exp(-2 zeta dt/m))), per particle
     bool hasVirtualSites;
     double lastStepSize, lastFriction;
+    double lastNoiseStepSize = 0.0, lastNoiseFriction = -1.0, lastTemperature = -1.0;
 };
 
 } // namespace OpenMMShell

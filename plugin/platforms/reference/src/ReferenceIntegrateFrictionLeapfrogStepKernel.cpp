@@ -3,6 +3,7 @@
  * -------------------------------------------------------------------------- */
 
 #include "ReferenceIntegrateFrictionLeapfrogStepKernel.h"
+#include "internal/ShellNoise.h"
 #include "openmm/internal/ContextImpl.h"
 #include <cmath>
 
@@ -23,6 +24,8 @@ void ReferenceIntegrateFrictionLeapfrogStepKernel::initialize(const System& syst
     forceScale.assign(numParticles, 0.0);
     lastStepSize = 0.0;
     lastFriction = -1.0;
+    noiseScale.assign(numParticles, 0.0);
+    lastTemperature = -1.0;
 }
 
 bool ReferenceIntegrateFrictionLeapfrogStepKernel::updateScales(double dt, double friction) {
@@ -39,6 +42,23 @@ bool ReferenceIntegrateFrictionLeapfrogStepKernel::updateScales(double dt, doubl
     return true;
 }
 
+void ReferenceIntegrateFrictionLeapfrogStepKernel::updateNoiseScales(double dt, double friction, double temperature) {
+    if (dt == lastNoiseStepSize && friction == lastNoiseFriction && temperature == lastTemperature)
+        return;
+    for (int i = 0; i < (int) masses.size(); i++)
+        if (masses[i] != 0.0)
+            noiseScale[i] = shellNoiseScale(temperature, friction, dt, masses[i]);
+    lastNoiseStepSize = dt;
+    lastNoiseFriction = friction;
+    lastTemperature = temperature;
+}
+
+Vec3 ReferenceIntegrateFrictionLeapfrogStepKernel::thermalNoise(uint64_t stepKey, int particle) const {
+    double normals[3];
+    shellNoiseNormals(stepKey, particle, normals);
+    return Vec3(normals[0], normals[1], normals[2])*noiseScale[particle];
+}
+
 void ReferenceIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& context, const FrictionLeapfrogIntegrator& integrator) {
     const double dt = integrator.getStepSize();
     const int numParticles = masses.size();
@@ -46,10 +66,16 @@ void ReferenceIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& context,
     vector<Vec3>& positions = *data.positions;
     vector<Vec3>& velocities = *data.velocities;
     const vector<Vec3>& forces = *data.forces;
+    const bool thermal = (integrator.getTemperature() > 0);
+    if (thermal)
+        updateNoiseScales(dt, integrator.getFriction(), integrator.getTemperature());
+    const uint64_t stepKey = shellNoiseStepKey(integrator.getNoiseSeed(), data.stepCount);
     for (int i = 0; i < numParticles; i++) {
         if (masses[i] == 0.0)
             continue;
         velocities[i] = velocities[i]*velocityScale[i]+forces[i]*forceScale[i];
+        if (thermal)
+            velocities[i] += thermalNoise(stepKey, i);
         positions[i] += velocities[i]*dt;
     }
     if (hasVirtualSites)

@@ -1,13 +1,42 @@
 /**
+ * The thermal noise generator of ShellNoise.h (SplitMix64 words, Box-Muller), for particle
+ * ``atom`` in the step of ``stepKey``: three standard normal deviates.
+ */
+DEVICE mm_ulong shellNoiseMix(mm_ulong z) {
+    z = (z^(z >> 30))*0xbf58476d1ce4e5b9UL;
+    z = (z^(z >> 27))*0x94d049bb133111ebUL;
+    return z^(z >> 31);
+}
+
+DEVICE mixed3 shellNoiseNormals(mm_ulong stepKey, int atom) {
+    const mixed twoPi = (mixed) 6.283185307179586476925286766559;
+    const mixed scale = 1/(mixed) 4294967296.0;
+    mixed normals[3];
+    for (int word = 0; word < 2; word++) {
+        const mm_ulong bits = shellNoiseMix(stepKey+((mm_ulong) (2*atom+word+1))*0x9e3779b97f4a7c15UL);
+        const mixed u1 = ((mixed) (bits >> 32)+(mixed) 0.5)*scale;
+        const mixed u2 = ((mixed) (bits & 0xffffffffUL)+(mixed) 0.5)*scale;
+        const mixed radius = sqrt(-2*log(u1));
+        normals[2*word] = radius*cos(twoPi*u2);
+        if (word == 0)
+            normals[1] = radius*sin(twoPi*u2);
+    }
+    return make_mixed3(normals[0], normals[1], normals[2]);
+}
+
+/**
  * One step of the friction leapfrog, Eqs. 5-6 (supplement, "Integration algorithm"):
  *   v((n+1/2) dt) = exp(-zeta dt/m) v((n-1/2) dt) + exp(-zeta dt/(2m)) dt F(x(n dt))/m,
  *   x((n+1) dt) = x(n dt) + dt v((n+1/2) dt).
  * scales[i] = (exp(-zeta dt/m_i), exp(-zeta dt/(2 m_i)) dt/m_i), computed on the host in double
  * precision; force is OpenMM's 64-bit fixed-point force buffer.  With mixed precision the position
- * is posq + posqCorrection, updated in double precision.
+ * is posq + posqCorrection, updated in double precision.  With thermal != 0 the exact
+ * Ornstein-Uhlenbeck noise noiseScales[i] xi is added to the velocity after the kick, xi drawn
+ * for the particle's original index atomIndex[i] in the step of stepKey.
  */
 KERNEL void integrateFrictionLeapfrog(int numAtoms, mixed dt, GLOBAL real4* RESTRICT posq, GLOBAL mixed4* RESTRICT velm,
-        GLOBAL const mm_long* RESTRICT force, GLOBAL const mixed2* RESTRICT scales
+        GLOBAL const mm_long* RESTRICT force, GLOBAL const mixed2* RESTRICT scales,
+        GLOBAL const int* RESTRICT atomIndex, GLOBAL const mixed* RESTRICT noiseScales, mm_ulong stepKey, int thermal
 #ifdef USE_MIXED_PRECISION
         , GLOBAL real4* RESTRICT posqCorrection
 #endif
@@ -21,6 +50,13 @@ KERNEL void integrateFrictionLeapfrog(int numAtoms, mixed dt, GLOBAL real4* REST
         velocity.x = velocity.x*scale.x+(force[index]*fixedPointScale)*scale.y;
         velocity.y = velocity.y*scale.x+(force[index+PADDED_NUM_ATOMS]*fixedPointScale)*scale.y;
         velocity.z = velocity.z*scale.x+(force[index+2*PADDED_NUM_ATOMS]*fixedPointScale)*scale.y;
+        if (thermal) {
+            const mixed3 noise = shellNoiseNormals(stepKey, atomIndex[index]);
+            const mixed noiseScale = noiseScales[index];
+            velocity.x += noise.x*noiseScale;
+            velocity.y += noise.y*noiseScale;
+            velocity.z += noise.z*noiseScale;
+        }
 #ifdef USE_MIXED_PRECISION
         const real4 pos1 = posq[index];
         const real4 pos2 = posqCorrection[index];
