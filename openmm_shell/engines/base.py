@@ -19,7 +19,7 @@ import openmm as mm
 
 from openmm_shell.model.excitations import PAPER_EXCITATION, Excitation, ExcitationTimeline
 from openmm_shell.model.forces import shell_system
-from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
+from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback, openmm_seed
 from openmm_shell.model.network import ShellNetwork, stack_indices, triangle_area_vectors
 from openmm_shell.model.windows import ExcitationWindows
 
@@ -46,6 +46,10 @@ class Engine(ABC):
         K_ex and the length factor (the lifetime is in the timelines).
     timelines : sequence of R ExcitationTimeline, optional
         Each replica's excitation actions, steps counted from 0. Default: none.
+    temperature : float
+        kT of the thermal noise (energy units), >= 0; 0 (default): the paper's athermal dynamics.
+    noise_seed : int
+        Seed of the thermal noise, >= 0.
 
     Attributes
     ----------
@@ -64,17 +68,23 @@ class Engine(ABC):
                  properties: dict[str, str] | None = None, *, mass: float = 1.0, spring_law: str = "cubic",
                  spring_constant: float = 1.0, friction: float = 6.0, dt: float = 0.01, pressure: float = 0.1,
                  feedback: PressureFeedback | None = None, excitation: Excitation = PAPER_EXCITATION,
-                 timelines: Sequence[ExcitationTimeline] = ()) -> None:
+                 timelines: Sequence[ExcitationTimeline] = (), temperature: float = 0.0,
+                 noise_seed: int = 0) -> None:
         if not (isinstance(replicas, int) and replicas >= 1):
             raise ValueError(f"replicas must be an integer >= 1, got {replicas!r}")
         if timelines and len(timelines) != replicas:
             raise ValueError(f"timelines: need one per replica ({replicas}), got {len(timelines)}")
         if not mass > 0:
             raise ValueError(f"mass must be positive, got {mass!r}")
+        if not (np.isfinite(temperature) and temperature >= 0):
+            raise ValueError(f"temperature must be finite and non-negative, got {temperature!r}")
+        if not (isinstance(noise_seed, int) and noise_seed >= 0):
+            raise ValueError(f"noise_seed must be an integer >= 0, got {noise_seed!r}")
         self.network, self.replicas = network, replicas
         self.mass, self.spring_law, self.spring_constant = float(mass), spring_law, float(spring_constant)
         self.friction, self.dt = float(friction), float(dt)
         self.pressure, self.feedback, self.excitation = float(pressure), feedback, excitation
+        self.temperature, self.noise_seed = float(temperature), noise_seed
         self.timelines = list(timelines) or [ExcitationTimeline.from_onsets(np.empty((0, 2)), 1.0, dt)] * replicas
         self.windows = ExcitationWindows.from_timelines(self.timelines, network.n_springs)
         self.step_count = 0
@@ -173,12 +183,15 @@ def wait_for_device(context: mm.Context) -> None:
 def equilibrated_shell(network: ShellNetwork, steps: int, platform: mm.Platform,
                        properties: dict[str, str] | None = None, *, mass: float = 1.0, spring_law: str = "cubic",
                        spring_constant: float = 1.0, friction: float = 6.0, dt: float = 0.01,
-                       pressure: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
-    """One shell relaxed at constant ``pressure`` for ``steps`` steps from its ground state, in a
-    Context of its own: positions (N, 3) nm and velocities v(-dt/2) (N, 3) nm/ps. Every engine
-    starts its replicas from it."""
+                       pressure: float = 0.1, temperature: float = 0.0,
+                       noise_seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """One shell relaxed at constant ``pressure`` (and kT ``temperature``, with the noise of
+    ``noise_seed``) for ``steps`` steps from its ground state, in a Context of its own: positions
+    (N, 3) nm and velocities v(-dt/2) (N, 3) nm/ps. Every engine starts its replicas from it."""
     system = shell_system(network, mass, spring_law, spring_constant, pressure)
-    integrator = FrictionLeapfrogIntegrator(dt, friction)
+    integrator = FrictionLeapfrogIntegrator(dt, friction, temperature=temperature, noise_seed=noise_seed)
+    if temperature > 0:
+        integrator.setRandomNumberSeed(openmm_seed(noise_seed, stream=1))
     context = mm.Context(system, integrator, platform, properties or {})
     context.setPositions(network.positions)
     integrator.step(steps)

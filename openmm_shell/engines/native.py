@@ -75,6 +75,8 @@ class NativeEngine(Engine):
             self.force.addWindow(bond, on, off)
         system.addForce(self.force)
         self.integrator = native.NativeFrictionLeapfrogIntegrator(self.dt, self.friction)
+        self.integrator.setTemperature(self.temperature)
+        self.integrator.setNoiseSeed(self.noise_seed)
         self.context = mm.Context(system, self.integrator, platform, properties or {})
         self.on_device = platform.getName() in GPU_PLATFORMS
         #: Host <-> device transfers the engine asked for on a GPU platform: calls and bytes.

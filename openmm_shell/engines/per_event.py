@@ -46,7 +46,8 @@ class PerEventEngine(Engine):
             raise ValueError(f"the per-event engine runs one shell, got replicas = {replicas}")
         self.system = shell_system(network, self.mass, self.spring_law, self.spring_constant, self.pressure,
                                    with_area=self.feedback is not None)
-        self.integrator = FrictionLeapfrogIntegrator(self.dt, self.friction, self.feedback)
+        self.integrator = FrictionLeapfrogIntegrator(self.dt, self.friction, self.feedback, self.temperature,
+                                                     self.noise_seed)
         self.simulation = app.Simulation(shell_topology(network), self.system, self.integrator, platform,
                                          properties or {})
         self.context = self.simulation.context

@@ -70,7 +70,7 @@ class WindowedEngine(Engine):
         system.addForce(ensemble_hydrostatic(network, replicas))
         if self.feedback is not None:
             system.addForce(ensemble_area(network, replicas))
-        self.integrator = EnsembleIntegrator(self.dt, self.friction, self.feedback)
+        self.integrator = EnsembleIntegrator(self.dt, self.friction, self.feedback, self.temperature, self.noise_seed)
         self.context = mm.Context(system, self.integrator, platform, properties or {})
         self.integrator.mark_probes(n, replicas)
         self._pairs = stack_indices(network.springs, replicas, n).tolist()

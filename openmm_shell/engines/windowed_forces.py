@@ -130,10 +130,13 @@ class EnsembleIntegrator(FrictionLeapfrogIntegrator):
         Delta and zeta, as for :class:`~openmm_shell.model.integrator.FrictionLeapfrogIntegrator`.
     feedback : PressureFeedback, optional
         The same law for every replica, each driven by its own area.
+    temperature, noise_seed
+        kT and the noise's seed, as for the base class; the probes feel no noise.
     """
 
-    def __init__(self, dt: float, friction: float, feedback: PressureFeedback | None = None) -> None:
-        super().__init__(dt, friction)
+    def __init__(self, dt: float, friction: float, feedback: PressureFeedback | None = None,
+                 temperature: float = 0.0, noise_seed: int = 0) -> None:
+        super().__init__(dt, friction, temperature=temperature, noise_seed=noise_seed)
         self._feedback = feedback  # setFeedback/getFeedback of the base class act on the globals below
         self.addPerDofVariable(PRESSURE_DOF, 0.0)
         if feedback is not None:
@@ -145,9 +148,14 @@ class EnsembleIntegrator(FrictionLeapfrogIntegrator):
         self.addComputeGlobal(CLOCK, f"{CLOCK}+1")
 
     def mark_probes(self, n_vertices: int, replicas: int) -> None:
-        """Mark the x DOF of each probe, the last R particles (in a Context)."""
+        """Mark the x DOF of each probe, the last R particles (in a Context), and, with kT > 0,
+        hold the probes athermal."""
         probe_x = np.zeros((replicas * (n_vertices + 1), 3))
         probe_x[replicas * n_vertices:, 0] = 1.0
         self.setPerDofVariableByName(PRESSURE_DOF, [mm.Vec3(*row) for row in probe_x.tolist()])
+        if self.temperature > 0:
+            thermal = np.ones_like(probe_x)
+            thermal[replicas * n_vertices:] = 0.0
+            self.setPerDofVariableByName("thermal", [mm.Vec3(*row) for row in thermal.tolist()])
 
 

@@ -54,6 +54,15 @@ class PressureFeedback:
         return self.p0 * (1.0 + self.gain * (area - self.A0) / (self.Amax - self.A0))
 
 
+def openmm_seed(noise_seed: int, stream: int = 0) -> int:
+    """The ``setRandomNumberSeed`` value of a noise seed >= 0 and a stream (0: the run, 1: its
+    equilibration, so that the run does not replay the noise it was equilibrated with): in
+    [1, 2^31 - 1] (OpenMM draws a seed of its own for 0), distinct for seeds below 2^30 - 1."""
+    if not (isinstance(noise_seed, int) and noise_seed >= 0):
+        raise ValueError(f"noise_seed must be an integer >= 0, got {noise_seed!r}")
+    return (2 * noise_seed + stream) % (2**31 - 1) + 1
+
+
 class FrictionLeapfrogIntegrator(mm.CustomIntegrator):
     """Friction leapfrog of Eqs. (5)-(6) for m dv/dt = -zeta v + F.
 
@@ -61,6 +70,14 @@ class FrictionLeapfrogIntegrator(mm.CustomIntegrator):
 
         v <- exp(-gamma dt) v + exp(-gamma dt / 2) dt F(x) / m      (Eq. 5)
         x <- x + dt v                                               (Eq. 6)
+
+    With a temperature kT > 0 the velocity step is the exact Ornstein-Uhlenbeck step::
+
+        v <- exp(-gamma dt) v + exp(-gamma dt / 2) dt F(x) / m + sqrt(kT / m (1 - exp(-2 gamma dt))) xi
+
+    with xi OpenMM's per-DOF ``gaussian``, seeded by ``noise_seed`` (``setRandomNumberSeed`` of
+    :func:`openmm_seed`; the Reference platform's checkpoints hold its state). Per-DOF variable
+    ``thermal`` (1) multiplies the noise (0 holds a DOF athermal). kT = 0 adds nothing.
 
     OpenMM's ``v`` is the half-step velocity v((n - 1/2) dt). F is the force of group
     :data:`~openmm_shell.model.forces.DYNAMICS_GROUP` (``f0``). With ``feedback``, each step first
@@ -75,13 +92,20 @@ class FrictionLeapfrogIntegrator(mm.CustomIntegrator):
         zeta (paper 6), mass / time. Zero gives undamped leapfrog.
     feedback : PressureFeedback, optional
         On-device area-pressure feedback; the System then needs the area read-out.
+    temperature : float
+        kT (energy units, kJ/mol), >= 0; 0 is the paper's athermal dynamics.
+    noise_seed : int
+        Seed of the thermal noise, >= 0 (used only when kT > 0).
     """
 
-    def __init__(self, dt: float = 0.01, friction: float = 6.0, feedback: PressureFeedback | None = None) -> None:
+    def __init__(self, dt: float = 0.01, friction: float = 6.0, feedback: PressureFeedback | None = None,
+                 temperature: float = 0.0, noise_seed: int = 0) -> None:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be positive, got {dt!r}")
         if not (math.isfinite(friction) and friction >= 0):
             raise ValueError(f"friction must be non-negative, got {friction!r}")
+        if not (math.isfinite(temperature) and temperature >= 0):
+            raise ValueError(f"temperature must be finite and non-negative, got {temperature!r}")
         super().__init__(dt)
         self._feedback = feedback
         self.addGlobalVariable("friction", friction)
@@ -95,7 +119,14 @@ class FrictionLeapfrogIntegrator(mm.CustomIntegrator):
                                             "/(feedback_Amax-feedback_A0))")
         # Eq. (5): damped kick with the force at x(n dt). A huge friction makes both exponentials
         # underflow to 0 (the overdamped limit: nothing moves), never NaN.
-        self.addComputePerDof("v", f"exp(-friction*dt/m)*v + exp(-0.5*friction*dt/m)*dt*f{DYNAMICS_GROUP}/m")
+        kick = f"exp(-friction*dt/m)*v + exp(-0.5*friction*dt/m)*dt*f{DYNAMICS_GROUP}/m"
+        self.temperature = float(temperature)
+        if temperature > 0:
+            self.addGlobalVariable("kT", temperature)
+            self.addPerDofVariable("thermal", 1.0)
+            self.setRandomNumberSeed(openmm_seed(noise_seed))
+            kick += " + thermal*sqrt(kT/m*(1-exp(-2*friction*dt/m)))*gaussian"
+        self.addComputePerDof("v", kick)
         # Eq. (6): drift.
         self.addComputePerDof("x", "x + dt*v")
 

@@ -61,10 +61,13 @@ def area_reference(scene: dict[str, dict[str, Any]], steady_area: float) -> dict
 
 
 def physics(scene: dict[str, dict[str, Any]]) -> dict[str, Any]:
-    """The model keywords of an :class:`~openmm_shell.engines.base.Engine` (no feedback, no excitations)."""
-    m = scene["model"]
+    """The model keywords of an :class:`~openmm_shell.engines.base.Engine` (no feedback, no excitations);
+    the noise's seed is integrator.noise_seed, or run.seed when the scene has none."""
+    m, integ = scene["model"], scene["integrator"]
+    seed = scene["run"]["seed"] if integ["noise_seed"] is None else integ["noise_seed"]
     return {"mass": m["mass"], "spring_law": m["spring_law"], "spring_constant": m["spring_constant"],
-            "friction": m["friction"], "dt": scene["integrator"]["dt"], "pressure": scene["pressure"]["value"]}
+            "friction": m["friction"], "dt": integ["dt"], "pressure": scene["pressure"]["value"],
+            "temperature": integ["temperature"], "noise_seed": seed}
 
 
 def timelines(scene: dict[str, dict[str, Any]], network: ShellNetwork) -> list[ExcitationTimeline]:

@@ -102,6 +102,8 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
         "platform": ("Reference", str, PLATFORMS, "OpenMM platform"),
         "precision": (None, str, ("single", "mixed", "double"), "OpenMM precision; default: the platform's"),
         "engine": (None, str, ENGINES, "native where built, else per-event (R = 1) or windowed"),
+        "temperature": (0.0, NUMBER, _non_negative, "kT of the thermal noise (energy); 0: athermal"),
+        "noise_seed": (None, int, _non_negative, "seed of the thermal noise; default run.seed"),
     },
     "run": {
         "equilibrate": (100.0, NUMBER, _non_negative, "time at p0 before t = 0"),
