@@ -1,0 +1,253 @@
+"""Thermal noise of the friction leapfrog (integrator.temperature): the exact Ornstein-Uhlenbeck
+velocity step on every integrator form and platform present.
+
+Statistics are checked against analytic results with tolerances of a few standard errors measured
+from the sample itself (independent batches: snapshots far apart in time, or replicas), and each
+test also bounds that standard error, so that a wrong noise amplitude, a wrong dt dependence
+(Euler-Maruyama's sqrt(2 gamma dt kT/m) is 3 % off at gamma dt = 0.03 and 2.2 times off at 0.9) or a
+missing factor of 2 (sqrt(1 - exp(-gamma dt)) halves the variance) fails.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import openmm as mm
+import pytest
+
+from openmm_shell import native
+from openmm_shell.engines import ENGINES
+from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, openmm_seed
+from openmm_shell.model.network import icosphere
+
+needs_native = pytest.mark.skipif(not native.AVAILABLE, reason=f"native plugin not built: {native.UNAVAILABLE_REASON}")
+#: Integrator forms: the plugin's C++ integrator and the CustomIntegrator of the design card.
+FORMS = ("native", "custom")
+#: (form, platform, properties) for every form and platform present.
+CASES = [(form, name, props) for form in FORMS
+         for name, props in (("Reference", {}), ("CPU", {}), ("OpenCL", {"Precision": "double"}))
+         if (form == "custom" or name in native.PLATFORMS)
+         and name in [mm.Platform.getPlatform(i).getName() for i in range(mm.Platform.getNumPlatforms())]]
+MASS, FRICTION, KT = 2.0, 6.0, 0.5  # gamma = 3
+GAMMA = FRICTION / MASS
+
+
+def integrator_of(form: str, dt: float, friction: float, kT: float, seed: int) -> mm.Integrator:
+    """A thermal friction leapfrog of ``form`` ("native" or "custom")."""
+    if form == "custom":
+        return FrictionLeapfrogIntegrator(dt, friction, temperature=kT, noise_seed=seed)
+    integrator = native.NativeFrictionLeapfrogIntegrator(dt, friction)
+    integrator.setTemperature(kT)
+    integrator.setNoiseSeed(seed)
+    return integrator
+
+
+def free_particles(form: str, platform: str, props: dict, n: int, dt: float, seed: int = 5):
+    """``n`` particles of mass MASS without forces at kT = KT: the Context and its integrator."""
+    if form == "native" and not native.AVAILABLE:
+        pytest.skip(f"native plugin not built: {native.UNAVAILABLE_REASON}")
+    system = mm.System()
+    for _ in range(n):
+        system.addParticle(MASS)
+    integrator = integrator_of(form, dt, FRICTION, KT, seed)
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform), props)
+    context.setPositions(np.zeros((n, 3)))
+    return context, integrator
+
+
+def velocity_snapshots(context, integrator, snapshots: int, spacing: int, burn_in: int) -> np.ndarray:
+    """Velocities (snapshots, N, 3) every ``spacing`` steps after ``burn_in`` steps."""
+    integrator.step(burn_in)
+    out = []
+    for _ in range(snapshots):
+        out.append(context.getState(getVelocities=True).getVelocities(asNumpy=True)._value)
+        integrator.step(spacing)
+    return np.array(out)
+
+
+def mean_and_error(batches: np.ndarray) -> tuple[float, float]:
+    """Mean of independent batch values and its standard error."""
+    return float(batches.mean()), float(batches.std(ddof=1) / np.sqrt(len(batches)))
+
+
+@pytest.mark.parametrize("dt", [0.01, 0.3])
+@pytest.mark.parametrize("form", FORMS)
+def test_velocity_variance_is_kT_over_m_at_every_dt_on_reference(form, dt):
+    """No forces: <v^2> = kT/m per coordinate to 1 % at gamma dt = 0.03 and 0.9; and the velocity
+    autocorrelation is exp(-gamma t) at lags of 1 and 2 snapshot spacings."""
+    context, integrator = free_particles(form, "Reference", {}, 6000, dt)
+    spacing = int(np.ceil(1 / (GAMMA * dt)))  # gamma * spacing * dt >= 1: nearly independent snapshots
+    v = velocity_snapshots(context, integrator, 48, spacing, int(np.ceil(8 / (GAMMA * dt))))
+    ratio, error = mean_and_error((v ** 2).mean(axis=(1, 2)) / (KT / MASS))
+    assert error < 0.0022
+    assert abs(ratio - 1) < max(4 * error, 0.002) and abs(ratio - 1) < 0.01
+    for lag in (1, 2):
+        products = (v[:-lag:lag + 1] * v[lag::lag + 1]).mean(axis=(1, 2)) / (KT / MASS)
+        c, c_error = mean_and_error(products)
+        expected = np.exp(-GAMMA * lag * spacing * dt)
+        assert c_error < 0.01
+        assert abs(c - expected) < 4 * c_error, (lag, c, expected, c_error)
+
+
+@pytest.mark.parametrize(("form", "platform", "props"), [c for c in CASES if c[1] != "Reference"],
+                         ids=lambda x: x if isinstance(x, str) else "")
+def test_velocity_variance_on_every_platform(form, platform, props):
+    """The same statistics on CPU and OpenCL (double): variance kT/m to 1 %, one-step autocorrelation."""
+    dt = 0.05
+    context, integrator = free_particles(form, platform, props, 6000, dt)
+    v = velocity_snapshots(context, integrator, 32, 7, 60)  # gamma * 7 * dt = 1.05
+    ratio, error = mean_and_error((v ** 2).mean(axis=(1, 2)) / (KT / MASS))
+    assert error < 0.0025
+    assert abs(ratio - 1) < max(4 * error, 0.002) and abs(ratio - 1) < 0.01
+    c, c_error = mean_and_error((v[:-1] * v[1:]).mean(axis=(1, 2)) / (KT / MASS))
+    assert abs(c - np.exp(-GAMMA * 7 * dt)) < 4 * c_error
+
+
+def test_noise_seed_of_the_custom_integrator_is_never_openmms_random_zero():
+    assert openmm_seed(0) == 1 and openmm_seed(0, stream=1) == 2 and openmm_seed(2**31 - 2) >= 1
+    with pytest.raises(ValueError, match="noise_seed"):
+        openmm_seed(-1)
+    with pytest.raises(ValueError, match="temperature"):
+        FrictionLeapfrogIntegrator(0.01, 6.0, temperature=float("nan"))
+
+
+@needs_native
+def test_native_integrator_refuses_bad_temperature_and_serializes_it():
+    integrator = native.NativeFrictionLeapfrogIntegrator(0.01, 6.0)
+    assert integrator.getTemperature() == 0.0
+    for bad in (float("nan"), float("inf"), -1.0):
+        with pytest.raises(mm.OpenMMException, match="temperature"):
+            integrator.setTemperature(bad)
+    integrator.setTemperature(0.25)
+    integrator.setNoiseSeed(2**62 + 3)
+    xml = mm.XmlSerializer.serialize(integrator)
+    copy = native.NativeFrictionLeapfrogIntegrator.cast(mm.XmlSerializer.deserialize(xml))
+    assert (copy.getTemperature(), copy.getNoiseSeed(), copy.getFriction()) == (0.25, 2**62 + 3, 6.0)
+
+
+def shell_engine(engine: str, platform: str, replicas: int, *, friction: float, dt: float, kT: float,
+                 pressure: float = 0.0, seed: int = 3, props: dict | None = None, network=None):
+    """R Hookean icosphere(2) shells (at rest at their start positions for pressure 0) at kT."""
+    if engine == "native" and platform not in native.PLATFORMS:
+        pytest.skip(f"the native engine has no {platform} kernels here")
+    return ENGINES[engine](network or icosphere(2), replicas, mm.Platform.getPlatformByName(platform), props,
+                           spring_law="linear", pressure=pressure, friction=friction, dt=dt, temperature=kT,
+                           noise_seed=seed)
+
+
+def spring_energies(engine, positions: np.ndarray) -> np.ndarray:
+    """Hookean spring energy sum K/2 (r - l)^2 of each replica: (R,) from positions (R, N, 3)."""
+    net = engine.network
+    r = np.linalg.norm(positions[:, net.springs[:, 0]] - positions[:, net.springs[:, 1]], axis=-1)
+    return 0.5 * engine.spring_constant * ((r - net.rest_lengths) ** 2).sum(axis=1)
+
+
+@pytest.mark.parametrize(("engine", "platform", "replicas", "samples"),
+                         [("native", "Reference", 24, 40), ("native", "CPU", 24, 40), ("native", "OpenCL", 8, 40),
+                          ("windowed", "Reference", 12, 40), ("per-event", "Reference", 1, 300)])
+def test_equipartition_of_spring_energy_on_an_icosphere(engine, platform, replicas, samples):
+    """Hookean icosphere(2), no pressure, kT = 1e-6 K: mean spring energy M kT / 2 = 240 kT (its
+    rigidity matrix has full rank 480 = 3N - 6, so each spring is one harmonic mode's worth). The
+    error is that of the per-replica means (independent replicas), or for one replica of the
+    means of blocks of 10 samples (20 time units = 10 / gamma). The network's anharmonicity
+    adds a relative excess proportional to kT: +1.8 % at kT = 1e-4 K (measured), 0.02 % here."""
+    kT = 1e-6
+    # gamma = 0.5 is near the critical damping of the softest mode (omega^2 = 0.046 K/m).
+    props = {"Precision": "double"} if platform == "OpenCL" else None
+    shells = shell_engine(engine, platform, replicas, friction=0.5, dt=0.05, kT=kT, props=props)
+    shells.step(600)  # 30 time units, 15 / gamma
+    energies = []
+    for _ in range(samples):
+        shells.step(40)  # 2 time units
+        energies.append(spring_energies(shells, shells.positions()))
+    if engine == "native":  # the force's own energy is the NumPy one
+        assert shells.context.getState(getEnergy=True).getPotentialEnergy()._value == pytest.approx(
+            energies[-1].sum(), rel=1e-9)
+    energies = np.array(energies) / (shells.network.n_springs * kT / 2)
+    ratio, error = mean_and_error(energies[:, 0].reshape(-1, 10).mean(axis=1) if replicas == 1
+                                  else energies.mean(axis=0))
+    assert error < 0.01
+    assert abs(ratio - 1) < 4 * error, (ratio, error)
+
+
+def test_centre_of_mass_diffuses_with_kT_over_N_zeta():
+    """The centre of mass of a shell is a free particle of mass N m and friction N zeta: its
+    displacement over n steps has variance dt^2 kT/(N m) sum_jk a^|j-k|, a = exp(-gamma dt) (the
+    exact discrete OU sum), 2 D t - 2 D/gamma (1 - ...) with D = kT / (N zeta) at long times."""
+    if "Reference" not in native.PLATFORMS:
+        pytest.skip(f"native plugin not built: {native.UNAVAILABLE_REASON}")
+    kT, friction, dt, replicas, windows, steps = 0.2, 6.0, 0.02, 24, 16, 100
+    shells = shell_engine("native", "Reference", replicas, friction=friction, dt=dt, kT=kT,
+                          network=icosphere(1))
+    n = shells.network.n_vertices
+    shells.step(200)
+    centres = [shells.positions().mean(axis=1)]
+    for _ in range(windows):
+        shells.step(steps)
+        centres.append(shells.positions().mean(axis=1))
+    squares = (np.diff(np.array(centres), axis=0) ** 2).mean(axis=(1, 2))  # (windows,) per coordinate
+    a = np.exp(-friction / shells.mass * dt)
+    pair_sum = steps * (1 + a) / (1 - a) - 2 * a * (1 - a**steps) / (1 - a) ** 2
+    expected = dt**2 * kT / (n * shells.mass) * pair_sum
+    D = kT / (n * friction)
+    assert expected == pytest.approx(2 * D * steps * dt, rel=0.1)  # t = 2 = 12 / gamma: nearly diffusive
+    msd, error = mean_and_error(squares)
+    assert error < 0.06 * expected
+    assert abs(msd - expected) < 4 * error, (msd, expected, error)
+
+
+def _run_native(platform: str, props: dict, steps: int = 300, *, checkpoint_at: int | None = None) -> np.ndarray:
+    """Positions (R, N, 3) after ``steps`` of 6 thermal cubic icosphere(1) shells at p = 0.1 (with
+    ``checkpoint_at``: checkpointed there, stepped on, restored and stepped to the end again)."""
+    shells = ENGINES["native"](icosphere(1), 6, mm.Platform.getPlatformByName(platform), props, pressure=0.1,
+                               temperature=0.05, noise_seed=11)
+    if checkpoint_at is None:
+        shells.step(steps)
+        return shells.positions()
+    shells.step(checkpoint_at)
+    state = shells.save_state()
+    shells.step(steps - checkpoint_at)
+    first = shells.positions()
+    shells.step(17)
+    shells.load_state(state)
+    shells.step(steps - checkpoint_at)
+    assert np.array_equal(first, shells.positions())
+    return first
+
+
+@needs_native
+def test_native_cpu_runs_are_reference_runs_bit_for_bit_on_any_thread_count():
+    """The noise depends on (seed, step, particle) only: CPU with 1 or 2 threads = Reference, bit for bit."""
+    reference = _run_native("Reference", {})
+    assert np.abs(reference - icosphere(1).positions).max() > 1e-3  # the noise moved them
+    for threads in ("1", "2"):
+        assert np.array_equal(_run_native("CPU", {"Threads": threads}), reference)
+
+
+@needs_native
+@pytest.mark.parametrize("platform", ["Reference", "CPU"])
+def test_native_thermal_run_resumes_bit_for_bit_from_a_checkpoint(platform):
+    """The checkpoint holds the step count, which is all the noise's state."""
+    assert np.array_equal(_run_native(platform, {}, checkpoint_at=120), _run_native(platform, {}))
+
+
+@pytest.mark.parametrize("engine", ["per-event", "windowed"])
+def test_custom_thermal_run_resumes_bit_for_bit_from_a_checkpoint_on_reference(engine):
+    """OpenMM's Reference checkpoints hold the CustomIntegrator's random state."""
+    shells = ENGINES[engine](icosphere(1), 1, mm.Platform.getPlatformByName("Reference"), pressure=0.1,
+                             temperature=0.05, noise_seed=11)
+    shells.step(50)
+    state = shells.save_state()
+    shells.step(80)
+    first = shells.positions()
+    shells.load_state(state)
+    shells.step(80)
+    assert np.array_equal(first, shells.positions())
+    assert np.abs(first - icosphere(1).positions).max() > 1e-3
+
+
+def test_temperature_zero_builds_the_athermal_integrator():
+    """kT = 0: the same computation as before thermal noise existed (no gaussian, no kT variable)."""
+    integrator = FrictionLeapfrogIntegrator(0.01, 6.0, temperature=0.0, noise_seed=4)
+    steps = [integrator.getComputationStep(i)[2] for i in range(integrator.getNumComputations())]
+    assert steps == ["exp(-friction*dt/m)*v + exp(-0.5*friction*dt/m)*dt*f0/m", "x + dt*v"]
+    assert integrator.getNumGlobalVariables() == 1 and integrator.getNumPerDofVariables() == 0
