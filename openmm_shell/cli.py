@@ -21,7 +21,7 @@ from openmm_shell.run.scenes import SceneError, builtin_scenes, load_scene
 #: main(args) -> int.
 TOOLS = {"bench": "openmm_shell.tools.bench", "tradeoff": "openmm_shell.tools.tradeoff",
          "figures": "openmm_shell.analysis.figures", "sweep": "openmm_shell.sweep.command",
-         "export": "openmm_shell.tools.export"}
+         "export": "openmm_shell.tools.export", "fdt": "openmm_shell.tools.fdt"}
 
 
 def _parser() -> argparse.ArgumentParser:
