@@ -251,3 +251,64 @@ def test_temperature_zero_builds_the_athermal_integrator():
     steps = [integrator.getComputationStep(i)[2] for i in range(integrator.getNumComputations())]
     assert steps == ["exp(-friction*dt/m)*v + exp(-0.5*friction*dt/m)*dt*f0/m", "x + dt*v"]
     assert integrator.getNumGlobalVariables() == 1 and integrator.getNumPerDofVariables() == 0
+
+
+#: A small thermal scene for the FDT: icosphere(1) at the fullerene's ground radius, p0 = 0.1, kT = 0.01.
+SMALL_THERMAL = ["integrator.engine=\"native\"", "integrator.temperature=0.01", "run.equilibrate=150",
+                 "excitations.mode=\"none\"", "network.kind=\"icosphere\"", "network.subdivisions=1",
+                 "network.radius=3.4624"]
+
+
+@needs_native
+def test_fluctuation_dissipation_holds_for_a_thermal_shell():
+    """T_eff(t) = 3 dp [C_VV(0) - C_VV(t)] / d<V(t)> = kT at every lag, within 3 jackknife errors, each
+    below 15 % (and below 5 % at the first lag), so a noise of the wrong amplitude fails."""
+    from openmm_shell.analysis.fdt import fdt_study
+    from openmm_shell.run.scenes import load_scene
+
+    scene = load_scene("periodic", SMALL_THERMAL + ["run.replicas=16"])
+    result = fdt_study(scene, 0.002, cycles=4, window=10.0, interval=0.5, decorrelation=20.0)
+    assert result.temperature == 0.01 and len(result.lags) == 20
+    assert np.all(result.T_eff_error < 0.15 * 0.01) and result.T_eff_error[0] < 0.05 * 0.01
+    assert np.all(np.abs(result.T_eff - 0.01) < 3 * result.T_eff_error), result.T_eff
+    # The response grows towards the static one, 3 dp Var V / kT.
+    assert np.all(np.diff(result.response) > 0)
+    assert result.response[-1] == pytest.approx(3 * 0.002 * result.volume_variance / 0.01, rel=0.2)
+
+
+@needs_native
+def test_fdt_command_writes_its_table_and_refuses_bad_input_in_one_line(tmp_path, capsys):
+    from openmm_shell.cli import main
+
+    args = ["fdt", "periodic", "--out", str(tmp_path), "--replicas", "2", "--cycles", "1", "--window", "1",
+            "--decorrelation", "1"] + [a for o in SMALL_THERMAL[:2] + ["run.equilibrate=1"] for a in ("--set", o)]
+    assert main(args) == 0
+    rows = (tmp_path / "fdt.csv").read_text().splitlines()
+    assert rows[0].startswith("t,dV,") and len(rows) == 3
+    assert (tmp_path / "fdt.png").stat().st_size > 0
+    for extra, message in ((["--dp", "-1"], "dp must be positive"),
+                           (["--set", "pressure.feedback=\"negative\""], "pressure.feedback"),
+                           (["--replicas", "1"], "run.replicas >= 2"),
+                           (["--set", "integrator.temperature=-1.0"], "integrator.temperature")):
+        capsys.readouterr()
+        assert main(args + extra) == 2
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1, err
+
+
+@pytest.mark.parametrize(("value", "message"), [("-0.5", "out of range"), ("inf", "must be finite"),
+                                                ("nan", "must be finite"), ("\"hot\"", "must be")])
+def test_scene_refuses_a_bad_temperature_in_one_line(value, message):
+    from openmm_shell.run.scenes import SceneError, load_scene
+
+    with pytest.raises(SceneError, match=rf"^integrator.temperature {message}|^integrator.temperature must be"):
+        load_scene("periodic", [f"integrator.temperature={value}"])
+
+
+def test_scene_noise_seed_defaults_to_the_run_seed():
+    from openmm_shell.run.build import physics
+    from openmm_shell.run.scenes import load_scene
+
+    assert physics(load_scene("thermal", ["run.seed=9"]))["noise_seed"] == 9
+    assert physics(load_scene("thermal", ["run.seed=9", "integrator.noise_seed=4"]))["noise_seed"] == 4
+    assert physics(load_scene("periodic"))["temperature"] == 0.0

@@ -17,10 +17,11 @@ HELP = "fluctuation-dissipation test: volume response to a pressure step vs its 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``openmm-shell fdt``."""
-    parser.add_argument("scene", help="scene (a TOML path or a built-in name) on the native engine, run.replicas >= 2")
+    parser.add_argument("scene", help="scene (a TOML path or a built-in name) on the native engine")
     parser.add_argument("--out", required=True, help="output directory")
     parser.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                         help="override a scene key (repeatable)")
+    parser.add_argument("--replicas", type=int, default=16, help="replica pairs (default 16; sets run.replicas)")
     parser.add_argument("--dp", type=float, default=0.002, help="pressure step (default 0.002)")
     parser.add_argument("--cycles", type=int, default=4, help="response windows per replica (default 4)")
     parser.add_argument("--window", type=float, default=10.0, help="largest lag, time units (default 10)")
@@ -57,7 +58,8 @@ def main(args: argparse.Namespace) -> int:
     from openmm_shell.run.scenes import load_scene
 
     try:
-        scene = load_scene(args.scene, [o if isinstance(o, str) else "--" for o in args.set])
+        overrides = [o if isinstance(o, str) else "--" for o in args.set] + [f"run.replicas={args.replicas}"]
+        scene = load_scene(args.scene, overrides)
         result = fdt_study(scene, args.dp, cycles=args.cycles, window=args.window, interval=args.interval,
                            decorrelation=args.decorrelation)
     except (RuntimeError, ValueError) as exc:  # SceneError, NetworkError: ValueError; RunError: RuntimeError
