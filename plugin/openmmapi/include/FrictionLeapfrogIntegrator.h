@@ -27,7 +27,7 @@ namespace OpenMMShell {
  *
  * (for F = 0 the velocity variance is kT/m_k per coordinate at every dt), with xi a standard
  * normal per coordinate drawn from a counter-based generator: a hash of (noise seed, step count,
- * particle, coordinate) (see ShellNoise.h).  The noise is thus the same on every thread count and
+ * particle, coordinate) turned into a normal deviate by a ziggurat (see internal/ShellNoise.h).  The noise is thus the same on every thread count and
  * on the Reference and CPU platforms, and a Context restored to a step count (a checkpoint holds it)
  * continues with the same noise.  kT = 0 (the default) is the athermal step above.
  * The forces are those of the integration force groups (all groups by default).

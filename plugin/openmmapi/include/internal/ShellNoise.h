@@ -5,6 +5,7 @@
  * OpenMMShell: elastic shells swollen by hydrostatic pressure                 *
  * -------------------------------------------------------------------------- */
 
+#include "internal/windowsExportShell.h"
 #include <cmath>
 #include <cstdint>
 
@@ -14,11 +15,25 @@ namespace OpenMMShell {
  * The thermal noise of the friction leapfrog: a counter-based generator, so that the normal
  * deviates of a step depend only on (seed, step count, particle, coordinate), not on the order in
  * which they are drawn.  The step key is SplitMix64's finalizer applied to the seed and then to
- * the key xor the step count; particle i's two 64-bit words are SplitMix64's outputs number 2i and
- * 2i+1 from the step key.  Each word gives two uniforms in (0, 1) (its high and low 32 bits, plus
- * 1/2, over 2^32), and Box-Muller turns them into two normals: the first word gives x and y, the
- * second z.  platforms/common/src/kernels/frictionLeapfrog.cc computes the same on GPUs.
+ * the key xor the step count.  Deviate number j = 3 particle + coordinate starts from the word
+ * w0 = SplitMix64 output number j+1 from the step key; the further words it may need are the
+ * outputs w_n = mix(w0 + n golden) (n = 1, 2, ...).  Each word becomes a normal deviate by
+ * Doornik's ziggurat (ZIGNOR, 128 layers: the low 7 bits pick the layer, the high 53 a uniform in
+ * (-1, 1)), which needs no transcendental function in 98.8 % of the draws.
+ * platforms/common/src/kernels/frictionLeapfrog.cc computes the same on GPUs.
  */
+struct ShellZiggurat {
+    static constexpr int Layers = 128;
+    static constexpr double TailStart = 3.442619855899;
+    double x[Layers+1];   // layer edges x_0 (V / f(R)) > x_1 = R > ... > x_128 = 0
+    double ratio[Layers]; // x_{i+1} / x_i
+};
+
+/**
+ * The ziggurat's tables (computed once).
+ */
+OPENMM_EXPORT_SHELL const ShellZiggurat& shellZiggurat();
+
 inline uint64_t shellNoiseMix(uint64_t z) {
     z = (z^(z >> 30))*0xbf58476d1ce4e5b9ULL;
     z = (z^(z >> 27))*0x94d049bb133111ebULL;
@@ -33,20 +48,27 @@ inline uint64_t shellNoiseStepKey(long long seed, long long step) {
 }
 
 /**
- * The standard normal deviates (x, y, z) of particle ``particle`` in the step of ``stepKey``.
+ * A uniform deviate in (0, 1) from a word's high 53 bits.
  */
-inline void shellNoiseNormals(uint64_t stepKey, long long particle, double normals[3]) {
-    const double twoPi = 6.283185307179586476925286766559;
-    const double scale = 1.0/4294967296.0;
-    for (int word = 0; word < 2; word++) {
-        const uint64_t bits = shellNoiseMix(stepKey+(uint64_t) (2*particle+word+1)*0x9e3779b97f4a7c15ULL);
-        const double u1 = ((double) (bits >> 32)+0.5)*scale;
-        const double u2 = ((double) (bits & 0xffffffffULL)+0.5)*scale;
-        const double radius = std::sqrt(-2.0*std::log(u1));
-        normals[2*word] = radius*std::cos(twoPi*u2);
-        if (word == 0)
-            normals[1] = radius*std::sin(twoPi*u2);
-    }
+inline double shellNoiseUniform(uint64_t word) {
+    return ((double) (int64_t) (word >> 11)+0.5)*0x1p-53; // below 2^53: a signed conversion is exact and fast
+}
+
+/**
+ * The ziggurat's draw from its first word ``first`` when the word misses the rectangles (1.2 %
+ * of the draws): the tail, a wedge, or further words w_n = mix(first + n golden).  Out of line, so
+ * that the rectangles' test inlines small.
+ */
+OPENMM_EXPORT_SHELL double shellNoiseRejected(uint64_t first, const ShellZiggurat& zig);
+
+/**
+ * The standard normal deviate number ``index`` (3 particle + coordinate) of the step of ``stepKey``.
+ */
+inline double shellNoiseNormal(uint64_t stepKey, long long index, const ShellZiggurat& zig) {
+    const uint64_t first = shellNoiseMix(stepKey+(uint64_t) (index+1)*0x9e3779b97f4a7c15ULL);
+    const double u = 2*shellNoiseUniform(first)-1;
+    const int layer = (int) (first & 0x7f);
+    return (std::fabs(u) < zig.ratio[layer] ? u*zig.x[layer] : shellNoiseRejected(first, zig));
 }
 
 /**

@@ -17,7 +17,7 @@ namespace OpenMMShell {
  * (OpenCL, CUDA): one kernel over the particles.  The per-particle factors exp(-zeta dt/m) and
  * exp(-zeta dt/(2m)) dt/m are computed on the host in double precision and uploaded only when dt
  * or the friction changes; the thermal noise's amplitudes likewise when the temperature changes, and
- * its normals are drawn on the device as the host platforms draw them (ShellNoise.h).
+ * its normals are drawn on the device as the host platforms draw them (internal/ShellNoise.h).
  */
 class CommonIntegrateFrictionLeapfrogStepKernel : public IntegrateFrictionLeapfrogStepKernel {
 public:
@@ -34,6 +34,7 @@ private:
     std::vector<double> masses;
     OpenMM::ComputeArray scales; // mixed2 per particle
     OpenMM::ComputeArray noiseScales; // mixed per particle: sqrt(kT/m (1 - exp(-2 zeta dt/m)))
+    OpenMM::ComputeArray zigX, zigRatio; // the ziggurat's tables (internal/ShellNoise.h), mixed
     double lastNoiseStepSize = 0.0, lastNoiseFriction = -1.0, lastTemperature = -1.0;
     OpenMM::ComputeKernel kernel;
 };

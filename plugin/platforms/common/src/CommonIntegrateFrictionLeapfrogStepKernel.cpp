@@ -25,6 +25,11 @@ void CommonIntegrateFrictionLeapfrogStepKernel::initialize(const System& system,
     const int mixedSize = (cc.getUseDoublePrecision() || cc.getUseMixedPrecision() ? sizeof(double) : sizeof(float));
     scales.initialize(cc, cc.getPaddedNumAtoms(), 2*mixedSize, "frictionLeapfrogScales");
     noiseScales.initialize(cc, cc.getPaddedNumAtoms(), mixedSize, "frictionLeapfrogNoiseScales");
+    const ShellZiggurat& zig = shellZiggurat();
+    zigX.initialize(cc, ShellZiggurat::Layers+1, mixedSize, "frictionLeapfrogZigguratX");
+    zigRatio.initialize(cc, ShellZiggurat::Layers, mixedSize, "frictionLeapfrogZigguratRatio");
+    zigX.upload(vector<double>(zig.x, zig.x+ShellZiggurat::Layers+1), true);
+    zigRatio.upload(vector<double>(zig.ratio, zig.ratio+ShellZiggurat::Layers), true);
     map<string, string> defines;
     defines["PADDED_NUM_ATOMS"] = cc.intToString(cc.getPaddedNumAtoms());
     ComputeProgram program = cc.compileProgram(ShellCommonKernelSources::frictionLeapfrog, defines);
@@ -48,6 +53,8 @@ void CommonIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& /*context*/
         kernel->addArg(noiseScales);
         kernel->addArg(); // stepKey
         kernel->addArg(); // thermal
+        kernel->addArg(zigX);
+        kernel->addArg(zigRatio);
         if (cc.getUseMixedPrecision())
             kernel->addArg(cc.getPosqCorrection());
     }

@@ -15,8 +15,8 @@ namespace OpenMMShell {
  *
  * Eqs. (5)-(6) as one vectorised loop over the 3N coordinates, with the Reference kernel's arithmetic
  * per coordinate (so the same results).  A System with massless particles or virtual sites is
- * stepped by the Reference kernel.  With kT > 0 the noise of each coordinate is drawn as the Reference
- * kernel draws it (ShellNoise.h) before the loop, and added after the damped kick as there.
+ * stepped by the Reference kernel.  With kT > 0 the noise of each coordinate is drawn by the Reference
+ * kernel's drawThermalNoise() before the loop, and added after the damped kick as there.
  */
 class CpuIntegrateFrictionLeapfrogStepKernel : public ReferenceIntegrateFrictionLeapfrogStepKernel {
 public:
@@ -28,7 +28,6 @@ public:
 private:
     bool hasMasslessParticles;
     std::vector<double> coordinateVelocityScale, coordinateForceScale; // per coordinate (3 per particle)
-    std::vector<double> coordinateNoise; // this step's thermal noise, per coordinate (kT > 0)
 };
 
 } // namespace OpenMMShell

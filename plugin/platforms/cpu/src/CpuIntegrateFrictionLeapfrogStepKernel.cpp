@@ -65,15 +65,9 @@ void CpuIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& context, const
             }
     if (integrator.getTemperature() > 0 && numParticles > 0) {
         updateNoiseScales(dt, integrator.getFriction(), integrator.getTemperature());
-        const uint64_t stepKey = shellNoiseStepKey(integrator.getNoiseSeed(), data.stepCount);
-        coordinateNoise.resize(3*numParticles);
-        for (int i = 0; i < numParticles; i++) {
-            const Vec3 noise = thermalNoise(stepKey, i);
-            for (int k = 0; k < 3; k++)
-                coordinateNoise[3*i+k] = noise[k];
-        }
+        drawThermalNoise(shellNoiseStepKey(integrator.getNoiseSeed(), data.stepCount));
         thermalLeapfrog(3*numParticles, dt, coordinateVelocityScale.data(), coordinateForceScale.data(), &(*data.forces)[0][0],
-                        coordinateNoise.data(), &(*data.velocities)[0][0], &(*data.positions)[0][0]);
+                        thermalNoise.data(), &(*data.velocities)[0][0], &(*data.positions)[0][0]);
     }
     else if (numParticles > 0)
         leapfrog(3*numParticles, dt, coordinateVelocityScale.data(), coordinateForceScale.data(), &(*data.forces)[0][0],

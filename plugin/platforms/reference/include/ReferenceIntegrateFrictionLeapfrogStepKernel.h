@@ -6,6 +6,7 @@
  * -------------------------------------------------------------------------- */
 
 #include "ShellKernels.h"
+#include "internal/ShellNoise.h"
 #include "openmm/reference/ReferencePlatform.h"
 #include <cstdint>
 #include <vector>
@@ -34,13 +35,16 @@ protected:
      */
     void updateNoiseScales(double dt, double friction, double temperature);
     /**
-     * The thermal noise of this step, noiseScale times a standard normal, per coordinate.
+     * Draw the thermal noise of the step of ``stepKey`` into thermalNoise: noiseScale times a
+     * standard normal, per coordinate (3 per particle).
      */
-    OpenMM::Vec3 thermalNoise(uint64_t stepKey, int particle) const;
+    void drawThermalNoise(uint64_t stepKey);
     OpenMM::ReferencePlatform::PlatformData& data;
     std::vector<double> masses;
     std::vector<double> velocityScale, forceScale; // exp(-zeta dt/m) and exp(-zeta dt/(2m)) dt/m, per particle
     std::vector<double> noiseScale; // sqrt(kT/m (1 - exp(-2 zeta dt/m))), per particle
+    const ShellZiggurat* ziggurat = nullptr; // the noise's tables, set by initialize()
+    std::vector<double> thermalNoise; // this step's noise, per coordinate
     bool hasVirtualSites;
     double lastStepSize, lastFriction;
     double lastNoiseStepSize = 0.0, lastNoiseFriction = -1.0, lastTemperature = -1.0;

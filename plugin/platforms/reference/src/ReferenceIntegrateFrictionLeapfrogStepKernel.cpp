@@ -26,6 +26,7 @@ void ReferenceIntegrateFrictionLeapfrogStepKernel::initialize(const System& syst
     lastFriction = -1.0;
     noiseScale.assign(numParticles, 0.0);
     lastTemperature = -1.0;
+    ziggurat = &shellZiggurat();
 }
 
 bool ReferenceIntegrateFrictionLeapfrogStepKernel::updateScales(double dt, double friction) {
@@ -53,10 +54,14 @@ void ReferenceIntegrateFrictionLeapfrogStepKernel::updateNoiseScales(double dt, 
     lastTemperature = temperature;
 }
 
-Vec3 ReferenceIntegrateFrictionLeapfrogStepKernel::thermalNoise(uint64_t stepKey, int particle) const {
-    double normals[3];
-    shellNoiseNormals(stepKey, particle, normals);
-    return Vec3(normals[0], normals[1], normals[2])*noiseScale[particle];
+void ReferenceIntegrateFrictionLeapfrogStepKernel::drawThermalNoise(uint64_t stepKey) {
+    const ShellZiggurat& zig = *ziggurat;
+    const int numCoordinates = 3*masses.size();
+    thermalNoise.resize(numCoordinates);
+    for (int i = 0; i < numCoordinates; i++)
+        thermalNoise[i] = shellNoiseNormal(stepKey, i, zig);
+    for (int i = 0; i < numCoordinates; i++)
+        thermalNoise[i] *= noiseScale[i/3];
 }
 
 void ReferenceIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& context, const FrictionLeapfrogIntegrator& integrator) {
@@ -67,15 +72,16 @@ void ReferenceIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& context,
     vector<Vec3>& velocities = *data.velocities;
     const vector<Vec3>& forces = *data.forces;
     const bool thermal = (integrator.getTemperature() > 0);
-    if (thermal)
+    if (thermal) {
         updateNoiseScales(dt, integrator.getFriction(), integrator.getTemperature());
-    const uint64_t stepKey = shellNoiseStepKey(integrator.getNoiseSeed(), data.stepCount);
+        drawThermalNoise(shellNoiseStepKey(integrator.getNoiseSeed(), data.stepCount));
+    }
     for (int i = 0; i < numParticles; i++) {
         if (masses[i] == 0.0)
             continue;
         velocities[i] = velocities[i]*velocityScale[i]+forces[i]*forceScale[i];
         if (thermal)
-            velocities[i] += thermalNoise(stepKey, i);
+            velocities[i] += Vec3(thermalNoise[3*i], thermalNoise[3*i+1], thermalNoise[3*i+2]);
         positions[i] += velocities[i]*dt;
     }
     if (hasVirtualSites)

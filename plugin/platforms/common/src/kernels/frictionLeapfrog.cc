@@ -1,6 +1,7 @@
 /**
- * The thermal noise generator of ShellNoise.h (SplitMix64 words, Box-Muller), for particle
- * ``atom`` in the step of ``stepKey``: three standard normal deviates.
+ * The thermal noise generator of ShellNoise.h (SplitMix64 words, Doornik's ziggurat with the
+ * tables zigX (129) and zigRatio (128)): the standard normal deviate number ``index`` of the step
+ * of ``stepKey``.
  */
 DEVICE mm_ulong shellNoiseMix(mm_ulong z) {
     z = (z^(z >> 30))*0xbf58476d1ce4e5b9UL;
@@ -8,20 +9,36 @@ DEVICE mm_ulong shellNoiseMix(mm_ulong z) {
     return z^(z >> 31);
 }
 
-DEVICE mixed3 shellNoiseNormals(mm_ulong stepKey, int atom) {
-    const mixed twoPi = (mixed) 6.283185307179586476925286766559;
-    const mixed scale = 1/(mixed) 4294967296.0;
-    mixed normals[3];
-    for (int word = 0; word < 2; word++) {
-        const mm_ulong bits = shellNoiseMix(stepKey+((mm_ulong) (2*atom+word+1))*0x9e3779b97f4a7c15UL);
-        const mixed u1 = ((mixed) (bits >> 32)+(mixed) 0.5)*scale;
-        const mixed u2 = ((mixed) (bits & 0xffffffffUL)+(mixed) 0.5)*scale;
-        const mixed radius = sqrt(-2*log(u1));
-        normals[2*word] = radius*cos(twoPi*u2);
-        if (word == 0)
-            normals[1] = radius*sin(twoPi*u2);
+DEVICE mixed shellNoiseUniform(mm_ulong word) {
+    return ((mixed) (word >> 11)+(mixed) 0.5)*(mixed) 1.1102230246251565404236316680908203125e-16;
+}
+
+DEVICE mixed shellNoiseNormal(mm_ulong stepKey, mm_ulong index, GLOBAL const mixed* RESTRICT zigX,
+        GLOBAL const mixed* RESTRICT zigRatio) {
+    const mm_ulong golden = 0x9e3779b97f4a7c15UL;
+    const mixed tailStart = (mixed) 3.442619855899;
+    const mm_ulong first = shellNoiseMix(stepKey+(index+1)*golden);
+    mm_ulong word = first, next = 1;
+    while (true) {
+        const mixed u = 2*shellNoiseUniform(word)-1;
+        const int layer = (int) (word & 0x7f);
+        if (fabs(u) < zigRatio[layer])
+            return u*zigX[layer];
+        if (layer == 0) {
+            while (true) {
+                const mixed x = log(shellNoiseUniform(shellNoiseMix(first+(next++)*golden)))/tailStart;
+                const mixed y = log(shellNoiseUniform(shellNoiseMix(first+(next++)*golden)));
+                if (-2*y >= x*x)
+                    return (u < 0 ? x-tailStart : tailStart-x);
+            }
+        }
+        const mixed x = u*zigX[layer];
+        const mixed f0 = exp((mixed) -0.5*(zigX[layer]*zigX[layer]-x*x));
+        const mixed f1 = exp((mixed) -0.5*(zigX[layer+1]*zigX[layer+1]-x*x));
+        if (f1+shellNoiseUniform(shellNoiseMix(first+(next++)*golden))*(f0-f1) < 1)
+            return x;
+        word = shellNoiseMix(first+(next++)*golden);
     }
-    return make_mixed3(normals[0], normals[1], normals[2]);
 }
 
 /**
@@ -36,7 +53,8 @@ DEVICE mixed3 shellNoiseNormals(mm_ulong stepKey, int atom) {
  */
 KERNEL void integrateFrictionLeapfrog(int numAtoms, mixed dt, GLOBAL real4* RESTRICT posq, GLOBAL mixed4* RESTRICT velm,
         GLOBAL const mm_long* RESTRICT force, GLOBAL const mixed2* RESTRICT scales,
-        GLOBAL const int* RESTRICT atomIndex, GLOBAL const mixed* RESTRICT noiseScales, mm_ulong stepKey, int thermal
+        GLOBAL const int* RESTRICT atomIndex, GLOBAL const mixed* RESTRICT noiseScales, mm_ulong stepKey, int thermal,
+        GLOBAL const mixed* RESTRICT zigX, GLOBAL const mixed* RESTRICT zigRatio
 #ifdef USE_MIXED_PRECISION
         , GLOBAL real4* RESTRICT posqCorrection
 #endif
@@ -51,11 +69,11 @@ KERNEL void integrateFrictionLeapfrog(int numAtoms, mixed dt, GLOBAL real4* REST
         velocity.y = velocity.y*scale.x+(force[index+PADDED_NUM_ATOMS]*fixedPointScale)*scale.y;
         velocity.z = velocity.z*scale.x+(force[index+2*PADDED_NUM_ATOMS]*fixedPointScale)*scale.y;
         if (thermal) {
-            const mixed3 noise = shellNoiseNormals(stepKey, atomIndex[index]);
+            const mm_ulong first = 3*(mm_ulong) atomIndex[index];
             const mixed noiseScale = noiseScales[index];
-            velocity.x += noise.x*noiseScale;
-            velocity.y += noise.y*noiseScale;
-            velocity.z += noise.z*noiseScale;
+            velocity.x += shellNoiseNormal(stepKey, first, zigX, zigRatio)*noiseScale;
+            velocity.y += shellNoiseNormal(stepKey, first+1, zigX, zigRatio)*noiseScale;
+            velocity.z += shellNoiseNormal(stepKey, first+2, zigX, zigRatio)*noiseScale;
         }
 #ifdef USE_MIXED_PRECISION
         const real4 pos1 = posq[index];
