@@ -24,7 +24,8 @@ needs_native = pytest.mark.skipif(not native.AVAILABLE, reason=f"native plugin n
 FORMS = ("native", "custom")
 #: (form, platform, properties) for every form and platform present.
 CASES = [(form, name, props) for form in FORMS
-         for name, props in (("Reference", {}), ("CPU", {}), ("OpenCL", {"Precision": "double"}))
+         for name, props in (("Reference", {}), ("CPU", {}), ("OpenCL", {"Precision": "double"}),
+                             ("OpenCL", {"Precision": "single"}))
          if (form == "custom" or name in native.PLATFORMS)
          and name in [mm.Platform.getPlatform(i).getName() for i in range(mm.Platform.getNumPlatforms())]]
 MASS, FRICTION, KT = 2.0, 6.0, 0.5  # gamma = 3
@@ -91,7 +92,7 @@ def test_velocity_variance_is_kT_over_m_at_every_dt_on_reference(form, dt):
 @pytest.mark.parametrize(("form", "platform", "props"), [c for c in CASES if c[1] != "Reference"],
                          ids=lambda x: x if isinstance(x, str) else "")
 def test_velocity_variance_on_every_platform(form, platform, props):
-    """The same statistics on CPU and OpenCL (double): variance kT/m to 1 %, one-step autocorrelation."""
+    """The same statistics on CPU and OpenCL (double, single): variance kT/m to 1 %, the autocorrelation."""
     dt = 0.05
     context, integrator = free_particles(form, platform, props, 6000, dt)
     v = velocity_snapshots(context, integrator, 32, 7, 60)  # gamma * 7 * dt = 1.05
@@ -221,6 +222,14 @@ def test_native_cpu_runs_are_reference_runs_bit_for_bit_on_any_thread_count():
     assert np.abs(reference - icosphere(1).positions).max() > 1e-3  # the noise moved them
     for threads in ("1", "2"):
         assert np.array_equal(_run_native("CPU", {"Threads": threads}), reference)
+
+
+@pytest.mark.skipif("OpenCL" not in native.PLATFORMS, reason="no OpenCL kernels of the plugin here")
+def test_native_opencl_draws_the_reference_noise():
+    """The GPU kernel draws the same normals (ShellNoise.h): in double precision the run matches
+    Reference to rounding."""
+    got = _run_native("OpenCL", {"Precision": "double"})
+    assert np.abs(got - _run_native("Reference", {})).max() < 1e-9
 
 
 @needs_native
