@@ -8,6 +8,7 @@
 #include "openmm/Context.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
+#include <cmath>
 #include <string>
 
 using namespace OpenMMShell;
@@ -26,6 +27,12 @@ void FrictionLeapfrogIntegrator::setStepSize(double size) {
 
 void FrictionLeapfrogIntegrator::setFriction(double friction) {
     this->friction = checkValue(friction, Sign::NonNegative, "FrictionLeapfrogIntegrator", "friction");
+}
+
+void FrictionLeapfrogIntegrator::setTemperature(double temperature) {
+    if (!std::isfinite(temperature) || temperature < 0)
+        throw OpenMMException("FrictionLeapfrogIntegrator: temperature must be finite and not negative");
+    this->temperature = temperature;
 }
 
 void FrictionLeapfrogIntegrator::initialize(ContextImpl& contextRef) {

@@ -4,6 +4,7 @@
 
 #include "CpuIntegrateFrictionLeapfrogStepKernel.h"
 #include "CpuShellTargetClones.h"
+#include "internal/ShellNoise.h"
 #include "openmm/internal/ContextImpl.h"
 
 using namespace OpenMMShell;
@@ -20,6 +21,19 @@ SHELL_TARGET_CLONES void leapfrog(int n, double dt, const double* velocityScale,
 #pragma omp simd
     for (int i = 0; i < n; i++) {
         v[i] = v[i]*velocityScale[i]+f[i]*forceScale[i];
+        x[i] += v[i]*dt;
+    }
+}
+
+/**
+ * v <- v*velocityScale + f*forceScale + noise, x <- x + v*dt for n coordinates.
+ */
+SHELL_TARGET_CLONES void thermalLeapfrog(int n, double dt, const double* velocityScale, const double* forceScale,
+        const double* f, const double* noise, double* v, double* x) {
+#pragma omp simd
+    for (int i = 0; i < n; i++) {
+        v[i] = v[i]*velocityScale[i]+f[i]*forceScale[i];
+        v[i] += noise[i];
         x[i] += v[i]*dt;
     }
 }
@@ -49,7 +63,13 @@ void CpuIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& context, const
                 coordinateVelocityScale[3*i+k] = velocityScale[i];
                 coordinateForceScale[3*i+k] = forceScale[i];
             }
-    if (numParticles > 0)
+    if (integrator.getTemperature() > 0 && numParticles > 0) {
+        updateNoiseScales(dt, integrator.getFriction(), integrator.getTemperature());
+        drawThermalNoise(shellNoiseStepKey(integrator.getNoiseSeed(), data.stepCount));
+        thermalLeapfrog(3*numParticles, dt, coordinateVelocityScale.data(), coordinateForceScale.data(), &(*data.forces)[0][0],
+                        thermalNoise.data(), &(*data.velocities)[0][0], &(*data.positions)[0][0]);
+    }
+    else if (numParticles > 0)
         leapfrog(3*numParticles, dt, coordinateVelocityScale.data(), coordinateForceScale.data(), &(*data.forces)[0][0],
                  &(*data.velocities)[0][0], &(*data.positions)[0][0]);
     data.time += dt;

@@ -6,7 +6,9 @@
  * -------------------------------------------------------------------------- */
 
 #include "ShellKernels.h"
+#include "internal/ShellNoise.h"
 #include "openmm/reference/ReferencePlatform.h"
+#include <cstdint>
 #include <vector>
 
 namespace OpenMMShell {
@@ -28,11 +30,24 @@ protected:
      * Recompute velocityScale and forceScale if dt or the friction changed; returns whether they did.
      */
     bool updateScales(double dt, double friction);
+    /**
+     * Recompute noiseScale if dt, the friction or the temperature changed.
+     */
+    void updateNoiseScales(double dt, double friction, double temperature);
+    /**
+     * Draw the thermal noise of the step of ``stepKey`` into thermalNoise: noiseScale times a
+     * standard normal, per coordinate (3 per particle).
+     */
+    void drawThermalNoise(uint64_t stepKey);
     OpenMM::ReferencePlatform::PlatformData& data;
     std::vector<double> masses;
     std::vector<double> velocityScale, forceScale; // exp(-zeta dt/m) and exp(-zeta dt/(2m)) dt/m, per particle
+    std::vector<double> noiseScale; // sqrt(kT/m (1 - exp(-2 zeta dt/m))), per particle
+    const ShellZiggurat* ziggurat = nullptr; // the noise's tables, set by initialize()
+    std::vector<double> thermalNoise; // this step's noise, per coordinate
     bool hasVirtualSites;
     double lastStepSize, lastFriction;
+    double lastNoiseStepSize = 0.0, lastNoiseFriction = -1.0, lastTemperature = -1.0;
 };
 
 } // namespace OpenMMShell
