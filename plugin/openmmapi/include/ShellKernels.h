@@ -86,6 +86,19 @@ public:
      */
     virtual void execute(OpenMM::ContextImpl& context, const FrictionLeapfrogIntegrator& integrator) = 0;
     /**
+     * Take up to steps whole steps at once (forces, then velocities and positions, for each step)
+     * where the platform can do so faster than execute() step by step with the same results.
+     * The default takes none.
+     *
+     * @param context     the context in which to execute this kernel
+     * @param integrator  the FrictionLeapfrogIntegrator this kernel is being used for
+     * @param steps       the number of steps asked for
+     * @return the number of steps taken: 0 (then step by step) or steps
+     */
+    virtual int executeSteps(OpenMM::ContextImpl& /*context*/, const FrictionLeapfrogIntegrator& /*integrator*/, int /*steps*/) {
+        return 0;
+    }
+    /**
      * Compute the kinetic energy.
      */
     virtual double computeKineticEnergy(OpenMM::ContextImpl& context, const FrictionLeapfrogIntegrator& integrator) = 0;

@@ -63,6 +63,11 @@ void FrictionLeapfrogIntegrator::step(int steps) {
     IntegrateFrictionLeapfrogStepKernel& stepKernel = kernel.getAs<IntegrateFrictionLeapfrogStepKernel>();
     for (int i = 0; i < steps; i++) {
         context->updateContextState();
+        const int taken = stepKernel.executeSteps(*context, *this, steps-i);
+        if (taken > 0) {
+            i += taken-1;
+            continue;
+        }
         context->calcForcesAndEnergy(true, false, getIntegrationForceGroups());
         stepKernel.execute(*context, *this);
     }

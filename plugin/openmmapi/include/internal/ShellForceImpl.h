@@ -40,6 +40,12 @@ public:
     std::vector<double> getShellAreas() const;
     std::vector<double> getShellPressures() const;
     /**
+     * The CalcShellForceKernel of this force (a platform's integrator may step it as a whole).
+     */
+    OpenMM::Kernel& getKernel() {
+        return kernel;
+    }
+    /**
      * Check a whole ShellForce for a System of numParticles particles; throw an
      * OpenMMException naming the first problem found.
      */

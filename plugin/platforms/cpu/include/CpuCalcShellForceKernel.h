@@ -30,7 +30,7 @@ class CpuCalcShellForceKernel : public ReferenceCalcShellForceKernel {
 public:
     CpuCalcShellForceKernel(std::string name, const OpenMM::Platform& platform, OpenMM::ReferencePlatform::PlatformData& data,
             OpenMM::CpuPlatform::PlatformData& cpuData) : ReferenceCalcShellForceKernel(name, platform, data), cpuData(cpuData),
-            minShellsForThreads(0), batched(false) {
+            minShellsForThreads(0), batched(false), holdsAll(false) {
     }
     void initialize(const OpenMM::System& system, const ShellForce& force);
     double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy);
@@ -49,6 +49,21 @@ public:
      */
     static int getMinShellsForBatch();
     /**
+     * The CPU ShellForce kernel of a Context that holds nothing else: its System's only force is a
+     * ShellForce in the given force groups, computed vectorised over shells, whose shells hold every
+     * particle (no springs outside them).  NULL otherwise.
+     */
+    static CpuCalcShellForceKernel* getSoleShellKernel(OpenMM::ContextImpl& context, int groups);
+    /**
+     * Take steps whole friction leapfrog steps (see CpuShellBatch::stepBlock()) of a Context for which
+     * getSoleShellKernel() returned this kernel: the blocks of shells are handed to the thread pool
+     * once, each thread taking all the steps of its blocks.  The factors are per particle, as
+     * ReferenceIntegrateFrictionLeapfrogStepKernel holds them; the step count and time are not advanced.
+     */
+    void executeSteps(OpenMM::ContextImpl& context, int steps, const std::vector<double>& velocityScale,
+            const std::vector<double>& forceScale, const std::vector<double>& noiseScale,
+            const CpuShellBatch::LeapfrogStep& leapfrog);
+    /**
      * Whether this kernel computes its shells vectorised over shells.
      */
     bool isBatched() const {
@@ -57,7 +72,7 @@ public:
 private:
     OpenMM::CpuPlatform::PlatformData& cpuData;
     int minShellsForThreads;
-    bool batched;
+    bool batched, holdsAll;
     CpuShellBatch batch;
 };
 

@@ -17,6 +17,9 @@ namespace OpenMMShell {
  * per coordinate (so the same results).  A System with massless particles or virtual sites is
  * stepped by the Reference kernel.  With kT > 0 the noise of each coordinate is drawn as the Reference
  * kernel draws it (ShellNoise.h) before the loop, and added after the damped kick as there.
+ *
+ * A System of replica shells and nothing else is stepped many steps at a time (executeSteps()),
+ * each thread taking its blocks of shells through every step with no hand-over between steps.
  */
 class CpuIntegrateFrictionLeapfrogStepKernel : public ReferenceIntegrateFrictionLeapfrogStepKernel {
 public:
@@ -25,7 +28,14 @@ public:
     }
     void initialize(const OpenMM::System& system, const FrictionLeapfrogIntegrator& integrator);
     void execute(OpenMM::ContextImpl& context, const FrictionLeapfrogIntegrator& integrator);
+    /**
+     * All steps at once when the System holds nothing but a ShellForce computed vectorised over
+     * shells that holds every particle (CpuCalcShellForceKernel::getSoleShellKernel()), and no
+     * massless particles or virtual sites; otherwise none.
+     */
+    int executeSteps(OpenMM::ContextImpl& context, const FrictionLeapfrogIntegrator& integrator, int steps);
 private:
+    void updateCoordinateScales(double dt, double friction);
     bool hasMasslessParticles;
     std::vector<double> coordinateVelocityScale, coordinateForceScale; // per coordinate (3 per particle)
     std::vector<double> coordinateNoise; // this step's thermal noise, per coordinate (kT > 0)

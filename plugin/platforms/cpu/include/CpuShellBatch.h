@@ -27,15 +27,18 @@ namespace OpenMMShell {
  * identical to the Reference platform's.  Blocks are independent, so they do not depend on the
  * number of threads that compute them.
  *
- * Excitation windows are kept as a list of transitions (a window's spring becomes excited at onStep
- * and relaxed at offStep) sorted by step: an evaluation applies the transitions up to its step, so
- * its cost does not grow with the number of windows.  Going back in steps replays the list.
+ * Excitation windows are kept per block as a list of transitions (a window's spring becomes excited
+ * at onStep and relaxed at offStep) sorted by step: an evaluation applies the transitions up to its
+ * step, so its cost does not grow with the number of windows.  Going back in steps replays the list.
+ * Blocks keep their own cursors, so a block can also be stepped through many steps on its own
+ * (stepBlock(), CpuShellBatchSteps.cpp) while another thread steps another block.
  */
 class CpuShellBatch {
 public:
     /**
      * Shells per block.
      */
+    static constexpr int Lanes = 8;
     static int getNumLanes();
     /**
      * Set up from a ShellForce and its grouped copy.  Returns false (and sets up nothing) unless the
@@ -55,6 +58,35 @@ public:
     int getNumBlocks() const {
         return numBlocks;
     }
+    /**
+     * Whether every one of numParticles particles is in one of the shells.
+     */
+    bool holdsAllParticles(int numParticles) const {
+        return numShells*numTemplateParticles == numParticles;
+    }
+    /**
+     * The friction leapfrog's factors per particle (as ReferenceIntegrateFrictionLeapfrogStepKernel
+     * holds them), copied to the blocks' lanes for stepBlock().
+     */
+    void setLeapfrogScales(const std::vector<double>& velocityScale, const std::vector<double>& forceScale,
+            const std::vector<double>& noiseScale);
+    /**
+     * What stepBlock() needs of the integrator: dt, and the noise seed when kT > 0.
+     */
+    struct LeapfrogStep {
+        double dt;
+        bool thermal;
+        long long noiseSeed;
+    };
+    /**
+     * Take steps whole steps of one block from step count firstStep, using the scratch arrays of one
+     * thread: at each step the block's windows, its forces (computeBlock()'s arithmetic) and the
+     * friction leapfrog of ReferenceIntegrateFrictionLeapfrogStepKernel::execute() (noise included),
+     * with the block's coordinates held in lanes throughout.  Writes back the positions and velocities
+     * after the last step, and the forces, energies, areas and pressures of its last evaluation.
+     */
+    void stepBlock(int block, int thread, long long firstStep, int steps, const LeapfrogStep& leapfrog,
+            std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, std::vector<OpenMM::Vec3>& forces);
     /**
      * Compute the shells of one block, using the scratch arrays of one thread, and add their forces.
      */
@@ -81,6 +113,21 @@ private:
     void copyPressures(const ShellForce& force);
     void copyWindows(const ShellForce& force);
     void applyExcitation(int lane);
+    /**
+     * Apply the window transitions of one block up to stepCount (replaying them if needed).
+     */
+    void advanceWindows(int block, long long stepCount);
+    /**
+     * The lanes' arithmetic of one block from its coordinates x: adds to f, records per lane.
+     */
+    void computeLanesOf(int block, const double* x, double* f, double* vectorArea, double* energy, double* area,
+            double* pressure) const;
+    /**
+     * Copy one block's coordinates (positions or velocities, [3*particle+k][lane]) in and out of lanes.
+     */
+    void gatherBlock(int block, const std::vector<OpenMM::Vec3>& from, double* to) const;
+    void scatterBlock(int block, const double* from, std::vector<OpenMM::Vec3>& to) const;
+    void recordBlock(int block, const double* energy, const double* area, const double* pressure);
     const ReferenceShellForce* grouped;
     int numShells, numBlocks, numTemplateParticles, numTemplateSprings, numTemplateTriangles;
     bool cubic;
@@ -94,14 +141,16 @@ private:
     std::vector<int> laneSlot, slotLane; // lane -> spring slot in grouped; spring slot -> lane (-1: no lane)
     // Per block and lane: pressure, and feedback gain, p0, A0, Amax.
     std::vector<double> lanePressure, laneGain, laneP0, laneA0, laneAmax;
-    // Windows as sorted transitions.
-    std::vector<Transition> transitions;
+    // Windows as sorted transitions per block, with each block's cursor and last step.
+    std::vector<std::vector<Transition> > transitions;
     std::vector<int> excitedCount;
-    size_t nextTransition;
-    long long lastStepCount;
-    bool replayWindows;
-    // Scratch per thread: positions, forces and vector areas of one block.
-    std::vector<std::vector<double> > scratchPositions, scratchForces, scratchVectorAreas;
+    std::vector<size_t> nextTransition;
+    std::vector<long long> lastStepCount;
+    std::vector<char> replayWindows;
+    // Per block, particle and lane ([block][particle][lane]): the leapfrog's factors.
+    std::vector<double> laneVelocityScale, laneForceScale, laneNoiseScale;
+    // Scratch per thread: positions, forces, vector areas, velocities and noise of one block.
+    std::vector<std::vector<double> > scratchPositions, scratchForces, scratchVectorAreas, scratchVelocities, scratchNoise;
     std::vector<double> shellEnergy, shellArea, shellPressureUsed;
 };
 

@@ -3,6 +3,7 @@
  * -------------------------------------------------------------------------- */
 
 #include "CpuCalcShellForceKernel.h"
+#include "internal/ShellForceImpl.h"
 #include "openmm/internal/ContextImpl.h"
 #include "openmm/internal/ThreadPool.h"
 #include <algorithm>
@@ -59,6 +60,30 @@ void CpuCalcShellForceKernel::initialize(const System& system, const ShellForce&
         minShellsForThreads = max(1, atoi(value));
     batched = (force.getNumShells() >= getMinShellsForBatch() &&
                batch.initialize(force, shellForce, cpuData.threads.getNumThreads()));
+    const vector<int>& springStart = shellForce.getGroupSpringStart();
+    holdsAll = (batched && springStart[force.getNumShells()+1] == springStart[force.getNumShells()] &&
+                batch.holdsAllParticles(system.getNumParticles()));
+}
+
+CpuCalcShellForceKernel* CpuCalcShellForceKernel::getSoleShellKernel(ContextImpl& context, int groups) {
+    if (context.getSystem().getNumForces() != 1)
+        return NULL;
+    ShellForceImpl* impl = dynamic_cast<ShellForceImpl*>(context.getForceImpls()[0]);
+    if (impl == NULL || (groups&(1<<impl->getOwner().getForceGroup())) == 0)
+        return NULL;
+    CpuCalcShellForceKernel* kernel = dynamic_cast<CpuCalcShellForceKernel*>(&impl->getKernel().getImpl());
+    return (kernel != NULL && kernel->holdsAll ? kernel : NULL);
+}
+
+void CpuCalcShellForceKernel::executeSteps(ContextImpl& context, int steps, const vector<double>& velocityScale,
+        const vector<double>& forceScale, const vector<double>& noiseScale, const CpuShellBatch::LeapfrogStep& leapfrog) {
+    batch.setLeapfrogScales(velocityScale, forceScale, noiseScale);
+    const long long firstStep = context.getStepCount();
+    // One hand-over for all the steps: each block is independent of the others through all of them.
+    const bool threaded = (cpuData.threads.getNumThreads() > 1 && batch.getNumBlocks() > 1);
+    forEachItem(cpuData.threads, batch.getNumBlocks(), threaded, [&](int block, int thread) {
+        batch.stepBlock(block, thread, firstStep, steps, leapfrog, *data.positions, *data.velocities, *data.forces);
+    });
 }
 
 double CpuCalcShellForceKernel::execute(ContextImpl& context, bool includeForces, bool /*includeEnergy*/) {

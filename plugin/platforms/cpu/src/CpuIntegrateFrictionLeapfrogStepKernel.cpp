@@ -3,6 +3,7 @@
  * -------------------------------------------------------------------------- */
 
 #include "CpuIntegrateFrictionLeapfrogStepKernel.h"
+#include "CpuCalcShellForceKernel.h"
 #include "CpuShellTargetClones.h"
 #include "internal/ShellNoise.h"
 #include "openmm/internal/ContextImpl.h"
@@ -50,6 +51,35 @@ void CpuIntegrateFrictionLeapfrogStepKernel::initialize(const System& system, co
     coordinateForceScale.assign(3*masses.size(), 0.0);
 }
 
+void CpuIntegrateFrictionLeapfrogStepKernel::updateCoordinateScales(double dt, double friction) {
+    if (updateScales(dt, friction))
+        for (int i = 0; i < (int) masses.size(); i++)
+            for (int k = 0; k < 3; k++) {
+                coordinateVelocityScale[3*i+k] = velocityScale[i];
+                coordinateForceScale[3*i+k] = forceScale[i];
+            }
+}
+
+int CpuIntegrateFrictionLeapfrogStepKernel::executeSteps(ContextImpl& context, const FrictionLeapfrogIntegrator& integrator,
+        int steps) {
+    if (hasMasslessParticles || hasVirtualSites)
+        return 0;
+    CpuCalcShellForceKernel* shells = CpuCalcShellForceKernel::getSoleShellKernel(context, integrator.getIntegrationForceGroups());
+    if (shells == NULL)
+        return 0;
+    const double dt = integrator.getStepSize();
+    updateCoordinateScales(dt, integrator.getFriction());
+    const bool thermal = (integrator.getTemperature() > 0);
+    if (thermal)
+        updateNoiseScales(dt, integrator.getFriction(), integrator.getTemperature());
+    shells->executeSteps(context, steps, velocityScale, forceScale, noiseScale, {dt, thermal, integrator.getNoiseSeed()});
+    context.getLastForceGroups() = integrator.getIntegrationForceGroups();
+    for (int i = 0; i < steps; i++)
+        data.time += dt; // as step by step
+    data.stepCount += steps;
+    return steps;
+}
+
 void CpuIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& context, const FrictionLeapfrogIntegrator& integrator) {
     if (hasMasslessParticles || hasVirtualSites) {
         ReferenceIntegrateFrictionLeapfrogStepKernel::execute(context, integrator);
@@ -57,12 +87,7 @@ void CpuIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& context, const
     }
     const double dt = integrator.getStepSize();
     const int numParticles = masses.size();
-    if (updateScales(dt, integrator.getFriction()))
-        for (int i = 0; i < numParticles; i++)
-            for (int k = 0; k < 3; k++) {
-                coordinateVelocityScale[3*i+k] = velocityScale[i];
-                coordinateForceScale[3*i+k] = forceScale[i];
-            }
+    updateCoordinateScales(dt, integrator.getFriction());
     if (integrator.getTemperature() > 0 && numParticles > 0) {
         updateNoiseScales(dt, integrator.getFriction(), integrator.getTemperature());
         const uint64_t stepKey = shellNoiseStepKey(integrator.getNoiseSeed(), data.stepCount);

@@ -15,7 +15,7 @@ using namespace std;
 
 namespace {
 
-const int LANES = 8;
+const int LANES = CpuShellBatch::Lanes;
 
 /**
  * Pointers to one block's arrays (see CpuShellBatch).
@@ -225,6 +225,8 @@ bool CpuShellBatch::initialize(const ShellForce& force, const ReferenceShellForc
     scratchPositions.assign(numThreads, vector<double>(3*numTemplateParticles*LANES));
     scratchForces.assign(numThreads, vector<double>(3*numTemplateParticles*LANES));
     scratchVectorAreas.assign(numThreads, vector<double>(3*T*LANES));
+    scratchVelocities.assign(numThreads, vector<double>(3*numTemplateParticles*LANES));
+    scratchNoise.assign(numThreads, vector<double>(3*numTemplateParticles*LANES));
     shellEnergy.assign(shells, 0.0);
     shellArea.assign(shells, numeric_limits<double>::quiet_NaN());
     shellPressureUsed.assign(shells, numeric_limits<double>::quiet_NaN());
@@ -238,7 +240,7 @@ void CpuShellBatch::copyParameters(const ShellForce& force, bool windowsChanged)
     copyPressures(force);
     if (windowsChanged)
         copyWindows(force);
-    replayWindows = true;
+    replayWindows.assign(numBlocks, 1);
 }
 
 void CpuShellBatch::copyPressures(const ShellForce& force) {
@@ -255,7 +257,8 @@ void CpuShellBatch::copyPressures(const ShellForce& force) {
 
 void CpuShellBatch::copyWindows(const ShellForce& force) {
     const vector<int>& springSlots = grouped->getSpringSlots();
-    transitions.clear();
+    const int blockLanes = numTemplateSprings*LANES;
+    transitions.assign(numBlocks, vector<Transition>());
     for (int i = 0; i < force.getNumWindows(); i++) {
         int spring;
         long long onStep, offStep;
@@ -263,13 +266,16 @@ void CpuShellBatch::copyWindows(const ShellForce& force) {
         int lane = slotLane[springSlots[spring]];
         if (lane < 0)
             continue; // a spring in no shell: ReferenceShellForce evaluates its windows
-        transitions.push_back({onStep, lane, 1});
-        transitions.push_back({offStep, lane, -1});
+        transitions[lane/blockLanes].push_back({onStep, lane, 1});
+        transitions[lane/blockLanes].push_back({offStep, lane, -1});
     }
-    stable_sort(transitions.begin(), transitions.end(), [](const Transition& a, const Transition& b) {
-        return a.step < b.step;
-    });
-    replayWindows = true;
+    for (vector<Transition>& list : transitions)
+        stable_sort(list.begin(), list.end(), [](const Transition& a, const Transition& b) {
+            return a.step < b.step;
+        });
+    nextTransition.assign(numBlocks, 0);
+    lastStepCount.assign(numBlocks, LLONG_MIN);
+    replayWindows.assign(numBlocks, 1);
 }
 
 void CpuShellBatch::applyExcitation(int lane) {
@@ -285,66 +291,87 @@ void CpuShellBatch::applyExcitation(int lane) {
 }
 
 void CpuShellBatch::beginEvaluation(long long stepCount) {
-    if (replayWindows || stepCount < lastStepCount) {
-        fill(excitedCount.begin(), excitedCount.end(), 0);
-        for (nextTransition = 0; nextTransition < transitions.size() && transitions[nextTransition].step <= stepCount; nextTransition++)
-            excitedCount[transitions[nextTransition].lane] += transitions[nextTransition].change;
-        for (int lane = 0; lane < (int) laneSlot.size(); lane++)
-            applyExcitation(lane);
-        replayWindows = false;
-    }
-    else {
-        for (; nextTransition < transitions.size() && transitions[nextTransition].step <= stepCount; nextTransition++) {
-            excitedCount[transitions[nextTransition].lane] += transitions[nextTransition].change;
-            applyExcitation(transitions[nextTransition].lane);
-        }
-    }
-    lastStepCount = stepCount;
+    for (int block = 0; block < numBlocks; block++)
+        advanceWindows(block, stepCount);
 }
 
-void CpuShellBatch::computeBlock(int block, int thread, const vector<Vec3>& positions, vector<Vec3>& forces, bool includeForces) {
-    const int L = LANES, N = numTemplateParticles, S = numTemplateSprings;
-    double* x = scratchPositions[thread].data();
-    double* f = scratchForces[thread].data();
-    // The block's coordinates as flat arrays: lane l reads shell (block*L+l)'s particles.
-    const double* from[LANES];
-    const double* fromForces[LANES];
-    for (int l = 0; l < L; l++) {
-        int first = templateParticles[0]+shellOffset[min(block*L+l, numShells-1)];
-        from[l] = reinterpret_cast<const double*>(&positions[first]); // Vec3 is three doubles
-        fromForces[l] = reinterpret_cast<const double*>(&forces[first]);
+void CpuShellBatch::advanceWindows(int block, long long stepCount) {
+    const vector<Transition>& list = transitions[block];
+    size_t& next = nextTransition[block];
+    if (replayWindows[block] || stepCount < lastStepCount[block]) {
+        const int first = block*numTemplateSprings*LANES, last = first+numTemplateSprings*LANES;
+        fill(excitedCount.begin()+first, excitedCount.begin()+last, 0);
+        for (next = 0; next < list.size() && list[next].step <= stepCount; next++)
+            excitedCount[list[next].lane] += list[next].change;
+        for (int lane = first; lane < last; lane++)
+            applyExcitation(lane);
+        replayWindows[block] = 0;
     }
-    for (int i = 0; i < N; i++) {
-        const int at = 3*(templateParticles[i]-templateParticles[0]);
-        for (int k = 0; k < 3; k++)
-            for (int l = 0; l < L; l++) {
-                x[(3*i+k)*L+l] = from[l][at+k];
-                f[(3*i+k)*L+l] = fromForces[l][at+k];
-            }
+    else {
+        for (; next < list.size() && list[next].step <= stepCount; next++) {
+            excitedCount[list[next].lane] += list[next].change;
+            applyExcitation(list[next].lane);
+        }
     }
-    double energy[LANES], area[LANES], pressure[LANES];
+    lastStepCount[block] = stepCount;
+}
+
+void CpuShellBatch::computeLanesOf(int block, const double* x, double* f, double* vectorArea, double* energy, double* area,
+        double* pressure) const {
+    const int L = LANES, S = numTemplateSprings;
     Block b = {S, numTemplateTriangles, springParticles.data(), triangleParticles.data(), centerParticle,
                laneStiffness.data()+block*S*L, laneRestLength.data()+block*S*L, lanePressure.data()+block*L,
                laneGain.data()+block*L, laneP0.data()+block*L, laneA0.data()+block*L, laneAmax.data()+block*L,
-               x, f, scratchVectorAreas[thread].data(), energy, area, pressure};
+               x, f, vectorArea, energy, area, pressure};
     if (cubic)
         computeLanesCubic(b);
     else
         computeLanesHookean(b);
-    const int lanes = min(L, numShells-block*L);
-    for (int l = 0; l < lanes; l++) {
-        int shell = block*L+l;
+}
+
+void CpuShellBatch::gatherBlock(int block, const vector<Vec3>& from, double* to) const {
+    const int L = LANES, N = numTemplateParticles;
+    // Lane l reads shell (block*L+l)'s particles (lanes past the last shell repeat it).
+    const double* lane[LANES];
+    for (int l = 0; l < L; l++)
+        lane[l] = reinterpret_cast<const double*>(&from[templateParticles[0]+shellOffset[min(block*L+l, numShells-1)]]);
+    for (int i = 0; i < N; i++) {
+        const int at = 3*(templateParticles[i]-templateParticles[0]);
+        for (int k = 0; k < 3; k++)
+            for (int l = 0; l < L; l++)
+                to[(3*i+k)*L+l] = lane[l][at+k]; // Vec3 is three doubles
+    }
+}
+
+void CpuShellBatch::scatterBlock(int block, const double* from, vector<Vec3>& to) const {
+    const int L = LANES, N = numTemplateParticles;
+    for (int l = 0; l < min(L, numShells-block*L); l++) {
+        double* lane = reinterpret_cast<double*>(&to[templateParticles[0]+shellOffset[block*L+l]]);
+        for (int i = 0; i < N; i++) {
+            const int at = 3*(templateParticles[i]-templateParticles[0]);
+            for (int k = 0; k < 3; k++)
+                lane[at+k] = from[(3*i+k)*L+l];
+        }
+    }
+}
+
+void CpuShellBatch::recordBlock(int block, const double* energy, const double* area, const double* pressure) {
+    for (int l = 0; l < min(LANES, numShells-block*LANES); l++) {
+        int shell = block*LANES+l;
         shellEnergy[shell] = energy[l];
         shellArea[shell] = area[l];
         shellPressureUsed[shell] = pressure[l];
     }
+}
+
+void CpuShellBatch::computeBlock(int block, int thread, const vector<Vec3>& positions, vector<Vec3>& forces, bool includeForces) {
+    double* x = scratchPositions[thread].data();
+    double* f = scratchForces[thread].data();
+    gatherBlock(block, positions, x);
+    gatherBlock(block, forces, f);
+    double energy[LANES], area[LANES], pressure[LANES];
+    computeLanesOf(block, x, f, scratchVectorAreas[thread].data(), energy, area, pressure);
+    recordBlock(block, energy, area, pressure);
     if (includeForces)
-        for (int l = 0; l < lanes; l++) {
-            double* to = reinterpret_cast<double*>(&forces[templateParticles[0]+shellOffset[block*L+l]]);
-            for (int i = 0; i < N; i++) {
-                const int at = 3*(templateParticles[i]-templateParticles[0]);
-                for (int k = 0; k < 3; k++)
-                    to[at+k] = f[(3*i+k)*L+l];
-            }
-        }
+        scatterBlock(block, f, forces);
 }
