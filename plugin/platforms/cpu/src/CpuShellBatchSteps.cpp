@@ -16,32 +16,36 @@ namespace {
 /**
  * The friction leapfrog of one block in lanes: v <- v*velocityScale + f*forceScale (+ noise),
  * x <- x + v*dt, in the order of ReferenceIntegrateFrictionLeapfrogStepKernel::execute().  Coordinates
- * are [3*particle+k][lane], the factors [particle][lane]; noise is NULL when kT = 0.
+ * are [3*particle+k][lane], the factors [particle][lane].
  */
-SHELL_TARGET_CLONES void leapfrogLanes(int numParticles, int lanes, double dt, const double* velocityScale,
+template <bool THERMAL>
+inline __attribute__((always_inline)) void leapfrogLanes(int numParticles, double dt, const double* velocityScale,
         const double* forceScale, const double* f, const double* noise, double* v, double* x) {
+    const int L = CpuShellBatch::Lanes;
     for (int i = 0; i < numParticles; i++) {
-        const double* vs = velocityScale+i*lanes;
-        const double* fs = forceScale+i*lanes;
+        const double* vs = velocityScale+i*L;
+        const double* fs = forceScale+i*L;
         for (int k = 0; k < 3; k++) {
-            const int at = (3*i+k)*lanes;
-            if (noise == NULL) {
+            const int at = (3*i+k)*L;
 #pragma omp simd
-                for (int l = 0; l < lanes; l++) {
-                    v[at+l] = v[at+l]*vs[l]+f[at+l]*fs[l];
-                    x[at+l] += v[at+l]*dt;
-                }
-            }
-            else {
-#pragma omp simd
-                for (int l = 0; l < lanes; l++) {
-                    v[at+l] = v[at+l]*vs[l]+f[at+l]*fs[l];
+            for (int l = 0; l < L; l++) {
+                v[at+l] = v[at+l]*vs[l]+f[at+l]*fs[l];
+                if (THERMAL)
                     v[at+l] += noise[at+l];
-                    x[at+l] += v[at+l]*dt;
-                }
+                x[at+l] += v[at+l]*dt;
             }
         }
     }
+}
+
+SHELL_TARGET_CLONES void athermalLeapfrogLanes(int numParticles, double dt, const double* velocityScale,
+        const double* forceScale, const double* f, double* v, double* x) {
+    leapfrogLanes<false>(numParticles, dt, velocityScale, forceScale, f, NULL, v, x);
+}
+
+SHELL_TARGET_CLONES void thermalLeapfrogLanes(int numParticles, double dt, const double* velocityScale,
+        const double* forceScale, const double* f, const double* noise, double* v, double* x) {
+    leapfrogLanes<true>(numParticles, dt, velocityScale, forceScale, f, noise, v, x);
 }
 
 } // namespace
@@ -94,7 +98,10 @@ void CpuShellBatch::stepBlock(int block, int thread, long long firstStep, int st
                 }
             }
         }
-        leapfrogLanes(N, L, leapfrog.dt, velocityScale, forceScale, f, leapfrog.thermal ? noise : NULL, v, x);
+        if (leapfrog.thermal)
+            thermalLeapfrogLanes(N, leapfrog.dt, velocityScale, forceScale, f, noise, v, x);
+        else
+            athermalLeapfrogLanes(N, leapfrog.dt, velocityScale, forceScale, f, v, x);
     }
     recordBlock(block, energy, area, pressure);
     scatterBlock(block, x, positions);
