@@ -4,9 +4,10 @@ pressure or area feedback (Eqs. 1, 8, 12-13) and excitation windows, and the nat
 leapfrog (Eqs. 5-6). Nothing happens on the host between two records: the windows are
 evaluated from the Context's step counter and each shell's feedback from its own area.
 
-On a GPU platform (OpenCL, CUDA) the areas and pressures are read from the device (one force
-evaluation and two downloads of R values) instead of being computed from downloaded positions,
-and :attr:`NativeEngine.host_traffic` counts what crosses to the host.
+The areas and pressures are read from the plugin's own evaluation on every platform (one force
+evaluation at the current positions, then R areas and R pressures), not computed from the
+positions in NumPy; on a GPU platform (OpenCL, CUDA) :attr:`NativeEngine.host_traffic` counts what
+crosses to the host.
 """
 
 from __future__ import annotations
@@ -109,28 +110,30 @@ class NativeEngine(Engine):
             self._count(4 * self.context.getSystem().getNumParticles(), copies * self._real_bytes())
         return super().positions()
 
-    def _device_readout(self) -> tuple[np.ndarray, np.ndarray]:
-        """Each replica's area and pressure at the current positions, from the device: one force
-        evaluation (its energy comes back) and one download each of R areas and R pressures."""
+    def _kernel_readout(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each replica's area and pressure at the current positions, as the plugin's kernels computed
+        them: one force evaluation (its energy comes back) and R areas and R pressures (downloads
+        on a GPU platform)."""
         if self._readout is None or self._readout[0] != self.step_count:
             self.context.getState(getEnergy=True)
             areas = np.array(self.force.getShellAreas(self.context))
             pressures = np.array(self.force.getShellPressures(self.context))
-            mixed_bytes = 4 if self.precision == "single" else 8
-            self._count(1, mixed_bytes)
-            self._count(self.replicas, mixed_bytes)
-            self._count(self.replicas, mixed_bytes)
+            if self.on_device:
+                mixed_bytes = 4 if self.precision == "single" else 8
+                self._count(1, mixed_bytes)
+                self._count(self.replicas, mixed_bytes)
+                self._count(self.replicas, mixed_bytes)
             self._readout = (self.step_count, areas, pressures)
         return self._readout[1], self._readout[2]
 
     def areas(self) -> np.ndarray:
-        """Total area A_r of each replica now (Eq. 2): (R,) float64, length^2; from the device on a
-        GPU platform."""
-        return self._device_readout()[0] if self.on_device else super().areas()
+        """Total area A_r of each replica now (Eq. 2), from the plugin's evaluation: (R,) float64, length^2."""
+        return self._kernel_readout()[0]
 
     def pressures(self) -> np.ndarray:
-        """p_r of each replica at the current positions, (R,) float64; from the device on a GPU platform."""
-        return self._device_readout()[1] if self.on_device else super().pressures()
+        """p_r of each replica at the current positions (p, or p(A_r) with feedback), from the plugin's
+        evaluation: (R,) float64, energy / length^3."""
+        return self._kernel_readout()[1]
 
     def step(self, n_steps: int) -> None:
         self.integrator.step(int(n_steps))
