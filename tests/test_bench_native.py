@@ -12,7 +12,7 @@ from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
 from openmm_shell.model.reference import ReferenceShell
 from openmm_shell.tools import bench, yardstick
-from openmm_shell.tools.bench_workload import PAPER_REPLICA_TIME, run_workload
+from openmm_shell.tools.bench_workload import PAPER_REPLICA_TIME, PARTS, fastest_identical_platform, run_workload
 
 pytestmark = pytest.mark.skipif(not native.AVAILABLE, reason=f"native plugin not built: {native.UNAVAILABLE_REASON}")
 
@@ -44,15 +44,23 @@ def test_one_shell_bench_has_native_rows_on_reference():
 
 
 def test_workload_runner_on_a_tiny_share(tmp_path):
-    fraction = 4 * 80.0 / PAPER_REPLICA_TIME  # 2 processes x 2 replicas x 80 time units
-    row = run_workload(tmp_path, 0.01, processes=2, replicas=2, platform="Reference", fraction=fraction)
-    assert (row["duration"], row["replica_steps"], row["series"]) == (80, 2 * 2 * 8000, 4)
-    for k in range(2):
-        lines = (tmp_path / f"process_{k}" / "area.csv").read_text().splitlines()
-        assert len(lines) == 1 + 2 * 81  # header, then 2 replicas x t = 0, 1, ..., 80
+    """One run of 4 replicas x 80 time units: its rows, its wall time split into parts, a decay time."""
+    fraction = 4 * 80.0 / PAPER_REPLICA_TIME
+    row = run_workload(tmp_path, 0.01, replicas=4, platform="Reference", fraction=fraction)
+    assert (row["duration"], row["replica_steps"], row["series"], row["platform"]) == (80, 4 * 8000, 4, "Reference")
+    lines = (tmp_path / "run" / "area.csv").read_text().splitlines()
+    assert len(lines) == 1 + 4 * 81  # header, then 4 replicas x t = 0, 1, ..., 80
+    parts = [row[k] for k in PARTS]
+    assert all(p > 0 for p in parts) and sum(parts) == pytest.approx(row["wall_seconds"])
+    assert row["stepping"] > row["logging"]  # 8000 steps of 4 shells against 81 rows
     assert 1.0 < row["tau_c"] < 10.0  # C_AA decays within a few time units (paper: 3.5), 4 short series
     with pytest.raises(ValueError, match="too short"):
-        run_workload(tmp_path, 0.01, processes=2, replicas=50, fraction=fraction)
+        run_workload(tmp_path, 0.01, replicas=50, fraction=fraction)
+
+
+def test_fastest_identical_platform_is_cpu_from_a_block_of_replicas():
+    expected = "CPU" if "CPU" in native.PLATFORMS else "Reference"
+    assert (fastest_identical_platform(1), fastest_identical_platform(100)) == ("Reference", expected)
 
 
 @pytest.mark.parametrize("feedback", ["none", "negative"])

@@ -2,16 +2,18 @@
 
 The workload is the paper's: 9·10^5 replica-time units (9·10^7 replica-steps at dt = 0.01) of the
 fullerene with negative area feedback (Eq. 12) and non-periodic excitations, logged every 1 time
-unit. It runs as ``processes`` ordinary ``openmm-shell run feedback-negative`` runs in parallel, each
-with ``replicas`` shells in one Context and its own seed, on the native engine (the scene default
-where the plugin is built). The wall time counts everything a user waits for: starting Python,
-building the Contexts, equilibration, logging, checkpoints. The decay time of C_AA (Eq. 11) is
-then pooled over every replica of every process, after discarding the first ``discard`` time units.
+unit. It runs as one ordinary ``openmm-shell run feedback-negative`` with ``replicas`` shells in one
+Context on the native engine and the fastest platform whose results are the Reference platform's
+(:func:`fastest_identical_platform`). The wall time counts everything a user waits for (starting
+Python, building the Context, equilibration, logging, checkpoints) and is split into start-up,
+equilibration, stepping and logging (:mod:`openmm_shell.tools.bench_timed_run`). The decay time
+of C_AA (Eq. 11) is then pooled over every replica, after discarding the first ``discard`` time units.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -30,24 +32,37 @@ from openmm_shell.tools.output import machine_line, markdown_table, positive_int
 PAPER_REPLICA_TIME = 9.0e5
 #: Time units discarded at the start of each replica's series (feedback and excitations settle).
 DISCARD = 50.0
+#: The wall time the whole workload should take on a 2-core machine (s).
+TARGET_SECONDS = 60.0
+#: Parts of the wall time, as :mod:`~openmm_shell.tools.bench_timed_run` reports them.
+PARTS = ("start_up", "equilibration", "stepping", "logging")
 
 
-def run_workload(out: Path, dt: float, processes: int, replicas: int, platform: str = "Reference",
-                 threads: int = 1, fraction: float = 1.0, log_interval: float = 1.0) -> dict[str, Any]:
-    """Run the workload (or ``fraction`` of it) and return its wall time and pooled decay time.
+def fastest_identical_platform(replicas: int) -> str:
+    """The fastest platform whose native results equal the Reference platform's bit for bit: CPU
+    (replica shells vectorised and threaded, the same arithmetic) from 4 replicas where the plugin
+    has CPU kernels, else Reference."""
+    from openmm_shell import native
+
+    return "CPU" if replicas >= 4 and "CPU" in native.PLATFORMS else "Reference"
+
+
+def run_workload(out: Path, dt: float, replicas: int, platform: str | None = None, threads: int | None = None,
+                 fraction: float = 1.0, log_interval: float = 1.0) -> dict[str, Any]:
+    """Run the workload (or ``fraction`` of it) as one run; return its wall time, split, and pooled decay time.
 
     Parameters
     ----------
     out : Path
-        Directory for the runs (``out/process_<k>``); replaced if present.
+        Directory for the run (``out/run``); replaced if present.
     dt : float
         integrator.dt (time).
-    processes, replicas : int
-        Parallel runs, and shells in each run's Context.
-    platform : str
-        integrator.platform of every run.
-    threads : int
-        CPU platform threads per run (OPENMM_CPU_THREADS).
+    replicas : int
+        Shells in the run's Context.
+    platform : str, optional
+        integrator.platform; default :func:`fastest_identical_platform`.
+    threads : int, optional
+        CPU platform threads (OPENMM_CPU_THREADS); default one per core.
     fraction : float
         Share of the paper's replica-time to run, in (0, 1].
     log_interval : float
@@ -56,50 +71,58 @@ def run_workload(out: Path, dt: float, processes: int, replicas: int, platform: 
     Returns
     -------
     dict
-        dt, platform, threads, processes, replicas, duration (time units per replica),
-        replica_steps, wall_seconds, replica_steps_per_second, tau_c and tau_c_error (time units),
-        and the command of process 0.
+        dt, platform, threads, replicas, duration (time units per replica), replica_steps,
+        wall_seconds and its parts start_up, equilibration, stepping and logging (s),
+        replica_steps_per_second, tau_c and tau_c_error (time units), series, and the command.
     """
     if not 0.0 < fraction <= 1.0:
         raise ValueError(f"fraction must be in (0, 1], got {fraction!r}")
-    if processes < 1 or replicas < 1 or threads < 1:
-        raise ValueError(f"processes, replicas and threads must be >= 1, got {processes}, {replicas}, {threads}")
-    duration = round(PAPER_REPLICA_TIME * fraction / (processes * replicas))
+    if replicas < 1 or (threads is not None and threads < 1):
+        raise ValueError(f"replicas and threads must be >= 1, got {replicas}, {threads}")
+    platform = platform or fastest_identical_platform(replicas)
+    threads = threads or os.cpu_count() or 1
+    duration = round(PAPER_REPLICA_TIME * fraction / replicas)
     if duration <= DISCARD + 10 * log_interval:
         raise ValueError(f"each replica would run {duration} time units, too short to measure a decay time "
-                         f"after discarding {DISCARD}: use fewer processes or replicas, or a larger fraction")
-    commands = [[sys.executable, "-m", "openmm_shell.cli", "run", "feedback-negative", "--out",
-                 str(out / f"process_{k}"), "--overwrite", "--quiet", "--set", f"run.replicas={replicas}",
-                 "--set", f"run.duration={duration}", "--set", f"integrator.dt={dt}", "--set", f"run.seed={k + 1}",
-                 "--set", f"integrator.platform={platform}", "--set", f"output.interval={log_interval}"]
-                for k in range(processes)]
+                         f"after discarding {DISCARD}: use fewer replicas or a larger fraction")
+    out.mkdir(parents=True, exist_ok=True)
+    timings = out / "timings.json"
+    command = ["run", "feedback-negative", "--out", str(out / "run"), "--overwrite", "--quiet",
+               "--set", f"run.replicas={replicas}", "--set", f"run.duration={duration}",
+               "--set", f"integrator.dt={dt}", "--set", "run.seed=1", "--set", f"integrator.platform={platform}",
+               "--set", "integrator.engine=native", "--set", f"output.interval={log_interval}"]
     env = {**os.environ, "OPENMM_CPU_THREADS": str(threads)}
     began = time.perf_counter()
-    running = [subprocess.Popen(c, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-               for c in commands]
-    outputs = [p.communicate()[0] for p in running]
+    process = subprocess.run([sys.executable, "-m", "openmm_shell.tools.bench_timed_run", str(timings), *command],
+                             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     wall = time.perf_counter() - began
-    for process, output in zip(running, outputs, strict=True):
-        if process.returncode != 0:
-            raise RuntimeError(f"a workload run failed (exit {process.returncode}): {output.strip()[-300:]}")
-    series = [row for k in range(processes) for row in ensemble_series(out / f"process_{k}", discard=DISCARD)[1]]
+    if process.returncode != 0:
+        raise RuntimeError(f"the workload run failed (exit {process.returncode}): {process.stdout.strip()[-300:]}")
+    parts = json.loads(timings.read_text())
+    parts["start_up"] = wall - parts["equilibration"] - parts["stepping"] - parts["logging"]
+    series = ensemble_series(out / "run", discard=DISCARD)[1]
     fit, _ = decay_time_with_error(series, log_interval)
-    replica_steps = processes * replicas * round(duration / dt)
-    return {"dt": dt, "platform": platform, "threads": threads, "processes": processes, "replicas": replicas,
-            "duration": duration, "replica_steps": replica_steps, "wall_seconds": wall,
-            "replica_steps_per_second": replica_steps / wall, "tau_c": float(fit.tau), "tau_c_error": float(fit.stderr),
-            "series": len(series), "command": " ".join(commands[0][1:])}
+    replica_steps = replicas * round(duration / dt)
+    return {"dt": dt, "platform": platform, "threads": threads, "replicas": replicas, "duration": duration,
+            "replica_steps": replica_steps, "wall_seconds": wall, **{k: parts[k] for k in PARTS},
+            "replica_steps_per_second": replica_steps / wall, "tau_c": float(fit.tau),
+            "tau_c_error": float(fit.stderr), "series": len(series), "command": " ".join(command)}
+
+
+def whole_workload_seconds(row: dict[str, Any]) -> float:
+    """The wall time of a :func:`run_workload` row extrapolated to the whole workload (s)."""
+    return row["wall_seconds"] * PAPER_REPLICA_TIME / (row["replicas"] * row["duration"])
 
 
 def workload_table(rows: list[dict[str, Any]]) -> str:
-    """The workload rows as Markdown, with the wall time extrapolated to the whole workload."""
+    """The workload rows as Markdown: the wall time and its parts, and the whole workload's extrapolated."""
     return markdown_table(
-        ["dt", "platform", "threads", "processes x replicas", "time units per replica", "replica-steps",
-         "wall (s)", "replica-steps/s", "whole workload (s, extrapolated)", "tau_c"],
-        [[r["dt"], r["platform"], r["threads"], f"{r['processes']} x {r['replicas']}", r["duration"],
-          r["replica_steps"], r["wall_seconds"], r["replica_steps_per_second"],
-          r["wall_seconds"] * PAPER_REPLICA_TIME / (r["processes"] * r["replicas"] * r["duration"]),
-          f"{r['tau_c']:.3f} ± {r['tau_c_error']:.3f}"] for r in rows])
+        ["dt", "engine / platform / precision", "threads", "replicas", "time units per replica", "replica-steps",
+         "wall (s)", "start-up (s)", "equilibration (s)", "stepping (s)", "logging (s)", "replica-steps/s",
+         "whole workload (s, extrapolated)", "tau_c"],
+        [[r["dt"], f"native / {r['platform']} / double", r["threads"], r["replicas"], r["duration"],
+          r["replica_steps"], r["wall_seconds"], *(r[k] for k in PARTS), r["replica_steps_per_second"],
+          whole_workload_seconds(r), f"{r['tau_c']:.3f} ± {r['tau_c_error']:.3f}"] for r in rows])
 
 
 def long_single_run(out: Path, duration: float, dt: float = 0.01, platform: str = "Reference",
@@ -123,16 +146,14 @@ def add_workload_arguments(parser: argparse.ArgumentParser) -> None:
     """The ``--workload`` options of ``openmm-shell bench``."""
     workload = parser.add_argument_group("the paper's whole statistics workload (instead of the tables)")
     workload.add_argument("--workload", action="store_true",
-                          help="time 9·10^5 replica-time units of feedback-negative as parallel runs")
-    workload.add_argument("--workload-dt", type=float, nargs="+", default=[0.02, 0.01],
-                          help="time steps (default: 0.02, the trade-off's statistics step, and the paper's 0.01)")
-    workload.add_argument("--workload-processes", type=positive_int, default=os.cpu_count() or 1,
-                          help="parallel runs (default: one per core)")
-    workload.add_argument("--workload-replicas", type=positive_int, default=50, help="replicas per run (default 50)")
-    workload.add_argument("--workload-platform", choices=NATIVE_PLATFORMS, default="CPU",
-                          help="platform of every run (default CPU: the vectorised kernels)")
-    workload.add_argument("--workload-threads", type=positive_int, default=1,
-                          help="CPU threads per run (default 1)")
+                          help="time 9·10^5 replica-time units of feedback-negative as one run")
+    workload.add_argument("--workload-dt", type=float, nargs="+", default=[0.01],
+                          help="time steps (default: the paper's 0.01)")
+    workload.add_argument("--workload-replicas", type=positive_int, default=100, help="replicas (default 100)")
+    workload.add_argument("--workload-platform", choices=NATIVE_PLATFORMS, default=None,
+                          help="platform (default: the fastest whose results are the Reference platform's)")
+    workload.add_argument("--workload-threads", type=positive_int, default=None,
+                          help="CPU platform threads (default: one per core)")
     workload.add_argument("--workload-fraction", type=float, default=1.0,
                           help="share of the workload to run, in (0, 1] (default 1)")
     workload.add_argument("--single-run", type=float, default=0.0, metavar="DURATION",
@@ -140,22 +161,33 @@ def add_workload_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def workload_main(args: argparse.Namespace, out: Path) -> int:
-    """``--workload``: the paper's statistics workload at each --workload-dt, then the long single run."""
-    rows = [run_workload(out / "workload" / f"dt_{dt:g}", dt, args.workload_processes, args.workload_replicas,
-                         args.workload_platform, args.workload_threads, args.workload_fraction)
-            for dt in args.workload_dt]
+    """``--workload``: the paper's statistics workload at each --workload-dt as one run, then the long
+    single run; the profile of a step when the whole workload would take over TARGET_SECONDS."""
+    rows = []
+    for dt in args.workload_dt:
+        print(f"workload at dt = {dt:g}: {args.workload_fraction:g} of 9·10^5 replica-time units, "
+              f"{args.workload_replicas} replicas in one run ...", flush=True)
+        rows.append(run_workload(out / "workload" / f"dt_{dt:g}", dt, args.workload_replicas, args.workload_platform,
+                                 args.workload_threads, args.workload_fraction))
     write_csv(out / "workload.csv", rows)
     text = [f"{machine_line()}; the paper's statistics workload (negative feedback, non-periodic excitations, "
-            f"{args.workload_fraction:g} of 9·10^5 replica-time units, logged every 1.0), native engine", "",
-            workload_table(rows), "", f"Process 0 ran: {rows[0]['command']}"]
+            f"{args.workload_fraction:g} of 9·10^5 replica-time units, logged every 1.0), one run", "",
+            workload_table(rows), "", f"It ran: openmm-shell {rows[0]['command']}"]
+    slow = [r for r in rows if whole_workload_seconds(r) > TARGET_SECONDS]
+    if slow:
+        from openmm_shell.tools.bench_profile import time_split
+
+        r = slow[0]
+        split = time_split(min(r["replicas"], 104), r["platform"], 1000, repeats=3)
+        text += ["", f"Target {TARGET_SECONDS:g} s for the whole workload missed at dt = {r['dt']:g}. Profile of one "
+                 f"step on {r['platform']} (CPU us per replica-step, one thread): the whole step "
+                 f"{split['step_us']:.3f}, of which the ShellForce {split['force_us']:.3f}; the run's parts are above."]
     if args.single_run:
         single = long_single_run(out / "workload" / "single", args.single_run, args.workload_dt[-1],
-                                 args.workload_platform)
+                                 args.workload_platform or fastest_identical_platform(1))
         text += ["", f"One shell for {single['duration']:g} time units (dt {single['dt']:g}): "
                  f"tau_c = {single['tau_c']:.3f} ± {single['tau_c_error']:.3f} (error of 10 blocks), "
                  f"{single['wall_seconds']:.0f} s"]
     (out / "workload.md").write_text("\n".join(text) + "\n")
     print("\n".join(text))
     return 0
-
-
