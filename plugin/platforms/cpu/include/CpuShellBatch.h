@@ -134,6 +134,7 @@ private:
     double excitedStiffness, excitedLengthFactor;
     // The template: particles of shell 0 (absolute indices) and its springs and triangles by local index.
     std::vector<int> templateParticles, springParticles, triangleParticles;
+    std::vector<int> particleTriangleStart, particleTriangles; // each local particle's triangles, in order
     int centerParticle;                 // local index of the first vertex of shell 0's first triangle
     std::vector<int> shellOffset;       // particle offset of each shell
     // Per block, spring and lane: the stiffness and rest length in effect, and its base spring slot.

@@ -25,6 +25,9 @@ struct Block {
     const int* springParticles;   // 2 local particle indices per spring
     const int* triangleParticles; // 3 per triangle
     int centerParticle;
+    int numParticles;
+    const int* particleTriangleStart; // particle i's triangles: particleTriangles[start[i] .. start[i+1])
+    const int* particleTriangles;     // in increasing order
     const double* stiffness;      // [spring][lane]
     const double* restLength;
     const double* pressure;       // [lane]
@@ -110,16 +113,29 @@ inline __attribute__((always_inline)) void computeLanes(const Block& b) {
         b.area[l] = area[l];
         b.pressureUsed[l] = p[l];
     }
-    for (int t = 0; t < b.numTriangles; t++) {
-        const double* an = b.vectorArea+3*L*t;
-        for (int k = 0; k < 3; k++) {
-            double* fk = b.f+3*L*b.triangleParticles[3*t+k];
+    // The pressure forces particle by particle: each particle adds its triangles' a_i n_i p in the
+    // order of the triangles, as the Reference kernel adds them triangle by triangle.
+    for (int i = 0; i < b.numParticles; i++) {
+        double* fi = b.f+3*L*i;
+        double fx[LANES], fy[LANES], fz[LANES];
+        for (int l = 0; l < L; l++) {
+            fx[l] = fi[l];
+            fy[l] = fi[L+l];
+            fz[l] = fi[2*L+l];
+        }
+        for (int j = b.particleTriangleStart[i]; j < b.particleTriangleStart[i+1]; j++) {
+            const double* an = b.vectorArea+3*L*b.particleTriangles[j];
 #pragma omp simd
             for (int l = 0; l < L; l++) {
-                fk[l] += an[l]*p[l];
-                fk[L+l] += an[L+l]*p[l];
-                fk[2*L+l] += an[2*L+l]*p[l];
+                fx[l] += an[l]*p[l];
+                fy[l] += an[L+l]*p[l];
+                fz[l] += an[2*L+l]*p[l];
             }
+        }
+        for (int l = 0; l < L; l++) {
+            fi[l] = fx[l];
+            fi[L+l] = fy[l];
+            fi[2*L+l] = fz[l];
         }
     }
 }
@@ -197,6 +213,15 @@ bool CpuShellBatch::initialize(const ShellForce& force, const ReferenceShellForc
     for (int i = 0; i < 3*T; i++)
         triangleParticles[i] = local(triangles[i]);
     centerParticle = triangleParticles[0];
+    particleTriangleStart.assign(numTemplateParticles+1, 0);
+    for (int i = 0; i < 3*T; i++)
+        particleTriangleStart[triangleParticles[i]+1]++;
+    for (int i = 0; i < numTemplateParticles; i++)
+        particleTriangleStart[i+1] += particleTriangleStart[i];
+    particleTriangles.resize(3*T);
+    vector<int> filled(particleTriangleStart.begin(), particleTriangleStart.end()-1);
+    for (int i = 0; i < 3*T; i++)
+        particleTriangles[filled[triangleParticles[i]]++] = i/3; // (triangle, corner) order
 
     // Lanes: block b, spring j, lane l is ((b*S+j)*LANES+l), shell b*LANES+l; lanes past the last shell
     // repeat the last shell (computed, never written back).
@@ -320,6 +345,7 @@ void CpuShellBatch::computeLanesOf(int block, const double* x, double* f, double
         double* pressure) const {
     const int L = LANES, S = numTemplateSprings;
     Block b = {S, numTemplateTriangles, springParticles.data(), triangleParticles.data(), centerParticle,
+               numTemplateParticles, particleTriangleStart.data(), particleTriangles.data(),
                laneStiffness.data()+block*S*L, laneRestLength.data()+block*S*L, lanePressure.data()+block*L,
                laneGain.data()+block*L, laneP0.data()+block*L, laneA0.data()+block*L, laneAmax.data()+block*L,
                x, f, vectorArea, energy, area, pressure};
