@@ -3,9 +3,11 @@
 Two views of the paper's statistics workload (R relaxed fullerenes, negative feedback, non-periodic
 excitation windows):
 
-- **time**: microseconds per shell-step of the whole step, and of the same Context's step without
-  its ``ShellForce`` (the integrator and the platform's own per-step work); the force's share is
-  the difference. Minimum over repeats, CPU time of this process, one thread.
+- **time**: microseconds per shell-step of the whole step, and of the same particles' step in a
+  Context without the ``ShellForce`` (the integrator and the platform's own per-step work, step by
+  step). Where the CPU platform takes many steps per call (replica shells and nothing else), that
+  per-step work is skipped, so the difference is not the force's share there; the instructions
+  show the split. Minimum over repeats, CPU time of this process, one thread.
 - **instructions**: where the instructions of a step go, by function, counted by valgrind's
   callgrind in a child process (exact and repeatable on a busy machine; valgrind runs the AVX2
   clone of the vectorised loops, as it has no AVX-512). Skipped with a reason where valgrind is
@@ -38,10 +40,11 @@ from openmm_shell.tools.output import markdown_table
 
 #: Function-name fragments (as callgrind_annotate prints them) -> what they are, in table order.
 PARTS = (("computeLanes", "springs, area, volume, pressure forces (vectorised lanes)"),
+         ("CpuShellBatch::stepBlock", "many steps per call: lanes leapfrog, windows, noise, gather / scatter (self)"),
          ("CpuShellBatch::computeBlock", "gather / scatter of a block of shells (self)"),
          ("ReferenceShellForce::computeShell", "springs, area, volume, pressure forces (shell by shell)"),
          ("beginEvaluation", "excitation windows"),
-         ("IntegrateFrictionLeapfrogStepKernel::execute", "friction leapfrog, Eqs. (5)-(6)"),
+         ("IntegrateFrictionLeapfrogStepKernel::execute(", "friction leapfrog, Eqs. (5)-(6)"),
          ("CpuCalcForcesAndEnergyKernel::beginComputation", "CPU platform: before the forces"),
          ("CpuCalcForcesAndEnergyKernel::finishComputation", "CPU platform: after the forces"))
 STEP = "FrictionLeapfrogIntegrator::step"
@@ -97,7 +100,6 @@ def time_split(replicas: int, platform: str, steps: int, repeats: int = 5) -> di
             step(steps)
             best = min(best, time.process_time() - began)
         result[key] = 1e6 * best / (steps * replicas)
-    result["force_us"] = result["step_us"] - result["without_force_us"]
     return result
 
 
@@ -126,6 +128,8 @@ def instruction_split(replicas: int, platform: str, steps: int) -> dict[str, Any
     per = {fragment: n / shell_steps for fragment, n in counts.items()}
     if "CpuShellBatch::computeBlock" in per:  # computeBlock's own work: its inclusive count less the lanes'
         per["CpuShellBatch::computeBlock"] -= per.get("computeLanes", 0.0)
+    if "CpuShellBatch::stepBlock" in per:  # stepBlock's own work: less the lanes' forces
+        per["CpuShellBatch::stepBlock"] -= per.get("computeLanes", 0.0)
     return {"step": per.get(STEP, float("nan")), "parts": {p: per[p] for p, _ in PARTS if p in per}}
 
 
@@ -133,8 +137,8 @@ def profile_report(replicas: int, steps: int, platforms: tuple[str, ...] = ("Ref
     """The Markdown profile of one step on each platform."""
     lines = [f"Profile of one step: native engine, {replicas} fullerenes, negative feedback, non-periodic windows", ""]
     times = {p: time_split(replicas, p, steps) for p in platforms}
-    lines += [markdown_table(["platform", "step (CPU us / shell-step)", "without ShellForce", "ShellForce"],
-                             [[p, t["step_us"], t["without_force_us"], t["force_us"]] for p, t in times.items()]), ""]
+    lines += [markdown_table(["platform", "step (CPU us / shell-step)", "step without ShellForce (step by step)"],
+                             [[p, t["step_us"], t["without_force_us"]] for p, t in times.items()]), ""]
     for p in platforms:
         split = instruction_split(replicas, p, max(20, steps // 20))
         if "skipped" in split:

@@ -181,7 +181,8 @@ def workload_main(args: argparse.Namespace, out: Path) -> int:
         split = time_split(min(r["replicas"], 104), r["platform"], 1000, repeats=3)
         text += ["", f"Target {TARGET_SECONDS:g} s for the whole workload missed at dt = {r['dt']:g}. Profile of one "
                  f"step on {r['platform']} (CPU us per replica-step, one thread): the whole step "
-                 f"{split['step_us']:.3f}, of which the ShellForce {split['force_us']:.3f}; the run's parts are above."]
+                 f"{split['step_us']:.3f} (`openmm-shell bench --profile` splits it by function); the run's parts "
+                 "are above."]
     if args.single_run:
         single = long_single_run(out / "workload" / "single", args.single_run, args.workload_dt[-1],
                                  args.workload_platform or fastest_identical_platform(1))
