@@ -110,8 +110,10 @@ def run_workload(out: Path, dt: float, replicas: int, platform: str | None = Non
 
 
 def whole_workload_seconds(row: dict[str, Any]) -> float:
-    """The wall time of a :func:`run_workload` row extrapolated to the whole workload (s)."""
-    return row["wall_seconds"] * PAPER_REPLICA_TIME / (row["replicas"] * row["duration"])
+    """The wall time of a :func:`run_workload` row extrapolated to the whole workload (s): its start-up
+    and equilibration, and its stepping and logging scaled to the whole replica-time."""
+    scale = PAPER_REPLICA_TIME / (row["replicas"] * row["duration"])
+    return row["start_up"] + row["equilibration"] + scale * (row["stepping"] + row["logging"])
 
 
 def workload_table(rows: list[dict[str, Any]]) -> str:
