@@ -57,7 +57,8 @@ public:
     /**
      * Take steps whole friction leapfrog steps (see CpuShellBatch::stepBlock()) of a Context for which
      * getSoleShellKernel() returned this kernel: the blocks of shells are handed to the thread pool
-     * once, each thread taking all the steps of its blocks.  The factors are per particle, as
+     * once (from two blocks on, whatever getMinShellsForThreads(): one hand-over per call costs little),
+     * each thread taking all the steps of its blocks.  The factors are per particle, as
      * ReferenceIntegrateFrictionLeapfrogStepKernel holds them; the step count and time are not advanced.
      */
     void executeSteps(OpenMM::ContextImpl& context, int steps, const std::vector<double>& velocityScale,
