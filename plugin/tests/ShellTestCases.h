@@ -379,6 +379,59 @@ inline void testLargeShellMatchesReference(Platform& platform, const Properties&
     }
 }
 
+/** The friction leapfrog with kT > 0 (exact Ornstein-Uhlenbeck velocity step): free particles of four
+ * masses started at rest reach <m v^2> = kT per coordinate, at gamma dt = 0.045 and 9 (a noise amplitude
+ * of the Euler-Maruyama form, a missing factor 2 or a wrong mass fails one of them by far more than the
+ * 5 standard errors allowed); the same seed gives the same steps, another seed other ones. */
+inline void testThermalNoise(Platform& platform, const Properties& properties, double /*tolerance*/) {
+    const int n = 2000, samples = 20;
+    const double kT = 0.7, friction = 9.0;
+    for (double dt : {0.005, 1.0}) {
+        System system;
+        for (int i = 0; i < n; i++)
+            system.addParticle(0.5+0.5*(i%4));
+        FrictionLeapfrogIntegrator integrator(dt, friction);
+        integrator.setTemperature(kT);
+        integrator.setNoiseSeed(12345);
+        Context context(system, integrator, platform, properties);
+        context.setPositions(vector<Vec3>(n, Vec3()));
+        context.setVelocities(vector<Vec3>(n, Vec3()));
+        const int every = std::max(1, (int) std::lround(1.0/dt)); // one time unit: gamma t >= 4.5, independent samples
+        integrator.step(3*every);
+        double sum[4] = {0, 0, 0, 0};
+        for (int s = 0; s < samples; s++) {
+            integrator.step(every);
+            vector<Vec3> v = context.getState(State::Velocities).getVelocities();
+            for (int i = 0; i < n; i++)
+                sum[i%4] += system.getParticleMass(i)*v[i].dot(v[i])/kT;
+        }
+        const double perClass = 3.0*samples*n/4, error = std::sqrt(2.0/perClass);
+        for (int c = 0; c < 4; c++)
+            if (std::fabs(sum[c]/perClass-1) > 5*error) {
+                std::stringstream message;
+                message << "<m v^2>/kT = " << sum[c]/perClass << " for mass " << 0.5+0.5*c << " at dt = " << dt
+                        << ", expected 1 within " << 5*error;
+                throw OpenMMException(message.str());
+            }
+    }
+    vector<Vec3> end[3];
+    for (int run = 0; run < 3; run++) {
+        System system;
+        for (int i = 0; i < 10; i++)
+            system.addParticle(1.0);
+        FrictionLeapfrogIntegrator integrator(0.01, 6.0);
+        integrator.setTemperature(0.5);
+        integrator.setNoiseSeed(run < 2 ? 7 : 8);
+        Context context(system, integrator, platform, properties);
+        context.setPositions(vector<Vec3>(10, Vec3()));
+        integrator.step(5);
+        end[run] = context.getState(State::Positions).getPositions();
+    }
+    for (int i = 0; i < 10; i++)
+        ASSERT_EQUAL_VEC(end[0][i], end[1][i], 0.0);
+    ASSERT(end[0][0][0] != end[2][0][0]);
+}
+
 /** Load OpenMM's own platforms (CPU, OpenCL, ... from the wheel's plugin folder) and then the given
  * kernel libraries of the plugin, as openmm_shell.native does in Python (Reference first, so that a
  * platform derived from it gets only the kernels it lacks). */
@@ -397,6 +450,7 @@ inline int runAll(Platform& platform, const Properties& properties, double toler
         {"shell copies", testShellCopies},
         {"integrator steps with unequal masses", testIntegratorStepWithUnequalMasses},
         {"a shell of 8192 triangles against Reference", testLargeShellMatchesReference},
+        {"thermal noise: <m v^2> = kT, seeded", testThermalNoise},
     };
     int failed = 0;
     for (const auto& c : cases) {

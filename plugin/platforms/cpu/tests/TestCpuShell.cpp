@@ -11,8 +11,8 @@ using namespace OpenMM;
 using namespace OpenMMShell;
 using namespace std;
 
-/** 80 copies of a shell with windows and both feedback signs, 200 steps on 1 and 2 threads: positions
- * identical, bit for bit, to the Reference platform's. */
+/** 80 copies of a shell with windows, both feedback signs and thermal noise, 200 steps (in calls of
+ * 1 and of 199 steps) on 1 and 2 threads: positions identical, bit for bit, to the Reference platform's. */
 void testThreadedCopiesAreReferenceBitForBit() {
     vector<Vec3> final[3];
     for (int run = 0; run < 3; run++) {
@@ -35,12 +35,15 @@ void testThreadedCopiesAreReferenceBitForBit() {
             force->addWindow(c*force->getNumSprings()/80+c%5, 20+c, 90+2*c);
         system.addForce(force);
         FrictionLeapfrogIntegrator integrator(0.01, 6.0);
+        integrator.setTemperature(0.002);
+        integrator.setNoiseSeed(3);
         map<string, string> properties;
         if (run > 0)
             properties["Threads"] = (run == 1 ? "1" : "2");
         Context context(system, integrator, Platform::getPlatformByName(run == 0 ? "Reference" : "CPU"), properties);
         context.setPositions(positions);
-        integrator.step(200);
+        integrator.step(1);
+        integrator.step(199);
         final[run] = context.getState(State::Positions).getPositions();
     }
     for (int run = 1; run < 3; run++)
