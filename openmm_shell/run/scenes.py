@@ -225,11 +225,6 @@ def _check_relations(s: dict[str, dict[str, Any]]) -> None:
     replicas = s["run"]["replicas"]
     if net["kind"] == "voronoi" and net["radius"] is not None and net["scale"] is not None:
         raise SceneError("network.radius and network.scale both set: give one length scale for kind = \"voronoi\"")
-    work = net["cells"] * net["lloyd_iterations"]
-    if net["kind"] == "voronoi" and work > MAX_LLOYD_WORK:
-        raise SceneError(f"network.lloyd_iterations = {net['lloyd_iterations']} with network.cells = {net['cells']}: "
-                         f"{work:.3g} cell-iterations, more than {MAX_LLOYD_WORK:.0e} (minutes of tessellations); "
-                         "use fewer iterations (a few make the cells regular)")
     if net["kind"] == "file" and not net["path"]:
         raise SceneError("network.path is required when network.kind = \"file\"")
     if net["kind"] == "file":  # a path given by --set or in a dict is read from the current directory
@@ -275,6 +270,11 @@ def _check_relations(s: dict[str, dict[str, Any]]) -> None:
     for key in ("triangles", "springs"):
         _index_list(f"output.{key}", out[key])
     _check_memory(s)
+    work = net["cells"] * net["lloyd_iterations"]
+    if net["kind"] == "voronoi" and work > MAX_LLOYD_WORK:
+        raise SceneError(f"network.lloyd_iterations = {net['lloyd_iterations']} with network.cells = {net['cells']}: "
+                         f"{work:.3g} cell-iterations, more than {MAX_LLOYD_WORK:.0e} (minutes of tessellations); "
+                         "use fewer iterations (a few make the cells regular)")
     network = _network(s)
     out["triangles"] = _index_list("output.triangles", out["triangles"], network.n_triangles)
     out["springs"] = _index_list("output.springs", out["springs"], network.n_springs)
