@@ -14,6 +14,7 @@ gives the fullerene's 92 / 270 / 180.
 
 from __future__ import annotations
 
+import sys
 from functools import cache
 
 import numpy as np
@@ -66,9 +67,13 @@ def cell_centroids(generators: np.ndarray, corners: np.ndarray, cells: list[list
 
 def lloyd_generators(cells: int, lloyd_iterations: int = 0, seed: int = 0) -> np.ndarray:
     """Random generators (:func:`random_generators`) moved ``lloyd_iterations`` times to the
-    centroids of their cells (Lloyd's algorithm on the sphere), (C, 3) float64 unit vectors."""
+    centroids of their cells (Lloyd's algorithm on the sphere), (C, 3) float64 unit vectors. A bar
+    on stderr shows the iterations of a build that takes more than a second (a big shell)."""
+    from tqdm import tqdm
+
     generators = random_generators(cells, seed)
-    for _ in range(lloyd_iterations):
+    for _ in tqdm(range(lloyd_iterations), desc=f"Voronoi shell of {cells} cells: Lloyd iterations", unit="iteration",
+                  delay=1.0, leave=False, file=sys.stderr):
         generators = cell_centroids(generators, *tessellation(generators))
     return generators
 
