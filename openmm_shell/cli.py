@@ -15,6 +15,7 @@ import warnings
 from pathlib import Path
 
 from openmm_shell.model.network import NetworkError
+from openmm_shell.platforms import PLATFORMS
 from openmm_shell.run.guards import BlowUpError
 from openmm_shell.run.scenes import SceneError, builtin_scenes, load_scene
 
@@ -65,7 +66,7 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a scene (a TOML path or a built-in name)")
     run.add_argument("scene")
     run.add_argument("--out", help="output directory (default runs/<scene name>)")
-    run.add_argument("--platform", choices=["Reference", "CPU", "OpenCL", "CUDA"],
+    run.add_argument("--platform", choices=PLATFORMS,
                      help="OpenMM platform (overrides integrator.platform)")
     run.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                      help="override a scene key (repeatable)")

@@ -22,6 +22,7 @@ from openmm_shell.model.forces import shell_system
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback, openmm_seed
 from openmm_shell.model.network import ShellNetwork, stack_indices, triangle_area_vectors
 from openmm_shell.model.windows import ExcitationWindows
+from openmm_shell.platforms import HOST_PLATFORMS, PRECISIONS
 
 
 class Engine(ABC):
@@ -104,7 +105,7 @@ class Engine(ABC):
         platform = self.context.getPlatform()
         if "Precision" in platform.getPropertyNames():
             return platform.getPropertyValue(self.context, "Precision")
-        return {"Reference": "double", "CPU": "mixed"}.get(platform.getName(), "unknown")
+        return PRECISIONS[platform.getName()][0] if platform.getName() in PRECISIONS else "unknown"
 
     def counters(self) -> dict[str, Any]:
         """Engine-specific counts for the run's summary (host calls, uploads, actions)."""
@@ -176,7 +177,7 @@ def wait_for_device(context: mm.Context) -> None:
     """Return when every step queued in ``context`` has run: GPU platforms (OpenCL, CUDA) queue
     their kernels and return at once, so a timer must wait for them (by reading the energy, one
     force evaluation). Reference and CPU run each step before returning: nothing to wait for."""
-    if context.getPlatform().getName() not in ("Reference", "CPU"):
+    if context.getPlatform().getName() not in HOST_PLATFORMS:
         context.getState(getEnergy=True)
 
 

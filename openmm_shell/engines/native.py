@@ -20,19 +20,7 @@ import openmm as mm
 
 from openmm_shell.engines.base import Engine
 from openmm_shell.model.network import ShellNetwork
-
-#: The platforms the plugin has kernels for on every machine it builds on.
-NATIVE_PLATFORMS = ("Reference", "CPU")
-#: The GPU platforms it may have kernels for (``openmm_shell.native.PLATFORMS`` says which it has here).
-GPU_PLATFORMS = ("OpenCL", "CUDA")
-
-
-def native_platforms() -> tuple[str, ...]:
-    """The platforms the plugin has kernels for in this process ("Reference", "CPU", and the GPU
-    platforms whose kernels were built and loaded); empty when the plugin is not built."""
-    from openmm_shell import native
-
-    return native.PLATFORMS
+from openmm_shell.platforms import DEVICE_PLATFORMS
 
 
 class NativeEngine(Engine):
@@ -79,7 +67,7 @@ class NativeEngine(Engine):
         self.integrator.setTemperature(self.temperature)
         self.integrator.setNoiseSeed(self.noise_seed)
         self.context = mm.Context(system, self.integrator, platform, properties or {})
-        self.on_device = platform.getName() in GPU_PLATFORMS
+        self.on_device = platform.getName() in DEVICE_PLATFORMS
         #: Host <-> device transfers the engine asked for on a GPU platform: calls and bytes.
         self.host_traffic = {"calls": 0, "bytes": 0}
         self._readout: tuple[int, np.ndarray, np.ndarray] | None = None

@@ -10,6 +10,7 @@ bit for bit on the Reference platform.
 from __future__ import annotations
 
 import base64
+import math
 from typing import Any
 
 import numpy as np
@@ -24,10 +25,26 @@ from openmm_shell.engines.windowed_forces import (
     ensemble_springs,
 )
 from openmm_shell.model.network import ShellNetwork, stack_indices
+from openmm_shell.platforms import ALL_WINDOWS_PLATFORMS
 
 #: Default epoch: the clock and the windows' steps stay below 2^22 + a chunk + the lookahead of
 #: the held windows, integers that float32 (24-bit mantissa) holds exactly.
 EPOCH_STEPS = 2**22
+
+
+def platform_slots(platform: str) -> int | None:
+    """The ``slots`` a run gives the engine on ``platform``: None (every window held from the
+    start) where :attr:`openmm_shell.platforms.Platform.holds_all_windows`, else 2, reloaded."""
+    return None if platform in ALL_WINDOWS_PLATFORMS else 2
+
+
+def estimated_slots(platform: str, mean_per_bond: float) -> float:
+    """The slots per bond the engine will hold on ``platform`` for a schedule of ``mean_per_bond``
+    windows per bond on average, before it is drawn: 2, or where every window is held the busiest
+    bond's count, about mean + 6 sqrt(mean) + 3 of a Poisson count (at least 1)."""
+    if platform_slots(platform) is not None:
+        return 2.0
+    return max(1.0, math.ceil(min(2.0**64, mean_per_bond + 6 * math.sqrt(mean_per_bond) + 3)))
 
 
 class WindowedEngine(Engine):

@@ -41,12 +41,16 @@ import os
 
 import openmm
 
+from openmm_shell.platforms import NATIVE_PLATFORMS, OPTIONAL_NATIVE_PLATFORMS
+
 __all__ = ["AVAILABLE", "UNAVAILABLE_REASON", "LIBRARY_DIR", "PLATFORMS", "GPU_UNAVAILABLE", "ShellForce",
            "NativeFrictionLeapfrogIntegrator"]
 
-KERNEL_LIBRARIES = ("libOpenMMShellReference.so", "libOpenMMShellCPU.so")
-#: The optional GPU kernel libraries, by platform.
-GPU_LIBRARIES = {"OpenCL": "libOpenMMShellOpenCL.so", "CUDA": "libOpenMMShellCUDA.so"}
+#: The kernel libraries built on every machine (one per platform of
+#: :data:`openmm_shell.platforms.NATIVE_PLATFORMS`), and the optional GPU ones by platform: the file
+#: names are the plugin build's own (CMakeLists.txt), the platforms come from the table.
+KERNEL_LIBRARIES = tuple(f"libOpenMMShell{p}.so" for p in NATIVE_PLATFORMS)
+GPU_LIBRARIES = {p: f"libOpenMMShell{p}.so" for p in OPTIONAL_NATIVE_PLATFORMS}
 
 
 def _status_file(name: str) -> str:
@@ -114,7 +118,7 @@ if _module is not None:
     ShellForce = _module.ShellForce
     NativeFrictionLeapfrogIntegrator = _module.NativeFrictionLeapfrogIntegrator
     _gpu, GPU_UNAVAILABLE = _load_gpu(LIBRARY_DIR)
-    PLATFORMS: tuple[str, ...] = ("Reference", "CPU", *_gpu)
+    PLATFORMS: tuple[str, ...] = (*NATIVE_PLATFORMS, *_gpu)
 else:
     LIBRARY_DIR = ""
     ShellForce = None

@@ -9,13 +9,13 @@ import numpy as np
 import openmm as mm
 
 from openmm_shell.engines import ENGINES, Engine, equilibrated_shell
+from openmm_shell.engines.windowed import platform_slots
 from openmm_shell.model.excitations import Excitation, ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.run.files import RunError
 from openmm_shell.run.guards import ShellGuard
 from openmm_shell.run.progress import progress_bar
-from openmm_shell.run.resources import ALL_WINDOWS_PLATFORMS
 from openmm_shell.run.schedules import replica_onsets
 from openmm_shell.run.steady import check_window
 
@@ -113,7 +113,7 @@ def create_engine(scene: dict[str, dict[str, Any]], network: ShellNetwork, A0: f
     name = scene["integrator"]["engine"]
     options = {}
     if name == "windowed":  # every window held from the start on GPUs, 2 per bond reloaded elsewhere
-        options["slots"] = None if scene["integrator"]["platform"] in ALL_WINDOWS_PLATFORMS else 2
+        options["slots"] = platform_slots(scene["integrator"]["platform"])
     return ENGINES[name](network, scene["run"]["replicas"], *create_platform(scene), feedback=feedback,
                          excitation=Excitation(ex["length_factor"], ex["stiffness"], ex["lifetime"]),
                          timelines=schedule, **physics(scene), **options)

@@ -17,7 +17,6 @@ spring logged; :data:`SAFETY` doubles them.
 
 from __future__ import annotations
 
-import math
 import os
 import zipfile
 from dataclasses import dataclass
@@ -44,9 +43,6 @@ WINDOW_BYTES = 420
 FIXED_BYTES = 256 * 2**20
 #: Margin over the measured constants (fragmentation, transient copies, other platforms).
 SAFETY = 2.0
-#: Platforms on which the windowed engine holds every window from the start (slots = the
-#: busiest bond's windows); elsewhere it holds 2 per bond and reloads them.
-ALL_WINDOWS_PLATFORMS = ("CUDA", "OpenCL")
 #: Above this, sizes are only known to be absurd (keeps the arithmetic finite).
 _HUGE = 2.0**64
 
@@ -165,12 +161,11 @@ def windows_per_replica(scene: dict[str, dict[str, Any]]) -> float:
 
 
 def slots(scene: dict[str, dict[str, Any]], windows: float, springs: float) -> float:
-    """Excitation windows per bond the windowed engine holds: 2, or on the platforms that hold
-    every window the busiest bond's count, about mean + 6 sqrt(mean) + 3 of a Poisson count."""
-    if scene["integrator"]["platform"] not in ALL_WINDOWS_PLATFORMS:
-        return 2.0
-    mean = windows / max(springs, 1.0)
-    return max(1.0, math.ceil(min(_HUGE, mean + 6 * math.sqrt(mean) + 3)))
+    """Excitation windows per bond the windowed engine will hold for ``windows`` onsets on
+    ``springs`` bonds (:func:`~openmm_shell.engines.windowed.estimated_slots`)."""
+    from openmm_shell.engines.windowed import estimated_slots  # windowed scenes only: the CLI starts light
+
+    return estimated_slots(scene["integrator"]["platform"], windows / max(springs, 1.0))
 
 
 def replica_bytes(scene: dict[str, dict[str, Any]], size: NetworkSize, with_schedule: bool = True) -> float:

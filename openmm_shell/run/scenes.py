@@ -23,6 +23,7 @@ import tomli_w
 from openmm_shell.model.meshes import read_mesh
 from openmm_shell.model.network import ShellNetwork, fullerene, icosphere
 from openmm_shell.model.voronoi import voronoi_shell
+from openmm_shell.platforms import PRECISIONS
 from openmm_shell.run import resources
 from openmm_shell.run.schema import (
     COARSE_LOGGING_REPLICAS,
@@ -34,7 +35,6 @@ from openmm_shell.run.schema import (
     MAX_STEPS,
     NETWORK_KIND_KEYS,
     OUTPUT_INTERVAL,
-    PRECISIONS,
     SCHEMA,
     STEP_TIMES,
     SceneError,

@@ -8,12 +8,8 @@ import math
 import re
 from typing import Any
 
-#: The OpenMM platforms a scene can name (``integrator.platform``).
-PLATFORMS = ("Reference", "CPU", "OpenCL", "CUDA")
-#: Precisions each platform can run. Reference is double only; the CPU platform has no
-#: Precision property (it computes forces in single precision and integrates in double).
-PRECISIONS = {"Reference": ("double",), "CPU": ("mixed",), "OpenCL": ("mixed", "single", "double"),
-              "CUDA": ("mixed", "single", "double")}  # the first is the default
+from openmm_shell.platforms import PLATFORMS
+
 #: Engines that run a scene (``integrator.engine``): "per-event", a plain OpenMM Simulation whose
 #: spring parameters change at each event (run.replicas = 1 only); "windowed", R replicas in one
 #: Context with excitation windows, both through OpenMM's Custom* forces; "native", the package's

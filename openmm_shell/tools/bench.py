@@ -1,7 +1,7 @@
 """``openmm-shell bench``: steps per second of the engine beside the NumPy reference.
 
 Every OpenMM platform present (Reference, CPU, OpenCL, CUDA) and every precision it supports
-(:data:`openmm_shell.run.scenes.PRECISIONS`) runs the paper's network (fullerene, dt 0.01, friction 6,
+(:data:`openmm_shell.platforms.PRECISIONS`) runs the paper's network (fullerene, dt 0.01, friction 6,
 p0 0.1, from the relaxed state) with and without negative feedback (Eq. 12, on device), non-periodic
 excitations and area logging (:class:`~openmm_shell.engines.reporters.AreaReporter` with its
 :class:`~openmm_shell.run.guards.ShellGuard`), the way the run loop (`openmm_shell.run.runner`) drives
@@ -29,9 +29,9 @@ import openmm as mm
 import openmm.app as app
 from tqdm import tqdm
 
+from openmm_shell import native
 from openmm_shell.engines import ENGINES
 from openmm_shell.engines.base import wait_for_device
-from openmm_shell.engines.native import NATIVE_PLATFORMS, native_platforms
 from openmm_shell.engines.reporters import AreaReporter, ExcitationReporter
 from openmm_shell.model.excitations import (
     RESTORE,
@@ -44,9 +44,10 @@ from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFe
 from openmm_shell.model.network import ShellNetwork, fullerene
 from openmm_shell.model.reference import ReferenceShell
 from openmm_shell.model.topology import shell_topology
+from openmm_shell.platforms import DEVICE_PLATFORMS, HOST_PLATFORMS, NATIVE_PLATFORMS, PLATFORMS, PRECISIONS
 from openmm_shell.run.build import create_platform, scene_guard
 from openmm_shell.run.guards import ShellGuard
-from openmm_shell.run.schema import PLATFORMS, PRECISIONS, SCHEMA
+from openmm_shell.run.schema import SCHEMA
 from openmm_shell.tools import bench_gpu, bench_sizes, bench_traffic, yardstick
 from openmm_shell.tools.bench_profile import profile_report
 from openmm_shell.tools.bench_replicas import benchmark_replicas
@@ -85,11 +86,11 @@ class Workload:
 
 WORKLOADS = [Workload(f, e, g) for f in (False, True) for e in (False, True) for g in (False, True)]
 #: The platforms of ``bench --quick`` (OpenCL's and CUDA's first Context takes seconds).
-QUICK_PLATFORMS = ("Reference", "CPU")
+QUICK_PLATFORMS = HOST_PLATFORMS
 
 
 def present_platforms(wanted: list[str] | None = None) -> tuple[list[str], list[str]]:
-    """The OpenMM platforms of :data:`~openmm_shell.run.schema.PLATFORMS` present here, and those absent.
+    """The OpenMM platforms of :data:`~openmm_shell.platforms.PLATFORMS` present here, and those absent.
 
     ``wanted`` restricts the list (names as in PLATFORMS); order follows PLATFORMS.
     """
@@ -326,7 +327,7 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
     total = warmup + repeats * steps
     rows: list[dict[str, Any]] = []
     engines = [("NumPy", "numpy", "double")] + [("per-event", p, q) for p in platforms for q in PRECISIONS[p]]
-    engines += [("native", p, "double" if p in NATIVE_PLATFORMS else q) for p in platforms if p in native_platforms()
+    engines += [("native", p, "double" if p in NATIVE_PLATFORMS else q) for p in platforms if p in native.PLATFORMS
                 for q in PRECISIONS[p][:1 if p in NATIVE_PLATFORMS else None]]
     with tempfile.TemporaryFile("w+") as log:
         timeline = ExcitationTimeline.from_onsets(nonperiodic_schedule(network, (total + 1) * dt),
@@ -391,7 +392,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", action="store_true",
                         help="instead of the tables: a profile of one native step (time split, and callgrind "
                              "instruction counts where valgrind is installed)")
-    parser.add_argument("--gpu", choices=("CUDA", "OpenCL"), help="instead: the GPU check on this platform "
+    parser.add_argument("--gpu", choices=DEVICE_PLATFORMS, help="instead: the GPU check on this platform "
                         "(openmm_shell.tools.bench_gpu; what examples/gpu_check.sh runs)")
     parser.add_argument("--traffic", type=positive_int, metavar="R",
                         help="instead: host <-> device transfers per 1000 steps of R replicas on the native engine's "

@@ -8,17 +8,17 @@ from typing import Any
 import numpy as np
 import openmm as mm
 
+from openmm_shell import native
 from openmm_shell.engines import ENGINES
 from openmm_shell.engines.base import wait_for_device
-from openmm_shell.engines.native import native_platforms
 from openmm_shell.model.excitations import ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork, fullerene
 from openmm_shell.model.reference import BatchedReference
+from openmm_shell.platforms import PLATFORMS
 from openmm_shell.run.build import equilibrate
 from openmm_shell.run.scenes import load_scene
 from openmm_shell.run.schedules import replica_onsets
-from openmm_shell.run.schema import PLATFORMS
 from openmm_shell.tools.yardstick import available as yardstick_available
 from openmm_shell.tools.yardstick import run_yardstick
 
@@ -37,7 +37,7 @@ def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: i
     (:mod:`~openmm_shell.tools.yardstick`, feedback without excitations) for min(steps, 200000 // R)
     steps. ``max_relative_deviation`` compares the first
     min(R, 4) replicas with the NumPy reference after the same steps (``max |dx| / max |x|``).
-    Platforms of :data:`openmm_shell.run.schema.PLATFORMS` absent here are skipped, and so are the
+    Platforms of :data:`openmm_shell.platforms.PLATFORMS` absent here are skipped, and so are the
     per-event engine for R > 1 and the native engine where the plugin has no kernels for a platform.
 
     Parameters
@@ -96,7 +96,7 @@ def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: i
             if engine_name == "per-event" and replicas > 1:
                 continue
             for name in [p for p in platforms if p in present]:
-                if engine_name == "native" and name not in native_platforms():
+                if engine_name == "native" and name not in native.PLATFORMS:
                     continue
                 platform = mm.Platform.getPlatformByName(name)
                 properties = {"Precision": precision or "mixed"} if "Precision" in platform.getPropertyNames() else {}

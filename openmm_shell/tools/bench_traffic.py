@@ -17,10 +17,11 @@ from typing import Any
 import openmm as mm
 
 from openmm_shell.engines.base import wait_for_device
-from openmm_shell.engines.native import NATIVE_PLATFORMS, NativeEngine
+from openmm_shell.engines.native import NativeEngine
 from openmm_shell.model.excitations import ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
+from openmm_shell.platforms import NATIVE_PLATFORMS
 from openmm_shell.run.scenes import load_scene
 from openmm_shell.run.schedules import replica_onsets
 

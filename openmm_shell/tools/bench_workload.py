@@ -25,7 +25,7 @@ import numpy as np
 
 from openmm_shell.analysis.ensembles import ensemble_series
 from openmm_shell.analysis.statistics import decay_time_with_error
-from openmm_shell.engines.native import NATIVE_PLATFORMS
+from openmm_shell.platforms import NATIVE_PLATFORMS
 from openmm_shell.tools.output import machine_line, markdown_table, positive_int, write_csv
 
 #: The paper's statistics: 9·10^5 time units of one shell (9·10^7 steps at dt = 0.01).

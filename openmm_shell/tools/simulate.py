@@ -19,9 +19,9 @@ from openmm_shell.model.forces import PRESSURE, shell_system
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
 from openmm_shell.model.network import ShellNetwork, spring_lengths
 from openmm_shell.model.reference import hydrostatic_forces
+from openmm_shell.platforms import PRECISIONS
 from openmm_shell.run.build import steps_of
 from openmm_shell.run.guards import BlowUpError
-from openmm_shell.run.schema import PRECISIONS
 from openmm_shell.tools.bench import CLOCKS, PAPER_EXCITATION, default_guard, make_platform
 
 

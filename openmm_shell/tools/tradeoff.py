@@ -35,9 +35,8 @@ import time
 from pathlib import Path
 
 from openmm_shell import native
-from openmm_shell.engines.native import NATIVE_PLATFORMS
 from openmm_shell.model.network import fullerene
-from openmm_shell.run.schema import PLATFORMS, PRECISIONS
+from openmm_shell.platforms import NATIVE_PLATFORMS, PLATFORMS, PRECISIONS
 from openmm_shell.tools.bench import present_platforms, relaxed_positions
 from openmm_shell.tools.output import write_csv
 from openmm_shell.tools.simulate import Engine, Physics, stiffest_spring

@@ -16,10 +16,10 @@ import numpy as np
 
 from openmm_shell.analysis.statistics import autocorrelation, fit_decay_time, pdf
 from openmm_shell.model.network import ShellNetwork
+from openmm_shell.platforms import PRECISIONS
 from openmm_shell.run.build import steps_of
 from openmm_shell.run.runner import start_run
 from openmm_shell.run.scenes import load_scene
-from openmm_shell.run.schema import PRECISIONS
 from openmm_shell.tools.bench import nonperiodic_schedule
 from openmm_shell.tools.simulate import NO_ONSETS, Engine, Physics, Trace, excitation_trace, simulate
 

@@ -1,0 +1,71 @@
+"""The platform table (openmm_shell.platforms) is the one source every layer reads."""
+
+import subprocess
+import sys
+
+import numpy as np
+import openmm as mm
+import pytest
+
+from openmm_shell import cli, native, platforms
+from openmm_shell.engines.base import wait_for_device
+from openmm_shell.engines.windowed import estimated_slots, platform_slots
+from openmm_shell.run import resources
+from openmm_shell.run.schema import SCHEMA
+
+
+def test_table_imports_no_openmm():
+    """openmm_shell/__init__ imports the model (and OpenMM); the table itself imports neither
+    OpenMM nor NumPy, so that any layer can read it (loaded here without the package's __init__)."""
+    code = "import sys; sys.modules['openmm_shell'] = type(sys)('openmm_shell'); " \
+           "sys.modules['openmm_shell'].__path__ = [__import__('os').path.dirname(sys.argv[1])]; " \
+           "import openmm_shell.platforms; print('openmm' in sys.modules, 'numpy' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code, platforms.__file__.replace("platforms.py", "__init__.py")],
+                         capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["False", "False"]
+
+
+def test_schema_and_cli_choices_are_the_table():
+    assert SCHEMA["integrator"]["platform"][2] == platforms.PLATFORMS == ("Reference", "CPU", "OpenCL", "CUDA")
+    run = next(a for a in cli._parser()._subparsers._group_actions[0].choices["run"]._actions
+               if "--platform" in a.option_strings)
+    assert tuple(run.choices) == platforms.PLATFORMS
+    assert platforms.HOST_PLATFORMS + platforms.DEVICE_PLATFORMS == platforms.PLATFORMS
+    assert platforms.NATIVE_PLATFORMS == ("Reference", "CPU")
+    assert set(native.GPU_LIBRARIES) == set(platforms.OPTIONAL_NATIVE_PLATFORMS) == {"OpenCL", "CUDA"}
+    if native.AVAILABLE:
+        assert native.PLATFORMS[:2] == platforms.NATIVE_PLATFORMS
+        assert set(native.PLATFORMS) <= set(platforms.PLATFORMS)
+
+
+@pytest.mark.parametrize("name", ["Reference", "CPU"])
+def test_default_precision_is_what_the_context_reports(name):
+    """The table's first precision is the one a Context of the platform without a Precision
+    property computes in (engines.base.Engine.precision reads it)."""
+    from openmm_shell.engines import PerEventEngine
+    from openmm_shell.model.network import fullerene
+
+    engine = PerEventEngine(fullerene(), 1, mm.Platform.getPlatformByName(name), {})
+    assert engine.precision == platforms.PRECISIONS[name][0] == {"Reference": "double", "CPU": "mixed"}[name]
+    assert "Precision" not in engine.context.getPlatform().getPropertyNames()
+
+
+def test_host_platform_needs_no_wait():
+    """wait_for_device evaluates the energy (one force evaluation) only on a device platform."""
+    system = mm.System()
+    system.addParticle(1.0)
+    force = mm.CustomExternalForce("x")
+    force.addParticle(0, [])
+    system.addForce(force)
+    context = mm.Context(system, mm.VerletIntegrator(0.001), mm.Platform.getPlatformByName("Reference"))
+    context.setPositions(np.zeros((1, 3)))
+    wait_for_device(context)  # no error, no work: the Reference platform has run every step
+
+
+def test_windowed_slots_follow_the_table():
+    assert [platform_slots(p) for p in platforms.PLATFORMS] == [2, 2, None, None]
+    assert estimated_slots("CPU", 100.0) == 2.0
+    assert estimated_slots("OpenCL", 100.0) == 100 + 60 + 3
+    assert estimated_slots("CUDA", 0.0) == 3.0
+    for name, expected in (("Reference", 2.0), ("OpenCL", 163.0)):
+        assert resources.slots({"integrator": {"platform": name}}, 100.0 * 270, 270.0) == expected
