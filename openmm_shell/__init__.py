@@ -16,8 +16,31 @@ from openmm_shell.model.forces import (
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
 from openmm_shell.model.network import NetworkError, ShellNetwork, fullerene, icosphere
 from openmm_shell.model.topology import shell_topology
+from openmm_shell.version import __version__ as __version__
 
-__version__ = "0.1.0"
+#: The run's entry points, imported on first use (``openmm_shell.run_scene(...)``, as mdtraj's
+#: ``md.load``), so that ``import openmm_shell`` costs no more than the model.
+RUN_ENTRY_POINTS = ("load_scene", "run_scene", "resume_run", "start_run")
+
+
+def __getattr__(name: str) -> object:
+    """:func:`~openmm_shell.run.scenes.load_scene`, :func:`~openmm_shell.run.runner.run_scene`,
+    :func:`~openmm_shell.run.runner.resume_run` and :func:`~openmm_shell.run.runner.start_run`,
+    imported when first asked for."""
+    if name == "load_scene":
+        from openmm_shell.run.scenes import load_scene as value
+    elif name in RUN_ENTRY_POINTS:
+        from openmm_shell.run import runner
+
+        value = getattr(runner, name)
+    else:
+        raise AttributeError(f"module 'openmm_shell' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *RUN_ENTRY_POINTS})
 
 __all__ = [
     "AREA_GROUP",
@@ -31,7 +54,11 @@ __all__ = [
     "fullerene",
     "hydrostatic_force",
     "icosphere",
+    "load_scene",
+    "resume_run",
+    "run_scene",
     "shell_system",
     "shell_topology",
     "spring_force",
+    "start_run",
 ]

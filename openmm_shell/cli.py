@@ -40,7 +40,8 @@ def _version() -> str:
     """``openmm-shell --version``: the package, OpenMM, and whether the native plugin is loaded."""
     import openmm
 
-    from openmm_shell import __version__, native
+    from openmm_shell import native
+    from openmm_shell.version import __version__
 
     plugin = (f"native plugin with kernels for {', '.join(native.PLATFORMS)}" if native.AVAILABLE
               else f"no native plugin: {native.UNAVAILABLE_REASON}")

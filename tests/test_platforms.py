@@ -69,3 +69,19 @@ def test_windowed_slots_follow_the_table():
     assert estimated_slots("CUDA", 0.0) == 3.0
     for name, expected in (("Reference", 2.0), ("OpenCL", 163.0)):
         assert resources.slots({"integrator": {"platform": name}}, 100.0 * 270, 270.0) == expected
+
+
+def test_run_entry_points_at_the_top_are_lazy():
+    """openmm_shell.run_scene & co. are the run layer's own functions, and a plain
+    ``import openmm_shell`` does not import the run layer."""
+    import openmm_shell
+    from openmm_shell.run import runner, scenes
+
+    assert openmm_shell.run_scene is runner.run_scene and openmm_shell.resume_run is runner.resume_run
+    assert openmm_shell.start_run is runner.start_run and openmm_shell.load_scene is scenes.load_scene
+    assert set(openmm_shell.RUN_ENTRY_POINTS) <= set(openmm_shell.__all__) & set(dir(openmm_shell))
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        openmm_shell.nothing  # noqa: B018
+    code = "import sys, openmm_shell; print(sorted(m for m in sys.modules if m.startswith('openmm_shell.run')))"
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert loaded.strip() == "[]"

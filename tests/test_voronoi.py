@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from openmm_shell.model.network import NetworkError, _icosahedron, fullerene, triangle_areas
-from openmm_shell.model.polygons import fan_triangles, polygon_centroids, polygon_network
+from openmm_shell.model.network import NetworkError, _icosahedron, fullerene, polygon_network, triangle_areas
+from openmm_shell.model.polygons import fan_triangles, polygon_centroids
 from openmm_shell.model.voronoi import (
     fullerene_mean_rest_length,
     lloyd_generators,

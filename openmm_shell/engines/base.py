@@ -19,8 +19,9 @@ import openmm as mm
 
 from openmm_shell.model.excitations import PAPER_EXCITATION, Excitation, ExcitationTimeline
 from openmm_shell.model.forces import shell_system
+from openmm_shell.model.geometry import area_magnitudes, triangle_area_vectors
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback, openmm_seed
-from openmm_shell.model.network import ShellNetwork, stack_indices, triangle_area_vectors
+from openmm_shell.model.network import ShellNetwork, stack_indices
 from openmm_shell.model.windows import ExcitationWindows
 from openmm_shell.platforms import HOST_PLATFORMS, PRECISIONS
 
@@ -141,8 +142,9 @@ class Engine(ABC):
         return triangle_area_vectors(positions.reshape(-1, 3), self._triangles).reshape(self.replicas, -1, 3)
 
     def triangle_areas(self, area_vectors: np.ndarray) -> np.ndarray:
-        """Triangle areas a_i = ``|a_i n_i|`` from :meth:`area_vectors` (R, T, 3): (R, T) float64, length^2."""
-        return np.linalg.norm(area_vectors, axis=-1)
+        """Triangle areas a_i = ``|a_i n_i|`` from :meth:`area_vectors` (R, T, 3): (R, T) float64, length^2
+        (:func:`~openmm_shell.model.geometry.area_magnitudes`, as the area reporter computes them)."""
+        return area_magnitudes(area_vectors)
 
     def areas(self) -> np.ndarray:
         """Total area A_r of each replica now (Eq. 2): (R,) float64, length^2."""

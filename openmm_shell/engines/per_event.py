@@ -13,12 +13,11 @@ from __future__ import annotations
 import base64
 from typing import Any
 
-import numpy as np
 import openmm as mm
 import openmm.app as app
 
 from openmm_shell.engines.base import Engine
-from openmm_shell.engines.reporters import ExcitationReporter, triangle_area_magnitudes
+from openmm_shell.engines.reporters import ExcitationReporter
 from openmm_shell.model.forces import shell_system
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator
 from openmm_shell.model.network import ShellNetwork
@@ -57,11 +56,6 @@ class PerEventEngine(Engine):
         self.excitations = ExcitationReporter(*self._reporter_arguments)
         self.simulation.reporters = [self.excitations]
         self.set_state(network.positions)
-
-    def triangle_areas(self, area_vectors: np.ndarray) -> np.ndarray:
-        """``|a_i n_i|`` as :class:`~openmm_shell.engines.reporters.AreaReporter` computes it, so that
-        this engine's logs and a user's own ``Simulation`` with that reporter agree bit for bit."""
-        return np.stack([triangle_area_magnitudes(v) for v in area_vectors])
 
     def step(self, n_steps: int) -> None:
         # Simulation calls a reporter only after a step: apply what is due now (an excitation

@@ -14,28 +14,8 @@ import numpy as np
 import openmm as mm
 
 from openmm_shell.model.excitations import RESTORE, Excitation, ExcitationTimeline
-from openmm_shell.model.network import ShellNetwork, spring_lengths, triangle_area_vectors
-
-
-def triangle_area_magnitudes(area_vectors: np.ndarray) -> np.ndarray:
-    """Triangle areas ``|a_i n_i|`` of (T, 3) area vectors: (T,) float64, length^2."""
-    return np.sqrt(np.einsum("ij,ij->i", area_vectors, area_vectors))
-
-
-class TrajectoryReporter:
-    """Writes a DCD frame every ``interval`` steps through a :class:`~openmm_shell.run.trajectory.DCDWriter`."""
-
-    def __init__(self, writer, interval: int) -> None:
-        self.writer, self.interval = writer, interval
-
-    def describeNextReport(self, simulation) -> dict:
-        """OpenMM reporter protocol: steps to the next frame; positions wanted."""
-        return {"steps": self.interval - simulation.currentStep % self.interval, "periodic": False,
-                "include": ["positions"]}
-
-    def report(self, simulation, state) -> None:
-        """OpenMM reporter protocol: write the frame of ``state``."""
-        self.writer.write(state.getPositions(asNumpy=True)._value)
+from openmm_shell.model.geometry import area_magnitudes, spring_lengths, triangle_area_vectors
+from openmm_shell.model.network import ShellNetwork
 
 
 class AreaReporter:
@@ -94,7 +74,7 @@ class AreaReporter:
         """Check and log the configuration ``positions`` (N, 3) at ``step``."""
         time_ = step * self.dt
         vectors = triangle_area_vectors(positions, self.network.triangles)
-        areas = triangle_area_magnitudes(vectors)
+        areas = area_magnitudes(vectors)
         area = float(areas.sum())
         pressure = float(self.pressure_of(area, state))
         if self.guard is not None:

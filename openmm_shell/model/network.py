@@ -8,13 +8,20 @@ reduced unit, which the package maps onto OpenMM's nanometre.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
-from openmm_shell.model.surface import check_closed_oriented, edges_of, unique_sorted
+from openmm_shell.model.geometry import area_magnitudes as area_magnitudes
+from openmm_shell.model.geometry import enclosed_volume as enclosed_volume
+from openmm_shell.model.geometry import orient_outward, triangle_areas
+from openmm_shell.model.geometry import spring_lengths as spring_lengths
+from openmm_shell.model.geometry import triangle_area_vectors as triangle_area_vectors
+from openmm_shell.model.polygons import polygon_surface
+from openmm_shell.model.surface import NetworkError, check_closed_oriented, edges_of, unique_sorted
 
 #: C60's two bond lengths used by :func:`fullerene` (reduced length units = Angstrom values).
 #: Measured values lie in 1.45-1.458 (5:6, pentagon edge) and 1.39-1.401 (6:6): gas-phase
@@ -24,49 +31,6 @@ from openmm_shell.model.surface import check_closed_oriented, edges_of, unique_s
 BOND_5_6 = 1.455
 #: C60's 6:6 bond length, shared by two hexagons (see :data:`BOND_5_6`).
 BOND_6_6 = 1.40
-
-
-class NetworkError(ValueError):
-    """A mesh that is not a valid shell network (open, non-manifold, mis-oriented, ...)."""
-
-
-def triangle_area_vectors(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """Area vectors a_i n_i of triangles (Eq. 2 summand).
-
-    Parameters
-    ----------
-    positions : (..., N, 3) float64 array, length units
-    triangles : (T, 3) int array of vertex indices
-
-    Returns
-    -------
-    (..., T, 3) float64 array: 0.5 (b - a) x (c - a), area times outward unit normal.
-    """
-    a = positions[..., triangles[:, 0], :]
-    u = positions[..., triangles[:, 1], :] - a
-    v = positions[..., triangles[:, 2], :] - a
-    # the cross product by components: np.cross costs several times more on arrays this small
-    cross = np.empty_like(u)
-    cross[..., 0] = u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1]
-    cross[..., 1] = u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2]
-    cross[..., 2] = u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-    return 0.5 * cross
-
-
-def triangle_areas(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """Areas a_i of triangles, (T,) float64, length^2 units."""
-    return np.linalg.norm(triangle_area_vectors(positions, triangles), axis=-1)
-
-
-def spring_lengths(positions: np.ndarray, springs: np.ndarray) -> np.ndarray:
-    """Lengths ``|r_k - r_q|`` of springs, (M,) float64 (positions (..., N, 3) broadcast)."""
-    return np.linalg.norm(positions[..., springs[:, 0], :] - positions[..., springs[:, 1], :], axis=-1)
-
-
-def enclosed_volume(positions: np.ndarray, triangles: np.ndarray) -> float:
-    """Volume enclosed by an outward-oriented closed surface, (1/6) sum r_a . (r_b x r_c)."""
-    a, b, c = (positions[triangles[:, i]] for i in range(3))
-    return float(np.einsum("ij,ij->", a, np.cross(b, c)) / 6.0)
 
 
 def stack_indices(index: np.ndarray, replicas: int, n_vertices: int) -> np.ndarray:
@@ -242,16 +206,6 @@ class ShellNetwork:
                           if k in ("positions", "triangles", "springs", "rest_lengths", "vertex_kinds")})
 
 
-def orient_outward(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """Triangles (T, 3) int64 with those whose normal points toward the origin flipped (valid
-    for surfaces star-shaped about the origin), for positions (N, 3) float64."""
-    normals = triangle_area_vectors(positions, triangles)
-    inward = np.einsum("ij,ij->i", normals, positions[triangles].mean(axis=1)) < 0
-    triangles = triangles.copy()
-    triangles[inward] = triangles[inward][:, ::-1]
-    return triangles
-
-
 def _icosahedron() -> tuple[np.ndarray, np.ndarray]:
     """Icosahedron of edge length 2 centred at the origin: (12, 3) vertices, (20, 3) faces."""
     phi = (1 + np.sqrt(5)) / 2
@@ -324,9 +278,22 @@ def fullerene(bond_5_6: float = BOND_5_6, bond_6_6: float = BOND_6_6) -> ShellNe
         polygons.append(ring)
     for a, b, c in faces:  # hexagon on each icosahedron face
         polygons.append([atom[a, b], atom[b, a], atom[b, c], atom[c, b], atom[c, a], atom[a, c]])
-    from openmm_shell.model.polygons import polygon_network
-
     return polygon_network(np.array(atoms), polygons, ["C60"] * 60, ["PEN"] * 12 + ["HEX"] * 20)
+
+
+def polygon_network(points: np.ndarray, polygons: Sequence[Sequence[int]], vertex_kinds: Sequence[str] | None = None,
+                    centre_kinds: Sequence[str] | None = None, mean_rest_length: float | None = None) -> ShellNetwork:
+    """The network of a closed polygonal surface: its corners, one centre per polygon at the
+    centroid of its corners, each polygon fanned into triangles around its centre
+    (:func:`~openmm_shell.model.polygons.polygon_surface`, whose parameters these are).
+
+    Returns
+    -------
+    ShellNetwork
+        Vertices 0..V-1 are ``points``, V..V+P-1 the polygon centres in polygon order.
+    """
+    positions, triangles, kinds = polygon_surface(points, polygons, vertex_kinds, centre_kinds, mean_rest_length)
+    return ShellNetwork(positions, triangles, vertex_kinds=kinds)
 
 
 def icosphere(subdivisions: int = 1, radius: float = 4.0) -> ShellNetwork:

@@ -2,7 +2,8 @@
 
 The paper (section "Construction of the network") turns the 12 pentagons and 20 hexagons of
 C60 into a triangulated shell by adding a vertex at the centroid of each polygon and joining it
-to the polygon's corners. :func:`polygon_network` does this for any closed polygonal surface:
+to the polygon's corners. :func:`polygon_surface` does this for any closed polygonal surface,
+and :func:`~openmm_shell.model.network.polygon_network` makes a network of it:
 :func:`~openmm_shell.model.network.fullerene` is its C60 case and
 :func:`~openmm_shell.model.voronoi.voronoi_shell` its case for a spherical Voronoi tessellation.
 """
@@ -13,8 +14,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from openmm_shell.model.network import NetworkError, ShellNetwork, orient_outward, spring_lengths
-from openmm_shell.model.surface import edges_of
+from openmm_shell.model.geometry import orient_outward, spring_lengths
+from openmm_shell.model.surface import NetworkError, edges_of
 
 
 def fan_triangles(polygons: Sequence[Sequence[int]], first_centre: int) -> tuple[np.ndarray, np.ndarray]:
@@ -60,8 +61,9 @@ def polygon_centroids(points: np.ndarray, polygons: Sequence[Sequence[int]]) -> 
     return centroids
 
 
-def polygon_network(points: np.ndarray, polygons: Sequence[Sequence[int]], vertex_kinds: Sequence[str] | None = None,
-                    centre_kinds: Sequence[str] | None = None, mean_rest_length: float | None = None) -> ShellNetwork:
+def polygon_surface(points: np.ndarray, polygons: Sequence[Sequence[int]], vertex_kinds: Sequence[str] | None = None,
+                    centre_kinds: Sequence[str] | None = None, mean_rest_length: float | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, list[str]]:
     """The network of a closed polygonal surface: its corners, one centre per polygon at the
     centroid of its corners, and each polygon fanned into triangles around its centre.
 
@@ -83,8 +85,12 @@ def polygon_network(points: np.ndarray, polygons: Sequence[Sequence[int]], verte
 
     Returns
     -------
-    ShellNetwork
+    positions : (V + P, 3) float64 array, length units
         Vertices 0..V-1 are ``points``, V..V+P-1 the polygon centres in polygon order.
+    triangles : (2E, 3) int64 array
+        Turned outward.
+    vertex_kinds : list of V + P str
+        The arguments of :class:`~openmm_shell.model.network.ShellNetwork`, which builds the network.
     """
     points = np.asarray(points, dtype=np.float64)
     triangles, _ = fan_triangles(polygons, len(points))
@@ -94,4 +100,4 @@ def polygon_network(points: np.ndarray, polygons: Sequence[Sequence[int]], verte
         positions = positions * (mean_rest_length / float(spring_lengths(positions, edges).mean()))
     kinds = list(vertex_kinds) if vertex_kinds is not None else ["V"] * len(points)
     kinds += list(centre_kinds) if centre_kinds is not None else ["CEN"] * len(polygons)
-    return ShellNetwork(positions, orient_outward(positions, triangles), vertex_kinds=kinds)
+    return positions, orient_outward(positions, triangles), kinds

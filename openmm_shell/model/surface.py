@@ -16,6 +16,10 @@ from __future__ import annotations
 import numpy as np
 
 
+class NetworkError(ValueError):
+    """A mesh that is not a valid shell network (open, non-manifold, mis-oriented, ...)."""
+
+
 def directed_edges(triangles: np.ndarray) -> np.ndarray:
     """The 3T directed edges (a, b), (b, c), (c, a) of triangles (T, 3): (3T, 2) int64, edge
     k of triangle t at row ``k * T + t``."""

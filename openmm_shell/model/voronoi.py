@@ -4,7 +4,7 @@ The paper builds its network from C60 and proposes "a random network constructed
 tessellation of a sphere" to explore the effects of topology. :func:`voronoi_shell` does it:
 generator points on the unit sphere (uniform at random, made more regular by Lloyd iterations),
 their tessellation by :class:`scipy.spatial.SphericalVoronoi`, and the cells turned into a
-network by :func:`~openmm_shell.model.polygons.polygon_network` (the cells' corners, a centre per
+network by :func:`~openmm_shell.model.network.polygon_network` (the cells' corners, a centre per
 cell, each cell fanned), exactly as C60's polygons are.
 
 With C cells the tessellation has 2C - 4 corners and 3C - 6 edges (every corner is shared by
@@ -18,8 +18,8 @@ from functools import cache
 
 import numpy as np
 
-from openmm_shell.model.network import NetworkError, ShellNetwork, fullerene
-from openmm_shell.model.polygons import fan_triangles, polygon_network
+from openmm_shell.model.network import NetworkError, ShellNetwork, fullerene, polygon_network
+from openmm_shell.model.polygons import fan_triangles
 
 
 @cache

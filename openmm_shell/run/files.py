@@ -198,7 +198,7 @@ def versions() -> dict[str, str]:
     """Versions of the packages a result depends on."""
     import mdtraj
 
-    from openmm_shell import __version__
+    from openmm_shell.version import __version__
 
     return {"openmm_shell": __version__, "openmm": mm.__version__, "numpy": np.__version__,
             "mdtraj": mdtraj.__version__, "python": sys.version.split()[0], "machine": host.platform()}

@@ -237,7 +237,7 @@ def native_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
     return _waiting(step, engine.context)
 
 
-class ReferenceEngine:
+class NumPyEngine:
     """The NumPy :class:`ReferenceShell` driven like a run: excitations applied at their steps, the
     area logged (same :class:`AreaReporter` and guard) every ``log_interval`` steps."""
 
@@ -337,7 +337,7 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
                    disable=not progress, desc="bench")
         for workload in workloads:
             bar.set_postfix_str(workload.label)
-            build = {"NumPy": lambda s, w, *_: ReferenceEngine(s, w), "per-event": openmm_engine,
+            build = {"NumPy": lambda s, w, *_: NumPyEngine(s, w), "per-event": openmm_engine,
                      "native": native_engine}
             advance = {(engine, name, precision): build[engine](setup, workload, name, precision)
                        for engine, name, precision in engines}

@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 
-import openmm_shell
 from openmm_shell import analysis
 from openmm_shell.run.guards import BlowUpError
 from openmm_shell.run.runner import resumed_run, start_run
@@ -98,7 +97,7 @@ class RunData:
 RUN_MODULES = ("openmm_shell.model", "openmm_shell.engines", "openmm_shell.run")
 #: The files of :data:`RUN_MODULES` that enter the digest.
 CODE_SUFFIXES = (".py", ".toml")
-PACKAGE = Path(openmm_shell.__file__).resolve().parent
+PACKAGE = Path(__file__).resolve().parents[2]
 
 
 def code_files() -> list[tuple[str, Path]]:

@@ -15,7 +15,6 @@ from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 
-import openmm_shell
 from openmm_shell.analysis import plotting
 from openmm_shell.analysis.figures.cache import RunCache
 from openmm_shell.analysis.figures.claims import FigureResult
@@ -25,7 +24,7 @@ from openmm_shell.analysis.figures.report import write_report
 
 HELP = "regenerate every figure of the paper and the reproduction report (runs are cached and reused)"
 #: The figure scripts' folder of a source checkout.
-EXAMPLES = Path(openmm_shell.__file__).resolve().parent.parent / "examples"
+EXAMPLES = Path(__file__).resolve().parents[3] / "examples"
 #: The figure scripts in report order: examples/<name>.py.
 FIGURES = ("fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "fig7",
            "figS1", "figS2", "figS3", "figS4", "figS5", "figS6", "figS7", "movieM1")
