@@ -3,10 +3,8 @@
 import numpy as np
 import openmm as mm
 import pytest
-from openmm import unit
 
-from openmm_shell.model.forces import shell_system
-from openmm_shell.model.integrator import FrictionLeapfrogIntegrator
+from openmm_shell.engines import equilibrated_shell
 from openmm_shell.model.network import fullerene
 
 #: Relaxation protocol of Fig. S2: p0 = 0.1, dt = 0.01, friction 6, m = 1, cubic springs, K = 1.
@@ -39,13 +37,8 @@ def reference_platform() -> mm.Platform:
 def relaxed_fullerene(reference_platform) -> np.ndarray:
     """(92, 3) float64 positions of the fullerene after 100 time units at p = 0.1 from its
     ground state (total area about 651.08). Read-only."""
-    network = fullerene()
-    integrator = FrictionLeapfrogIntegrator(RELAX_DT, RELAX_FRICTION)
-    context = mm.Context(shell_system(network, pressure=RELAX_PRESSURE), integrator, reference_platform)
-    context.setPositions(network.positions)
-    integrator.step(RELAX_STEPS)
-    state = context.getState(getPositions=True)
-    positions = np.array(state.getPositions(asNumpy=True).value_in_unit(unit.nanometer), dtype=np.float64)
+    positions, _ = equilibrated_shell(fullerene(), RELAX_STEPS, reference_platform, friction=RELAX_FRICTION,
+                                      dt=RELAX_DT, pressure=RELAX_PRESSURE)
     positions.setflags(write=False)
     return positions
 

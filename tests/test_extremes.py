@@ -20,7 +20,7 @@ from openmm_shell.model.reference import ReferenceShell, feedback_pressure, spri
 from openmm_shell.run.guards import BlowUpError, ShellGuard
 from openmm_shell.run.runner import Run
 from openmm_shell.run.scenes import load_scene
-from openmm_shell.tools.simulate import Engine, Physics, excitation_trace, stiffest_spring
+from openmm_shell.tools.simulate import Integration, Physics, excitation_trace, stiffest_spring
 from openmm_shell.tools.stability import analytic_dt, largest_stable_dt
 from openmm_shell.tools.tradeoff_measure import nonperiodic_run
 
@@ -286,10 +286,10 @@ def test_length_factor_near_zero(reference_platform, relaxed_fullerene, stiffest
     the NumPy reference."""
     physics = Physics(excitation=Excitation(length_factor=0.01))
     assert analytic_dt(physics, 2.1022)[1] == pytest.approx(0.00123, abs=2e-5)
-    coarse = excitation_trace(NETWORK, relaxed_fullerene, physics, Engine(0.01), stiffest, 1.0)
+    coarse = excitation_trace(NETWORK, relaxed_fullerene, physics, Integration(0.01), stiffest, 1.0)
     assert not coarse.stable and coarse.times[-1] < 0.1
     dt, steps, lifetime = 0.0005, 3000, 2000
-    fine = excitation_trace(NETWORK, relaxed_fullerene, physics, Engine(dt), stiffest, steps * dt)
+    fine = excitation_trace(NETWORK, relaxed_fullerene, physics, Integration(dt), stiffest, steps * dt)
     assert fine.stable and np.all(np.isfinite(fine.lengths)) and np.all(np.isfinite(fine.final))
     shortest = fine.lengths[:, 0].min() / fine.lengths[0, 0]
     assert shortest < 1e-3  # measured 9.1e-5 at t = 0.97
@@ -424,7 +424,8 @@ def test_cpu_platform_against_reference_long_run(relaxed_fullerene):
         mm.Platform.getPlatformByName("CPU")
     except mm.OpenMMException:
         pytest.skip("the CPU platform is not present")
-    runs = {name: nonperiodic_run(NETWORK, relaxed_fullerene, Physics(), Engine(DT, name, precision), 200.0, seed=1)
+    runs = {name: nonperiodic_run(NETWORK, relaxed_fullerene, Physics(), Integration(DT, name, precision), 200.0,
+                                  seed=1)
             for name, precision in (("Reference", "double"), ("CPU", "mixed"))}
     assert all(run.stable for run in runs.values())
     reference, cpu = runs["Reference"].areas, runs["CPU"].areas

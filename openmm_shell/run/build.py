@@ -26,8 +26,13 @@ def steps_of(time_: float, dt: float) -> int:
 
 
 def create_platform(scene: dict[str, dict[str, Any]]) -> tuple[mm.Platform, dict[str, str]]:
-    """The named OpenMM platform and its properties (Precision where the platform has one)."""
-    name, precision = scene["integrator"]["platform"], scene["integrator"]["precision"]
+    """The scene's OpenMM platform and its properties (:func:`openmm_platform`)."""
+    return openmm_platform(scene["integrator"]["platform"], scene["integrator"]["precision"])
+
+
+def openmm_platform(name: str, precision: str) -> tuple[mm.Platform, dict[str, str]]:
+    """The named OpenMM platform and its properties (Precision where the platform has one);
+    RunError naming integrator.platform when OpenMM has no such platform here."""
     try:
         platform = mm.Platform.getPlatformByName(name)
     except Exception:  # OpenMM raises a bare Exception for an unknown platform

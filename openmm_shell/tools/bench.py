@@ -26,26 +26,23 @@ from typing import IO, Any
 
 import numpy as np
 import openmm as mm
-import openmm.app as app
 from tqdm import tqdm
 
 from openmm_shell import native
-from openmm_shell.engines import ENGINES
+from openmm_shell.engines import ENGINES, equilibrated_shell
 from openmm_shell.engines.base import wait_for_device
-from openmm_shell.engines.reporters import AreaReporter, ExcitationReporter
+from openmm_shell.engines.reporters import AreaReporter
 from openmm_shell.model.excitations import (
     RESTORE,
     Excitation,
     ExcitationTimeline,
     nonperiodic_onsets,
 )
-from openmm_shell.model.forces import shell_system
-from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
+from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork, fullerene
 from openmm_shell.model.reference import ReferenceShell
-from openmm_shell.model.topology import shell_topology
 from openmm_shell.platforms import DEVICE_PLATFORMS, HOST_PLATFORMS, NATIVE_PLATFORMS, PLATFORMS, PRECISIONS
-from openmm_shell.run.build import create_platform, scene_guard
+from openmm_shell.run.build import openmm_platform, scene_guard
 from openmm_shell.run.guards import ShellGuard
 from openmm_shell.run.schema import SCHEMA
 from openmm_shell.tools import bench_gpu, bench_sizes, bench_traffic, yardstick
@@ -99,11 +96,6 @@ def present_platforms(wanted: list[str] | None = None) -> tuple[list[str], list[
     return [p for p in names if p in here], [p for p in names if p not in here]
 
 
-def make_platform(name: str, precision: str) -> tuple[mm.Platform, dict[str, str]]:
-    """The named platform and its properties, through :func:`openmm_shell.run.runner.create_platform`."""
-    return create_platform({"integrator": {"platform": name, "precision": precision}})
-
-
 def relaxed_positions(network: ShellNetwork, pressure: float = P0, spring_constant: float = 1.0,
                       duration: float = RELAX_TIME, dt: float = RELAX_DT) -> np.ndarray:
     """Steady state of the shell at constant ``pressure`` (no excitations), relaxed from the ground
@@ -111,12 +103,9 @@ def relaxed_positions(network: ShellNetwork, pressure: float = P0, spring_consta
 
     Returns (N, 3) float64 positions, length units.
     """
-    integrator = FrictionLeapfrogIntegrator(dt, FRICTION)
-    context = mm.Context(shell_system(network, spring_constant=spring_constant, pressure=pressure), integrator,
-                         mm.Platform.getPlatformByName("Reference"))
-    context.setPositions(network.positions)
-    integrator.step(int(round(duration / dt)))
-    return np.array(context.getState(getPositions=True).getPositions(asNumpy=True)._value, dtype=np.float64)
+    positions, _ = equilibrated_shell(network, int(round(duration / dt)), mm.Platform.getPlatformByName("Reference"),
+                                      spring_constant=spring_constant, friction=FRICTION, dt=dt, pressure=pressure)
+    return positions
 
 
 #: The [guards] section of a scene with every key at its default.
@@ -185,22 +174,17 @@ class BenchSetup:
 
 
 def openmm_engine(setup: BenchSetup, workload: Workload, platform: str, precision: str) -> Callable[[int], None]:
-    """An OpenMM ``Simulation`` of ``workload``; returns its ``step``."""
-    network = setup.network
+    """The :class:`~openmm_shell.engines.per_event.PerEventEngine` (an OpenMM ``Simulation``)
+    running ``workload``, the rows written by its reporter; returns its ``step``."""
     feedback = setup.feedback if workload.feedback else None
-    system = shell_system(network, pressure=P0, with_area=workload.feedback)
-    integrator = FrictionLeapfrogIntegrator(setup.dt, FRICTION, feedback)
-    simulation = app.Simulation(shell_topology(network), system, integrator, *make_platform(platform, precision))
-    simulation.context.setPositions(setup.start)
-    springs = next(f for f in system.getForces() if f.getName() == "ShellSprings")
-    excitations = ExcitationReporter(springs, setup.timeline, PAPER_EXCITATION, network.rest_lengths, 1.0, setup.dt)
-    if workload.excitations:
-        excitations.apply_due(simulation.context, 0)  # Simulation reports only after a step (as the run loop's start)
-        simulation.reporters.append(excitations)
+    engine = ENGINES["per-event"](setup.network, 1, *openmm_platform(platform, precision), friction=FRICTION,
+                                  dt=setup.dt, pressure=P0, feedback=feedback,
+                                  timelines=[setup.timeline] if workload.excitations else ())
+    engine.set_state(setup.start)
     if workload.logging:
         pressure_of = (lambda area, state: feedback.pressure(area)) if feedback else (lambda area, state: P0)
-        simulation.reporters.append(setup.area_reporter(pressure_of, lambda: excitations.n_excited))
-    return _waiting(simulation.step, simulation.context)
+        engine.simulation.reporters.append(setup.area_reporter(pressure_of, lambda: engine.excitations.n_excited))
+    return _waiting(engine.step, engine.context)
 
 
 def _waiting(step: Callable[[int], None], context: mm.Context) -> Callable[[int], None]:
@@ -217,7 +201,7 @@ def native_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
     excitations as windows, the feedback inside the force, the rows written as the per-event engine's
     reporter writes them; returns its ``step``."""
     timelines = [setup.timeline] if workload.excitations else ()
-    engine = ENGINES["native"](setup.network, 1, *make_platform(platform, precision), friction=FRICTION,
+    engine = ENGINES["native"](setup.network, 1, *openmm_platform(platform, precision), friction=FRICTION,
                                dt=setup.dt,
                                pressure=P0, feedback=setup.feedback if workload.feedback else None, timelines=timelines)
     engine.set_state(setup.start)

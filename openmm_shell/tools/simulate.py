@@ -1,5 +1,5 @@
 """A bare run of the shell model for the trade-off and stability tools: the model's parameters
-(:class:`Physics`) and how they are integrated (:class:`Engine`: platform, precision, dt, and the
+(:class:`Physics`) and how they are integrated (:class:`Integration`: platform, precision, dt, and the
 hydrostatic force or feedback pressure computed from Python every k steps instead of on device),
 sampled into a :class:`Trace`. Excitations are applied at their steps and the run stops at the
 first guard trip (scene defaults of [guards]) or NaN.
@@ -20,9 +20,9 @@ from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFe
 from openmm_shell.model.network import ShellNetwork, spring_lengths
 from openmm_shell.model.reference import hydrostatic_forces
 from openmm_shell.platforms import PRECISIONS
-from openmm_shell.run.build import steps_of
+from openmm_shell.run.build import openmm_platform, steps_of
 from openmm_shell.run.guards import BlowUpError
-from openmm_shell.tools.bench import CLOCKS, PAPER_EXCITATION, default_guard, make_platform
+from openmm_shell.tools.bench import CLOCKS, PAPER_EXCITATION, default_guard
 
 
 @dataclass(frozen=True)
@@ -40,7 +40,7 @@ class Physics:
 
 
 @dataclass(frozen=True)
-class Engine:
+class Integration:
     """How the model is integrated.
 
     ``hydrostatic_every`` k > 0: the hydrostatic force is a ``CustomExternalForce`` whose per-vertex
@@ -96,7 +96,7 @@ def _positions(context: mm.Context) -> np.ndarray:
 
 @dataclass
 class _PythonSide:
-    """The Python-computed parts of an :class:`Engine`: the feedback pressure (Eqs. 12-13, from the
+    """The Python-computed parts of an :class:`Integration`: the feedback pressure (Eqs. 12-13, from the
     area every ``feedback_every`` steps) and/or the hydrostatic forces (Eq. 1, every
     ``hydrostatic_every`` steps), refreshed from the positions of that step. 0: not from Python."""
 
@@ -150,7 +150,7 @@ def _trace(samples: list, springs: np.ndarray, positions: np.ndarray, began: dic
                  error)
 
 
-def _build(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine
+def _build(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration
            ) -> tuple[mm.Context, mm.Integrator, mm.CustomBondForce, _PythonSide]:
     """Context, integrator, spring force and Python side of one run."""
     feedback = _feedback(physics, network, start)
@@ -167,7 +167,7 @@ def _build(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: E
             hydrostatic.addParticle(i, [0.0, 0.0, 0.0])
         system.addForce(hydrostatic)
     integrator = FrictionLeapfrogIntegrator(engine.dt, physics.friction, feedback if on_device else None)
-    context = mm.Context(system, integrator, *make_platform(engine.platform, engine.precision))
+    context = mm.Context(system, integrator, *openmm_platform(engine.platform, engine.precision))
     context.setPositions(start)
     springs = next(f for f in system.getForces() if f.getName() == "ShellSprings")
     python = _PythonSide(network, context, physics.pressure, feedback, 0 if feedback is None else engine.feedback_every,
@@ -175,7 +175,7 @@ def _build(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: E
     return context, integrator, springs, python
 
 
-def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine, onsets: np.ndarray,
+def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration, onsets: np.ndarray,
              duration: float, sample_time: float, springs: np.ndarray | list[int] = ()) -> Trace:
     """Run the model from ``start`` (at rest) for ``duration`` and sample it every ``sample_time``.
 
@@ -183,7 +183,7 @@ def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine:
     ----------
     network : ShellNetwork
     start : (N, 3) float64 positions, length
-    physics, engine : Physics, Engine
+    physics, engine : Physics, Integration
     onsets : (K, 2) float64 (time, spring) excitation onsets, mapped to steps round(t / dt)
     duration, sample_time : float, time units (``sample_time`` is rounded to whole steps)
     springs : (J,) int, springs whose lengths are sampled
@@ -228,14 +228,14 @@ def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine:
     return _trace(samples, springs, positions, began, error)
 
 
-def _simulate_native(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine,
+def _simulate_native(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration,
                      timeline: ExcitationTimeline, duration: float, sample_time: float,
                      springs: np.ndarray | list[int]) -> Trace:
     """:func:`simulate` on the native engine (the excitations as windows, the feedback in the force)."""
     if engine.hydrostatic_every or engine.feedback_every:
         raise ValueError("the native engine computes the pressure and the feedback in its force, not from Python")
     feedback = _feedback(physics, network, start)
-    platform, properties = make_platform(engine.platform, PRECISIONS[engine.platform][0])
+    platform, properties = openmm_platform(engine.platform, PRECISIONS[engine.platform][0])
     native = ENGINES["native"](network, 1, platform, properties, mass=physics.mass,
                                spring_constant=physics.spring_constant, friction=physics.friction, dt=engine.dt,
                                pressure=physics.pressure, feedback=feedback, excitation=physics.excitation,
@@ -260,7 +260,7 @@ def _simulate_native(network: ShellNetwork, start: np.ndarray, physics: Physics,
     return _trace(samples, springs, positions, began, error)
 
 
-def excitation_trace(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine, spring: int,
+def excitation_trace(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration, spring: int,
                      duration: float, springs: np.ndarray | list[int] | None = None) -> Trace:
     """A single excitation of ``spring`` at t = 0, sampled every step (``springs`` default: it alone)."""
     return simulate(network, start, physics, engine, np.array([[0.0, spring]]), duration, engine.dt,

@@ -16,7 +16,7 @@ import numpy as np
 
 from openmm_shell.model.network import ShellNetwork, spring_lengths
 from openmm_shell.tools.bench import relaxed_positions
-from openmm_shell.tools.simulate import Engine, Physics, excitation_trace, simulate, stiffest_spring
+from openmm_shell.tools.simulate import Integration, Physics, excitation_trace, simulate, stiffest_spring
 
 #: A run is unstable if a spring grows beyond this many times its steady length. The physical
 #: response stays below 2: the excited spring shortens and pulls its neighbours longer, by up to
@@ -75,7 +75,7 @@ def is_stable(network: ShellNetwork, steady: np.ndarray, physics: Physics, dt: f
               duration: float) -> tuple[bool, str]:
     """Excitations ``onsets`` (time, spring) from ``steady`` at step ``dt``: stable if no guard tripped,
     nothing is NaN and no spring grew beyond :data:`STRETCH_BOUND` times its steady length."""
-    run = simulate(network, steady, physics, Engine(dt), onsets, duration, dt, np.arange(network.n_springs))
+    run = simulate(network, steady, physics, Integration(dt), onsets, duration, dt, np.arange(network.n_springs))
     if not run.stable:
         return False, run.error
     stretch = float(np.max(run.lengths / run.lengths[0]))
@@ -116,7 +116,7 @@ def prestretched_onsets(network: ShellNetwork, steady: np.ndarray, spring: int, 
     """
     best = (0.0, 0.0, -1)
     for neighbour in network.spring_neighbors(spring):
-        run = excitation_trace(network, steady, Physics(), Engine(dt), int(neighbour), 1.0, springs=[spring])
+        run = excitation_trace(network, steady, Physics(), Integration(dt), int(neighbour), 1.0, springs=[spring])
         k = int(np.argmax(run.lengths[:, 0]))
         best = max(best, (float(run.lengths[k, 0]), float(run.times[k]), int(neighbour)))
     length, time_, neighbour = best

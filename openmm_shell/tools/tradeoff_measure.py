@@ -21,7 +21,7 @@ from openmm_shell.run.build import steps_of
 from openmm_shell.run.runner import start_run
 from openmm_shell.run.scenes import load_scene
 from openmm_shell.tools.bench import nonperiodic_schedule
-from openmm_shell.tools.simulate import NO_ONSETS, Engine, Physics, Trace, excitation_trace, simulate
+from openmm_shell.tools.simulate import NO_ONSETS, Integration, Physics, Trace, excitation_trace, simulate
 
 #: The gold setting's step (Reference platform, double precision).
 GOLD_DT = 0.0025
@@ -73,7 +73,7 @@ QUICK = Lengths(relax=150.0, trace=5.0, nonperiodic=200.0, seeds=3, variants=50.
 FULL = Lengths(relax=200.0, trace=5.0, nonperiodic=1000.0, seeds=4, variants=200.0, timing=30.0)
 
 
-def nonperiodic_run(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine,
+def nonperiodic_run(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration,
                     duration: float, seed: int) -> Trace:
     """The paper's non-periodic excitations from ``start``, sampled every :data:`SAMPLE_TIME`."""
     return simulate(network, start, physics, engine, nonperiodic_schedule(network, duration, seed), duration,
@@ -129,7 +129,7 @@ class Measured:
     error: str | None = None
 
 
-def measure(network: ShellNetwork, physics: Physics, engine: Engine, lengths: Lengths, spring: int,
+def measure(network: ShellNetwork, physics: Physics, engine: Integration, lengths: Lengths, spring: int,
             seed: int = 1) -> Measured:
     """Relax from the ground state, then the excitation trace and the non-periodic run from there."""
     relax = simulate(network, network.positions, physics, engine, NO_ONSETS, lengths.relax, lengths.relax)
@@ -150,14 +150,14 @@ def measure(network: ShellNetwork, physics: Physics, engine: Engine, lengths: Le
 def gold_scatter(network: ShellNetwork, gold: Measured, lengths: Lengths) -> dict[str, float]:
     """Seed-to-seed scatter at the gold setting: mean L1 distance of seeds 2.. to seed 1's PDF, and
     the standard deviation (ddof 1) of tau over all seeds relative to their mean."""
-    others = [nonperiodic_run(network, gold.steady, Physics(), Engine(GOLD_DT), lengths.nonperiodic, seed)
+    others = [nonperiodic_run(network, gold.steady, Physics(), Integration(GOLD_DT), lengths.nonperiodic, seed)
               for seed in range(2, lengths.seeds + 1)]
     taus = np.array([decay_time(run) for run in [gold.nonperiodic, *others]])
     return {"seeds": lengths.seeds, "pdf_l1": float(np.mean([pdf_distance(run, gold.nonperiodic) for run in others])),
             "tau_mean": float(taus.mean()), "tau_relative_std": float(taus.std(ddof=1) / taus.mean())}
 
 
-def costs_in_turn(network: ShellNetwork, start: np.ndarray, settings: dict[Any, tuple[Physics, Engine]],
+def costs_in_turn(network: ShellNetwork, start: np.ndarray, settings: dict[Any, tuple[Physics, Integration]],
                   duration: float, repeats: int = COST_REPEATS) -> dict[Any, dict[str, float]]:
     """Seconds per simulated time unit of a non-periodic run (seed 1, ``duration``) of each setting,
     as {"seconds_per_time": wall, "cpu_seconds_per_time": CPU time of this process}: medians of
@@ -175,13 +175,13 @@ def costs_in_turn(network: ShellNetwork, start: np.ndarray, settings: dict[Any, 
 def ladder_rows(network: ShellNetwork, gold: Measured, engines: list[tuple[str, str, str]], dts: list[float],
                 lengths: Lengths, spring: int) -> list[dict[str, Any]]:
     """One row per (engine, platform, precision, dt), up to the first unstable dt of each engine
-    (engine: :class:`~openmm_shell.tools.simulate.Engine`'s ``kind``)."""
+    (engine: :class:`~openmm_shell.tools.simulate.Integration`'s ``kind``)."""
     rows = []
     gold_tau = decay_time(gold.nonperiodic)
     for kind, platform, precision in engines:
         for dt in dts:
-            engine = Engine(dt, platform, precision, kind=kind)
-            m = gold if engine == Engine(GOLD_DT) else measure(network, Physics(), engine, lengths, spring)
+            engine = Integration(dt, platform, precision, kind=kind)
+            m = gold if engine == Integration(GOLD_DT) else measure(network, Physics(), engine, lengths, spring)
             row: dict[str, Any] = dict.fromkeys(LADDER_COLUMNS, np.nan)
             row.update(engine=kind, platform=platform, precision=precision, dt=dt, status=m.error or "stable",
                        steady_error=abs(m.steady_area - gold.steady_area) / gold.steady_area)
@@ -194,7 +194,7 @@ def ladder_rows(network: ShellNetwork, gold: Measured, engines: list[tuple[str, 
             rows.append(row)
             if m.error is not None:
                 break
-    stable = {i: Engine(r["dt"], r["platform"], r["precision"], kind=r["engine"])
+    stable = {i: Integration(r["dt"], r["platform"], r["precision"], kind=r["engine"])
               for i, r in enumerate(rows) if r["status"] == "stable"}
     costs = costs_in_turn(network, gold.steady, {i: (Physics(), e) for i, e in stable.items()}, lengths.timing)
     for i, cost in costs.items():
@@ -207,7 +207,7 @@ def hydrostatic_rows(network: ShellNetwork, gold: Measured, lengths: Lengths, sp
     """The on-device -3pV force against Eq. (1) from NumPy every k steps, at ``dt``: trace error
     against the gold run and against the on-device form at the same dt, area-trace error of a
     non-periodic run against the on-device form, and cost (:func:`costs_in_turn`)."""
-    rows, device, engines = [], {}, {k: Engine(dt, hydrostatic_every=k) for k in (0, *PYTHON_EVERY)}
+    rows, device, engines = [], {}, {k: Integration(dt, hydrostatic_every=k) for k in (0, *PYTHON_EVERY)}
     for k, engine in engines.items():
         trace = excitation_trace(network, gold.steady, Physics(), engine, spring, lengths.trace)
         run = nonperiodic_run(network, gold.steady, Physics(), engine, lengths.variants, seed=1)
@@ -229,7 +229,7 @@ def feedback_rows(network: ShellNetwork, steady: np.ndarray, lengths: Lengths, d
     a non-periodic run each, compared with the on-device one (area trace, mean area, PDF), and cost
     (:func:`costs_in_turn`)."""
     physics, rows, device = Physics(feedback="negative"), [], None
-    engines = {k: Engine(dt, feedback_every=k) for k in (0, *PYTHON_EVERY)}
+    engines = {k: Integration(dt, feedback_every=k) for k in (0, *PYTHON_EVERY)}
     for k, engine in engines.items():
         run = nonperiodic_run(network, steady, physics, engine, lengths.variants, seed=1)
         device = device or run
