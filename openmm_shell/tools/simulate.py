@@ -2,7 +2,9 @@
 (:class:`Physics`) and how they are integrated (:class:`Integration`: platform, precision, dt, and the
 hydrostatic force or feedback pressure computed from Python every k steps instead of on device),
 sampled into a :class:`Trace`. Excitations are applied at their steps and the run stops at the
-first guard trip (scene defaults of [guards]) or NaN.
+first guard trip (scene defaults of [guards]) or NaN. Without a Python-computed part the run is
+stepped by the package's engines (:mod:`openmm_shell.engines`); the Python-side variants, which
+no engine has (they are what the trade-off measures), keep a loop of their own.
 """
 
 from __future__ import annotations
@@ -47,8 +49,9 @@ class Integration:
     forces are recomputed from Python (NumPy Eq. 1) every k steps (0: the on-device -3pV force).
     ``feedback_every`` k > 0: the feedback pressure is set from Python every k steps (0: on device,
     every step). ``kind`` "per-event": the Custom* forces and CustomIntegrator (parameters changed
-    at each event); "native": the plugin's ShellForce and integrator (windows, feedback in the force;
-    double precision whatever ``precision`` says, and neither Python-side variant).
+    at each event; :class:`~openmm_shell.engines.per_event.PerEventEngine` without a Python side);
+    "native": the plugin's ShellForce and integrator (windows, feedback in the force; double
+    precision whatever ``precision`` says, and neither Python-side variant).
     """
 
     dt: float
@@ -196,8 +199,10 @@ def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine:
     """
     dt = engine.dt
     timeline = ExcitationTimeline.from_onsets(onsets, physics.excitation.lifetime, dt)
+    if not (engine.hydrostatic_every or engine.feedback_every):
+        return _simulate_engine(network, start, physics, engine, timeline, duration, sample_time, springs)
     if engine.kind == "native":
-        return _simulate_native(network, start, physics, engine, timeline, duration, sample_time, springs)
+        raise ValueError("the native engine computes the pressure and the feedback in its force, not from Python")
     context, integrator, spring_force, python = _build(network, start, physics, engine)
     excitations = ExcitationReporter(spring_force, timeline, physics.excitation, network.rest_lengths,
                                      physics.spring_constant, dt)
@@ -228,19 +233,18 @@ def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine:
     return _trace(samples, springs, positions, began, error)
 
 
-def _simulate_native(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration,
+def _simulate_engine(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration,
                      timeline: ExcitationTimeline, duration: float, sample_time: float,
                      springs: np.ndarray | list[int]) -> Trace:
-    """:func:`simulate` on the native engine (the excitations as windows, the feedback in the force)."""
-    if engine.hydrostatic_every or engine.feedback_every:
-        raise ValueError("the native engine computes the pressure and the feedback in its force, not from Python")
-    feedback = _feedback(physics, network, start)
-    platform, properties = openmm_platform(engine.platform, PRECISIONS[engine.platform][0])
-    native = ENGINES["native"](network, 1, platform, properties, mass=physics.mass,
-                               spring_constant=physics.spring_constant, friction=physics.friction, dt=engine.dt,
-                               pressure=physics.pressure, feedback=feedback, excitation=physics.excitation,
-                               timelines=[timeline])
-    native.set_state(start)
+    """:func:`simulate` through the package's engine of ``engine.kind`` (per-event: the excitations
+    by its reporter, the feedback on the device; native: windows, the feedback in the force, in the
+    platform's default precision)."""
+    precision = PRECISIONS[engine.platform][0] if engine.kind == "native" else engine.precision
+    shell = ENGINES[engine.kind](network, 1, *openmm_platform(engine.platform, precision), mass=physics.mass,
+                                 spring_constant=physics.spring_constant, friction=physics.friction, dt=engine.dt,
+                                 pressure=physics.pressure, feedback=_feedback(physics, network, start),
+                                 excitation=physics.excitation, timelines=[timeline])
+    shell.set_state(start)
     guard, springs = default_guard(network), np.asarray(springs, dtype=np.int64)
     total, every = steps_of(duration, engine.dt), max(1, steps_of(sample_time, engine.dt))
     samples: list[tuple[float, float, np.ndarray]] = []
@@ -248,13 +252,13 @@ def _simulate_native(network: ShellNetwork, start: np.ndarray, physics: Physics,
     began = {clock: read() for clock, read in CLOCKS.items()}
     try:
         while True:
-            step = native.step_count
+            step = shell.step_count
             if step % every == 0:  # as simulate() samples
                 _sample(samples, guard, network, springs, step, engine.dt, positions)
             if step >= total:
                 break
-            native.step(min(total, (step // every + 1) * every) - step)
-            positions = native.positions()[0]
+            shell.step(min(total, (step // every + 1) * every) - step)
+            positions = shell.positions()[0]
     except (BlowUpError, mm.OpenMMException) as exc:
         error = str(exc).splitlines()[0]
     return _trace(samples, springs, positions, began, error)
