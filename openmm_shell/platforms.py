@@ -3,7 +3,7 @@ schema, the command line, the engines, the memory estimate and the benchmarks re
 
 It imports nothing of OpenMM, so that every layer (and ``openmm-shell --help``) can read it at
 no cost. Which native kernels were actually built and loaded in this process is the plugin's
-own fact: :data:`openmm_shell.native.PLATFORMS`.
+own fact: ``openmm_shell.native.PLATFORMS``.
 """
 
 from __future__ import annotations

@@ -34,7 +34,8 @@ EPOCH_STEPS = 2**22
 
 def platform_slots(platform: str) -> int | None:
     """The ``slots`` a run gives the engine on ``platform``: None (every window held from the
-    start) where :attr:`openmm_shell.platforms.Platform.holds_all_windows`, else 2, reloaded."""
+    start) where the platform ``holds_all_windows``
+    (:data:`openmm_shell.platforms.ALL_WINDOWS_PLATFORMS`), else 2, reloaded."""
     return None if platform in ALL_WINDOWS_PLATFORMS else 2
 
 

@@ -19,6 +19,7 @@ ENGINES = ("per-event", "windowed", "native")
 #: Networks a scene can build (``network.kind``) and the [network] keys each one reads besides
 #: ``kind``. A key of :data:`KIND_ONLY_KEYS` given for another kind is refused.
 NETWORK_KINDS = ("fullerene", "icosphere", "voronoi", "file")
+#: The [network] keys each kind of :data:`NETWORK_KINDS` reads besides ``kind``.
 NETWORK_KIND_KEYS = {"fullerene": ("bond_5_6", "bond_6_6"), "icosphere": ("subdivisions", "radius"),
                      "voronoi": ("cells", "lloyd_iterations", "seed", "radius", "scale"), "file": ("path", "scale")}
 #: Keys added with the voronoi and file kinds: older scenes never hold them for another kind.
