@@ -15,6 +15,7 @@ import warnings
 from pathlib import Path
 
 from openmm_shell.model.network import NetworkError
+from openmm_shell.platforms import PLATFORMS
 from openmm_shell.run.guards import BlowUpError
 from openmm_shell.run.scenes import SceneError, builtin_scenes, load_scene
 
@@ -39,7 +40,8 @@ def _version() -> str:
     """``openmm-shell --version``: the package, OpenMM, and whether the native plugin is loaded."""
     import openmm
 
-    from openmm_shell import __version__, native
+    from openmm_shell import native
+    from openmm_shell.version import __version__
 
     plugin = (f"native plugin with kernels for {', '.join(native.PLATFORMS)}" if native.AVAILABLE
               else f"no native plugin: {native.UNAVAILABLE_REASON}")
@@ -65,7 +67,7 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a scene (a TOML path or a built-in name)")
     run.add_argument("scene")
     run.add_argument("--out", help="output directory (default runs/<scene name>)")
-    run.add_argument("--platform", choices=["Reference", "CPU", "OpenCL", "CUDA"],
+    run.add_argument("--platform", choices=PLATFORMS,
                      help="OpenMM platform (overrides integrator.platform)")
     run.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                      help="override a scene key (repeatable)")

@@ -19,9 +19,11 @@ import openmm as mm
 
 from openmm_shell.model.excitations import PAPER_EXCITATION, Excitation, ExcitationTimeline
 from openmm_shell.model.forces import shell_system
+from openmm_shell.model.geometry import area_magnitudes, triangle_area_vectors
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback, openmm_seed
-from openmm_shell.model.network import ShellNetwork, stack_indices, triangle_area_vectors
+from openmm_shell.model.network import ShellNetwork, stack_indices
 from openmm_shell.model.windows import ExcitationWindows
+from openmm_shell.platforms import HOST_PLATFORMS, PRECISIONS
 
 
 class Engine(ABC):
@@ -104,7 +106,7 @@ class Engine(ABC):
         platform = self.context.getPlatform()
         if "Precision" in platform.getPropertyNames():
             return platform.getPropertyValue(self.context, "Precision")
-        return {"Reference": "double", "CPU": "mixed"}.get(platform.getName(), "unknown")
+        return PRECISIONS[platform.getName()][0] if platform.getName() in PRECISIONS else "unknown"
 
     def counters(self) -> dict[str, Any]:
         """Engine-specific counts for the run's summary (host calls, uploads, actions)."""
@@ -140,8 +142,9 @@ class Engine(ABC):
         return triangle_area_vectors(positions.reshape(-1, 3), self._triangles).reshape(self.replicas, -1, 3)
 
     def triangle_areas(self, area_vectors: np.ndarray) -> np.ndarray:
-        """Triangle areas a_i = ``|a_i n_i|`` from :meth:`area_vectors` (R, T, 3): (R, T) float64, length^2."""
-        return np.linalg.norm(area_vectors, axis=-1)
+        """Triangle areas a_i = ``|a_i n_i|`` from :meth:`area_vectors` (R, T, 3): (R, T) float64, length^2
+        (:func:`~openmm_shell.model.geometry.area_magnitudes`, as the area reporter computes them)."""
+        return area_magnitudes(area_vectors)
 
     def areas(self) -> np.ndarray:
         """Total area A_r of each replica now (Eq. 2): (R,) float64, length^2."""
@@ -176,7 +179,7 @@ def wait_for_device(context: mm.Context) -> None:
     """Return when every step queued in ``context`` has run: GPU platforms (OpenCL, CUDA) queue
     their kernels and return at once, so a timer must wait for them (by reading the energy, one
     force evaluation). Reference and CPU run each step before returning: nothing to wait for."""
-    if context.getPlatform().getName() not in ("Reference", "CPU"):
+    if context.getPlatform().getName() not in HOST_PLATFORMS:
         context.getState(getEnergy=True)
 
 

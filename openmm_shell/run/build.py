@@ -9,13 +9,13 @@ import numpy as np
 import openmm as mm
 
 from openmm_shell.engines import ENGINES, Engine, equilibrated_shell
+from openmm_shell.engines.windowed import platform_slots
 from openmm_shell.model.excitations import Excitation, ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.run.files import RunError
 from openmm_shell.run.guards import ShellGuard
 from openmm_shell.run.progress import progress_bar
-from openmm_shell.run.resources import ALL_WINDOWS_PLATFORMS
 from openmm_shell.run.schedules import replica_onsets
 from openmm_shell.run.steady import check_window
 
@@ -26,8 +26,13 @@ def steps_of(time_: float, dt: float) -> int:
 
 
 def create_platform(scene: dict[str, dict[str, Any]]) -> tuple[mm.Platform, dict[str, str]]:
-    """The named OpenMM platform and its properties (Precision where the platform has one)."""
-    name, precision = scene["integrator"]["platform"], scene["integrator"]["precision"]
+    """The scene's OpenMM platform and its properties (:func:`openmm_platform`)."""
+    return openmm_platform(scene["integrator"]["platform"], scene["integrator"]["precision"])
+
+
+def openmm_platform(name: str, precision: str) -> tuple[mm.Platform, dict[str, str]]:
+    """The named OpenMM platform and its properties (Precision where the platform has one);
+    RunError naming integrator.platform when OpenMM has no such platform here."""
     try:
         platform = mm.Platform.getPlatformByName(name)
     except Exception:  # OpenMM raises a bare Exception for an unknown platform
@@ -113,7 +118,7 @@ def create_engine(scene: dict[str, dict[str, Any]], network: ShellNetwork, A0: f
     name = scene["integrator"]["engine"]
     options = {}
     if name == "windowed":  # every window held from the start on GPUs, 2 per bond reloaded elsewhere
-        options["slots"] = None if scene["integrator"]["platform"] in ALL_WINDOWS_PLATFORMS else 2
+        options["slots"] = platform_slots(scene["integrator"]["platform"])
     return ENGINES[name](network, scene["run"]["replicas"], *create_platform(scene), feedback=feedback,
                          excitation=Excitation(ex["length_factor"], ex["stiffness"], ex["lifetime"]),
                          timelines=schedule, **physics(scene), **options)

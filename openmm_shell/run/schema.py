@@ -8,12 +8,8 @@ import math
 import re
 from typing import Any
 
-#: The OpenMM platforms a scene can name (``integrator.platform``).
-PLATFORMS = ("Reference", "CPU", "OpenCL", "CUDA")
-#: Precisions each platform can run. Reference is double only; the CPU platform has no
-#: Precision property (it computes forces in single precision and integrates in double).
-PRECISIONS = {"Reference": ("double",), "CPU": ("mixed",), "OpenCL": ("mixed", "single", "double"),
-              "CUDA": ("mixed", "single", "double")}  # the first is the default
+from openmm_shell.platforms import PLATFORMS
+
 #: Engines that run a scene (``integrator.engine``): "per-event", a plain OpenMM Simulation whose
 #: spring parameters change at each event (run.replicas = 1 only); "windowed", R replicas in one
 #: Context with excitation windows, both through OpenMM's Custom* forces; "native", the package's
@@ -23,6 +19,7 @@ ENGINES = ("per-event", "windowed", "native")
 #: Networks a scene can build (``network.kind``) and the [network] keys each one reads besides
 #: ``kind``. A key of :data:`KIND_ONLY_KEYS` given for another kind is refused.
 NETWORK_KINDS = ("fullerene", "icosphere", "voronoi", "file")
+#: The [network] keys each kind of :data:`NETWORK_KINDS` reads besides ``kind``.
 NETWORK_KIND_KEYS = {"fullerene": ("bond_5_6", "bond_6_6"), "icosphere": ("subdivisions", "radius"),
                      "voronoi": ("cells", "lloyd_iterations", "seed", "radius", "scale"), "file": ("path", "scale")}
 #: Keys added with the voronoi and file kinds: older scenes never hold them for another kind.

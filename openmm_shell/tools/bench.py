@@ -1,7 +1,7 @@
 """``openmm-shell bench``: steps per second of the engine beside the NumPy reference.
 
 Every OpenMM platform present (Reference, CPU, OpenCL, CUDA) and every precision it supports
-(:data:`openmm_shell.run.scenes.PRECISIONS`) runs the paper's network (fullerene, dt 0.01, friction 6,
+(:data:`openmm_shell.platforms.PRECISIONS`) runs the paper's network (fullerene, dt 0.01, friction 6,
 p0 0.1, from the relaxed state) with and without negative feedback (Eq. 12, on device), non-periodic
 excitations and area logging (:class:`~openmm_shell.engines.reporters.AreaReporter` with its
 :class:`~openmm_shell.run.guards.ShellGuard`), the way the run loop (`openmm_shell.run.runner`) drives
@@ -26,27 +26,25 @@ from typing import IO, Any
 
 import numpy as np
 import openmm as mm
-import openmm.app as app
 from tqdm import tqdm
 
-from openmm_shell.engines import ENGINES
+from openmm_shell import native
+from openmm_shell.engines import ENGINES, equilibrated_shell
 from openmm_shell.engines.base import wait_for_device
-from openmm_shell.engines.native import NATIVE_PLATFORMS, native_platforms
-from openmm_shell.engines.reporters import AreaReporter, ExcitationReporter
+from openmm_shell.engines.reporters import AreaReporter
 from openmm_shell.model.excitations import (
     RESTORE,
     Excitation,
     ExcitationTimeline,
     nonperiodic_onsets,
 )
-from openmm_shell.model.forces import shell_system
-from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
+from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork, fullerene
 from openmm_shell.model.reference import ReferenceShell
-from openmm_shell.model.topology import shell_topology
-from openmm_shell.run.build import create_platform, scene_guard
+from openmm_shell.platforms import DEVICE_PLATFORMS, HOST_PLATFORMS, NATIVE_PLATFORMS, PLATFORMS, PRECISIONS
+from openmm_shell.run.build import openmm_platform, scene_guard
 from openmm_shell.run.guards import ShellGuard
-from openmm_shell.run.schema import PLATFORMS, PRECISIONS, SCHEMA
+from openmm_shell.run.schema import SCHEMA
 from openmm_shell.tools import bench_gpu, bench_sizes, bench_traffic, yardstick
 from openmm_shell.tools.bench_profile import profile_report
 from openmm_shell.tools.bench_replicas import benchmark_replicas
@@ -85,22 +83,17 @@ class Workload:
 
 WORKLOADS = [Workload(f, e, g) for f in (False, True) for e in (False, True) for g in (False, True)]
 #: The platforms of ``bench --quick`` (OpenCL's and CUDA's first Context takes seconds).
-QUICK_PLATFORMS = ("Reference", "CPU")
+QUICK_PLATFORMS = HOST_PLATFORMS
 
 
 def present_platforms(wanted: list[str] | None = None) -> tuple[list[str], list[str]]:
-    """The OpenMM platforms of :data:`~openmm_shell.run.schema.PLATFORMS` present here, and those absent.
+    """The OpenMM platforms of :data:`~openmm_shell.platforms.PLATFORMS` present here, and those absent.
 
     ``wanted`` restricts the list (names as in PLATFORMS); order follows PLATFORMS.
     """
     here = {mm.Platform.getPlatform(i).getName() for i in range(mm.Platform.getNumPlatforms())}
     names = [p for p in PLATFORMS if wanted is None or p in wanted]
     return [p for p in names if p in here], [p for p in names if p not in here]
-
-
-def make_platform(name: str, precision: str) -> tuple[mm.Platform, dict[str, str]]:
-    """The named platform and its properties, through :func:`openmm_shell.run.runner.create_platform`."""
-    return create_platform({"integrator": {"platform": name, "precision": precision}})
 
 
 def relaxed_positions(network: ShellNetwork, pressure: float = P0, spring_constant: float = 1.0,
@@ -110,12 +103,9 @@ def relaxed_positions(network: ShellNetwork, pressure: float = P0, spring_consta
 
     Returns (N, 3) float64 positions, length units.
     """
-    integrator = FrictionLeapfrogIntegrator(dt, FRICTION)
-    context = mm.Context(shell_system(network, spring_constant=spring_constant, pressure=pressure), integrator,
-                         mm.Platform.getPlatformByName("Reference"))
-    context.setPositions(network.positions)
-    integrator.step(int(round(duration / dt)))
-    return np.array(context.getState(getPositions=True).getPositions(asNumpy=True)._value, dtype=np.float64)
+    positions, _ = equilibrated_shell(network, int(round(duration / dt)), mm.Platform.getPlatformByName("Reference"),
+                                      spring_constant=spring_constant, friction=FRICTION, dt=dt, pressure=pressure)
+    return positions
 
 
 #: The [guards] section of a scene with every key at its default.
@@ -184,22 +174,17 @@ class BenchSetup:
 
 
 def openmm_engine(setup: BenchSetup, workload: Workload, platform: str, precision: str) -> Callable[[int], None]:
-    """An OpenMM ``Simulation`` of ``workload``; returns its ``step``."""
-    network = setup.network
+    """The :class:`~openmm_shell.engines.per_event.PerEventEngine` (an OpenMM ``Simulation``)
+    running ``workload``, the rows written by its reporter; returns its ``step``."""
     feedback = setup.feedback if workload.feedback else None
-    system = shell_system(network, pressure=P0, with_area=workload.feedback)
-    integrator = FrictionLeapfrogIntegrator(setup.dt, FRICTION, feedback)
-    simulation = app.Simulation(shell_topology(network), system, integrator, *make_platform(platform, precision))
-    simulation.context.setPositions(setup.start)
-    springs = next(f for f in system.getForces() if f.getName() == "ShellSprings")
-    excitations = ExcitationReporter(springs, setup.timeline, PAPER_EXCITATION, network.rest_lengths, 1.0, setup.dt)
-    if workload.excitations:
-        excitations.apply_due(simulation.context, 0)  # Simulation reports only after a step (as the run loop's start)
-        simulation.reporters.append(excitations)
+    engine = ENGINES["per-event"](setup.network, 1, *openmm_platform(platform, precision), friction=FRICTION,
+                                  dt=setup.dt, pressure=P0, feedback=feedback,
+                                  timelines=[setup.timeline] if workload.excitations else ())
+    engine.set_state(setup.start)
     if workload.logging:
         pressure_of = (lambda area, state: feedback.pressure(area)) if feedback else (lambda area, state: P0)
-        simulation.reporters.append(setup.area_reporter(pressure_of, lambda: excitations.n_excited))
-    return _waiting(simulation.step, simulation.context)
+        engine.simulation.reporters.append(setup.area_reporter(pressure_of, lambda: engine.excitations.n_excited))
+    return _waiting(engine.step, engine.context)
 
 
 def _waiting(step: Callable[[int], None], context: mm.Context) -> Callable[[int], None]:
@@ -216,7 +201,7 @@ def native_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
     excitations as windows, the feedback inside the force, the rows written as the per-event engine's
     reporter writes them; returns its ``step``."""
     timelines = [setup.timeline] if workload.excitations else ()
-    engine = ENGINES["native"](setup.network, 1, *make_platform(platform, precision), friction=FRICTION,
+    engine = ENGINES["native"](setup.network, 1, *openmm_platform(platform, precision), friction=FRICTION,
                                dt=setup.dt,
                                pressure=P0, feedback=setup.feedback if workload.feedback else None, timelines=timelines)
     engine.set_state(setup.start)
@@ -236,7 +221,7 @@ def native_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
     return _waiting(step, engine.context)
 
 
-class ReferenceEngine:
+class NumPyEngine:
     """The NumPy :class:`ReferenceShell` driven like a run: excitations applied at their steps, the
     area logged (same :class:`AreaReporter` and guard) every ``log_interval`` steps."""
 
@@ -326,7 +311,7 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
     total = warmup + repeats * steps
     rows: list[dict[str, Any]] = []
     engines = [("NumPy", "numpy", "double")] + [("per-event", p, q) for p in platforms for q in PRECISIONS[p]]
-    engines += [("native", p, "double" if p in NATIVE_PLATFORMS else q) for p in platforms if p in native_platforms()
+    engines += [("native", p, "double" if p in NATIVE_PLATFORMS else q) for p in platforms if p in native.PLATFORMS
                 for q in PRECISIONS[p][:1 if p in NATIVE_PLATFORMS else None]]
     with tempfile.TemporaryFile("w+") as log:
         timeline = ExcitationTimeline.from_onsets(nonperiodic_schedule(network, (total + 1) * dt),
@@ -336,7 +321,7 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
                    disable=not progress, desc="bench")
         for workload in workloads:
             bar.set_postfix_str(workload.label)
-            build = {"NumPy": lambda s, w, *_: ReferenceEngine(s, w), "per-event": openmm_engine,
+            build = {"NumPy": lambda s, w, *_: NumPyEngine(s, w), "per-event": openmm_engine,
                      "native": native_engine}
             advance = {(engine, name, precision): build[engine](setup, workload, name, precision)
                        for engine, name, precision in engines}
@@ -391,7 +376,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", action="store_true",
                         help="instead of the tables: a profile of one native step (time split, and callgrind "
                              "instruction counts where valgrind is installed)")
-    parser.add_argument("--gpu", choices=("CUDA", "OpenCL"), help="instead: the GPU check on this platform "
+    parser.add_argument("--gpu", choices=DEVICE_PLATFORMS, help="instead: the GPU check on this platform "
                         "(openmm_shell.tools.bench_gpu; what examples/gpu_check.sh runs)")
     parser.add_argument("--traffic", type=positive_int, metavar="R",
                         help="instead: host <-> device transfers per 1000 steps of R replicas on the native engine's "

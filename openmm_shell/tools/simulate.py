@@ -1,8 +1,10 @@
 """A bare run of the shell model for the trade-off and stability tools: the model's parameters
-(:class:`Physics`) and how they are integrated (:class:`Engine`: platform, precision, dt, and the
+(:class:`Physics`) and how they are integrated (:class:`Integration`: platform, precision, dt, and the
 hydrostatic force or feedback pressure computed from Python every k steps instead of on device),
 sampled into a :class:`Trace`. Excitations are applied at their steps and the run stops at the
-first guard trip (scene defaults of [guards]) or NaN.
+first guard trip (scene defaults of [guards]) or NaN. Without a Python-computed part the run is
+stepped by the package's engines (:mod:`openmm_shell.engines`); the Python-side variants, which
+no engine has (they are what the trade-off measures), keep a loop of their own.
 """
 
 from __future__ import annotations
@@ -19,10 +21,10 @@ from openmm_shell.model.forces import PRESSURE, shell_system
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
 from openmm_shell.model.network import ShellNetwork, spring_lengths
 from openmm_shell.model.reference import hydrostatic_forces
-from openmm_shell.run.build import steps_of
+from openmm_shell.platforms import PRECISIONS
+from openmm_shell.run.build import openmm_platform, steps_of
 from openmm_shell.run.guards import BlowUpError
-from openmm_shell.run.schema import PRECISIONS
-from openmm_shell.tools.bench import CLOCKS, PAPER_EXCITATION, default_guard, make_platform
+from openmm_shell.tools.bench import CLOCKS, PAPER_EXCITATION, default_guard
 
 
 @dataclass(frozen=True)
@@ -40,15 +42,16 @@ class Physics:
 
 
 @dataclass(frozen=True)
-class Engine:
+class Integration:
     """How the model is integrated.
 
     ``hydrostatic_every`` k > 0: the hydrostatic force is a ``CustomExternalForce`` whose per-vertex
     forces are recomputed from Python (NumPy Eq. 1) every k steps (0: the on-device -3pV force).
     ``feedback_every`` k > 0: the feedback pressure is set from Python every k steps (0: on device,
     every step). ``kind`` "per-event": the Custom* forces and CustomIntegrator (parameters changed
-    at each event); "native": the plugin's ShellForce and integrator (windows, feedback in the force;
-    double precision whatever ``precision`` says, and neither Python-side variant).
+    at each event; :class:`~openmm_shell.engines.per_event.PerEventEngine` without a Python side);
+    "native": the plugin's ShellForce and integrator (windows, feedback in the force; double
+    precision whatever ``precision`` says, and neither Python-side variant).
     """
 
     dt: float
@@ -96,7 +99,7 @@ def _positions(context: mm.Context) -> np.ndarray:
 
 @dataclass
 class _PythonSide:
-    """The Python-computed parts of an :class:`Engine`: the feedback pressure (Eqs. 12-13, from the
+    """The Python-computed parts of an :class:`Integration`: the feedback pressure (Eqs. 12-13, from the
     area every ``feedback_every`` steps) and/or the hydrostatic forces (Eq. 1, every
     ``hydrostatic_every`` steps), refreshed from the positions of that step. 0: not from Python."""
 
@@ -150,7 +153,7 @@ def _trace(samples: list, springs: np.ndarray, positions: np.ndarray, began: dic
                  error)
 
 
-def _build(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine
+def _build(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration
            ) -> tuple[mm.Context, mm.Integrator, mm.CustomBondForce, _PythonSide]:
     """Context, integrator, spring force and Python side of one run."""
     feedback = _feedback(physics, network, start)
@@ -167,7 +170,7 @@ def _build(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: E
             hydrostatic.addParticle(i, [0.0, 0.0, 0.0])
         system.addForce(hydrostatic)
     integrator = FrictionLeapfrogIntegrator(engine.dt, physics.friction, feedback if on_device else None)
-    context = mm.Context(system, integrator, *make_platform(engine.platform, engine.precision))
+    context = mm.Context(system, integrator, *openmm_platform(engine.platform, engine.precision))
     context.setPositions(start)
     springs = next(f for f in system.getForces() if f.getName() == "ShellSprings")
     python = _PythonSide(network, context, physics.pressure, feedback, 0 if feedback is None else engine.feedback_every,
@@ -175,7 +178,7 @@ def _build(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: E
     return context, integrator, springs, python
 
 
-def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine, onsets: np.ndarray,
+def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration, onsets: np.ndarray,
              duration: float, sample_time: float, springs: np.ndarray | list[int] = ()) -> Trace:
     """Run the model from ``start`` (at rest) for ``duration`` and sample it every ``sample_time``.
 
@@ -183,7 +186,7 @@ def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine:
     ----------
     network : ShellNetwork
     start : (N, 3) float64 positions, length
-    physics, engine : Physics, Engine
+    physics, engine : Physics, Integration
     onsets : (K, 2) float64 (time, spring) excitation onsets, mapped to steps round(t / dt)
     duration, sample_time : float, time units (``sample_time`` is rounded to whole steps)
     springs : (J,) int, springs whose lengths are sampled
@@ -196,8 +199,10 @@ def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine:
     """
     dt = engine.dt
     timeline = ExcitationTimeline.from_onsets(onsets, physics.excitation.lifetime, dt)
+    if not (engine.hydrostatic_every or engine.feedback_every):
+        return _simulate_engine(network, start, physics, engine, timeline, duration, sample_time, springs)
     if engine.kind == "native":
-        return _simulate_native(network, start, physics, engine, timeline, duration, sample_time, springs)
+        raise ValueError("the native engine computes the pressure and the feedback in its force, not from Python")
     context, integrator, spring_force, python = _build(network, start, physics, engine)
     excitations = ExcitationReporter(spring_force, timeline, physics.excitation, network.rest_lengths,
                                      physics.spring_constant, dt)
@@ -228,19 +233,18 @@ def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine:
     return _trace(samples, springs, positions, began, error)
 
 
-def _simulate_native(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine,
+def _simulate_engine(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration,
                      timeline: ExcitationTimeline, duration: float, sample_time: float,
                      springs: np.ndarray | list[int]) -> Trace:
-    """:func:`simulate` on the native engine (the excitations as windows, the feedback in the force)."""
-    if engine.hydrostatic_every or engine.feedback_every:
-        raise ValueError("the native engine computes the pressure and the feedback in its force, not from Python")
-    feedback = _feedback(physics, network, start)
-    platform, properties = make_platform(engine.platform, PRECISIONS[engine.platform][0])
-    native = ENGINES["native"](network, 1, platform, properties, mass=physics.mass,
-                               spring_constant=physics.spring_constant, friction=physics.friction, dt=engine.dt,
-                               pressure=physics.pressure, feedback=feedback, excitation=physics.excitation,
-                               timelines=[timeline])
-    native.set_state(start)
+    """:func:`simulate` through the package's engine of ``engine.kind`` (per-event: the excitations
+    by its reporter, the feedback on the device; native: windows, the feedback in the force, in the
+    platform's default precision)."""
+    precision = PRECISIONS[engine.platform][0] if engine.kind == "native" else engine.precision
+    shell = ENGINES[engine.kind](network, 1, *openmm_platform(engine.platform, precision), mass=physics.mass,
+                                 spring_constant=physics.spring_constant, friction=physics.friction, dt=engine.dt,
+                                 pressure=physics.pressure, feedback=_feedback(physics, network, start),
+                                 excitation=physics.excitation, timelines=[timeline])
+    shell.set_state(start)
     guard, springs = default_guard(network), np.asarray(springs, dtype=np.int64)
     total, every = steps_of(duration, engine.dt), max(1, steps_of(sample_time, engine.dt))
     samples: list[tuple[float, float, np.ndarray]] = []
@@ -248,19 +252,19 @@ def _simulate_native(network: ShellNetwork, start: np.ndarray, physics: Physics,
     began = {clock: read() for clock, read in CLOCKS.items()}
     try:
         while True:
-            step = native.step_count
+            step = shell.step_count
             if step % every == 0:  # as simulate() samples
                 _sample(samples, guard, network, springs, step, engine.dt, positions)
             if step >= total:
                 break
-            native.step(min(total, (step // every + 1) * every) - step)
-            positions = native.positions()[0]
+            shell.step(min(total, (step // every + 1) * every) - step)
+            positions = shell.positions()[0]
     except (BlowUpError, mm.OpenMMException) as exc:
         error = str(exc).splitlines()[0]
     return _trace(samples, springs, positions, began, error)
 
 
-def excitation_trace(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Engine, spring: int,
+def excitation_trace(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration, spring: int,
                      duration: float, springs: np.ndarray | list[int] | None = None) -> Trace:
     """A single excitation of ``spring`` at t = 0, sampled every step (``springs`` default: it alone)."""
     return simulate(network, start, physics, engine, np.array([[0.0, spring]]), duration, engine.dt,
