@@ -17,12 +17,15 @@ integer in single precision.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
 
 from openmm_shell.model.excitations import EXCITE, RESTORE, ExcitationTimeline
+
+#: Steps per replica in the keys of :meth:`ExcitationWindows.n_excited` (a run is shorter than 2^40 steps).
+KEY_SPAN = 1 << 40
 
 
 @dataclass(frozen=True)
@@ -39,6 +42,8 @@ class ExcitationWindows:
     bonds: np.ndarray
     on: np.ndarray
     off: np.ndarray
+    _keys: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict, init=False, repr=False,
+                                                            compare=False)
 
     @classmethod
     def from_timelines(cls, timelines: Sequence[ExcitationTimeline], n_springs: int) -> ExcitationWindows:
@@ -134,15 +139,22 @@ class ExcitationWindows:
             values[np.flatnonzero(has), 2 * slot + 1] = self.off[row] - origin
         return values
 
-    def n_excited(self, replicas: int, n_springs: int, steps: np.ndarray) -> np.ndarray:
-        """Number of excited springs of each replica at ``steps`` (S,) int: (S, R) int64."""
-        steps = np.asarray(steps, dtype=np.int64)
-        near = self._overlapping(int(steps.min()), int(steps.max()))
-        span = int(max(np.max(self.off[near], initial=0), steps.max())) + 1
-        keys = (self.bonds[near] // n_springs) * span  # replica r's windows lie in [r*span, (r+1)*span)
-        times = np.arange(replicas)[None, :] * span + steps[:, None]
-        return simultaneous_excitations(keys + self.on[near], self.off[near] - self.on[near], times)
+    def _replica_keys(self, n_springs: int) -> tuple[np.ndarray, np.ndarray]:
+        """The windows' on and off steps keyed by replica, each sorted: ``r * KEY_SPAN + step``."""
+        if n_springs not in self._keys:
+            base = (self.bonds // n_springs) * KEY_SPAN
+            self._keys[n_springs] = (np.sort(base + self.on), np.sort(base + self.off))
+        return self._keys[n_springs]
 
+    def n_excited(self, replicas: int, n_springs: int, steps: np.ndarray) -> np.ndarray:
+        """Number of excited springs of each replica at ``steps`` (S,) int: (S, R) int64.
+
+        Two binary searches per replica and step in the windows' sorted on and off steps (sorted
+        once per network), so a row costs the same at any point of a long run."""
+        steps = np.asarray(steps, dtype=np.int64)
+        on, off = self._replica_keys(n_springs)
+        keys = np.arange(replicas, dtype=np.int64)[None, :] * KEY_SPAN + steps[:, None]
+        return np.searchsorted(on, keys, side="right") - np.searchsorted(off, keys, side="right")
 
 def simultaneous_excitations(onsets: np.ndarray, lifetime: float | np.ndarray, times: np.ndarray) -> np.ndarray:
     """Number of excitations active at each time; an excitation is active on [onset, onset + lifetime).

@@ -4,8 +4,10 @@ first) and ``events.csv`` (the excitation actions in time order).
 With one replica the columns are ``time,area,pressure,n_excited`` and ``time,spring,action``;
 with R > 1 a ``replica`` column follows ``time`` in both. Then come ``a_<i>`` for the logged
 triangles and ``l_<j>`` for the logged springs. Floats are written with ``repr`` (they
-round-trip exactly) and every record is flushed as it is written, so a killed run keeps valid
-files up to its last complete row. A big shell's run that logs more than
+round-trip exactly). Rows are written through the files' buffers and flushed in batches (when a
+buffer fills, and always before :meth:`RunLog.sizes` reports them to a checkpoint), so a killed run
+keeps valid files up to its last complete row on disk and a checkpoint never records more than is
+there. A big shell's run that logs more than
 :data:`~openmm_shell.run.binlog.BINARY_VALUES` areas and lengths per row writes them to
 ``triangle_areas.npy`` and ``spring_lengths.npy`` instead (:mod:`openmm_shell.run.binlog`).
 """
@@ -57,6 +59,7 @@ class RunLog:
         self.replica_column = replicas > 1
         self.events_written = 0 if resume is None else resume["events_written"]
         self.last_areas: np.ndarray | None = None  # each replica's area in the last row written
+        self.logged_springs = network.springs[pick["springs"]]
         self.files: dict[str, IO[str]] = {}
         self.binary: dict[str, BinaryLog] = {}
         if len(pick["triangles"]) + len(pick["springs"]) > BINARY_VALUES:
@@ -79,8 +82,7 @@ class RunLog:
                 self._write("events.csv", ",".join(["time", *replica, "spring", "action"]) + "\n")
 
     def _write(self, name: str, text: str) -> None:
-        self.files[name].write(text)
-        self.files[name].flush()
+        self.files[name].write(text)  # flushed with its batch (see sizes)
 
     def pressures(self, areas: np.ndarray) -> np.ndarray:
         """The pressure acting on configurations of total ``areas`` (R,): (R,) float64."""
@@ -108,8 +110,7 @@ class RunLog:
                 self.guards[r](step, t, positions[r], float(total[r]), float(pressure[r]), area_vectors[r])
             except BlowUpError as exc:
                 raise BlowUpError(f"replica {r}: {exc}" if self.replica_column else str(exc)) from None
-        springs = self.network.springs[self.pick["springs"]]
-        logged = [areas[:, self.pick["triangles"]], spring_lengths(positions, springs)]
+        logged = [areas[:, self.pick["triangles"]], spring_lengths(positions, self.logged_springs)]
         if self.binary:
             for log, block in zip(self.binary.values(), logged, strict=True):
                 log.append(t, block)
