@@ -13,7 +13,7 @@ name           what it is
 =============  ===========================================================================
 """
 
-from openmm_shell.engines.base import Engine, equilibrated_shell
+from openmm_shell.engines.base import Engine, equilibrated_shell, relaxed_on
 from openmm_shell.engines.native import NativeEngine
 from openmm_shell.engines.per_event import PerEventEngine
 from openmm_shell.engines.windowed import WindowedEngine
@@ -21,4 +21,4 @@ from openmm_shell.engines.windowed import WindowedEngine
 #: Engine classes by their name in scenes (``integrator.engine``) and summaries.
 ENGINES: dict[str, type[Engine]] = {cls.name: cls for cls in (PerEventEngine, WindowedEngine, NativeEngine)}
 
-__all__ = ["ENGINES", "Engine", "NativeEngine", "PerEventEngine", "WindowedEngine", "equilibrated_shell"]
+__all__ = ["ENGINES", "Engine", "NativeEngine", "PerEventEngine", "WindowedEngine", "equilibrated_shell", "relaxed_on"]

@@ -151,6 +151,17 @@ class Engine(ABC):
         """Excited springs of each replica at ``steps`` (S,) by the timelines: (S, R) int64."""
         return self.windows.n_excited(self.replicas, self.network.n_springs, steps)
 
+    def row_values(self, area_vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Total area A_r and pressure p_r of each replica for a logged row at the current positions,
+        given their :meth:`area_vectors` (R, T, 3): two (R,) float64 arrays, length^2 and energy /
+        length^3. Here the sum of :meth:`triangle_areas` and p, or the feedback law of that sum (the
+        bytes the logs of the Custom* engines were recorded with); an engine whose force reports
+        what it applied returns that."""
+        totals = self.triangle_areas(area_vectors).sum(axis=1)
+        if self.feedback is None:
+            return totals, np.full(self.replicas, self.pressure)
+        return totals, self.feedback.pressure(totals)
+
     def pressures(self) -> np.ndarray:
         """The pressure of each replica at the current positions, the one the next step's force
         uses (p, or p(A_r) with feedback): (R,) float64, energy / length^3. Computed on the host
@@ -198,12 +209,31 @@ def equilibrated_shell(network: ShellNetwork, steps: int, platform: mm.Platform,
         integrator.setRandomNumberSeed(openmm_seed(noise_seed, stream=1))
     context = mm.Context(system, integrator, platform, properties or {})
     context.setPositions(network.positions)
-    done = 0
-    for stop in sorted({s for s in monitor_steps if 0 < s < steps} | {steps}) if monitor else [steps]:
-        integrator.step(stop - done)
-        done = stop
-        if monitor is not None:
-            monitor(done, np.asarray(context.getState(getPositions=True).getPositions(asNumpy=True)._value))
+    advance_monitored(integrator.step, lambda: np.asarray(context.getState(getPositions=True)
+                                                          .getPositions(asNumpy=True)._value),
+                      steps, monitor, monitor_steps)
     state = context.getState(getPositions=True, getVelocities=True)
     return (np.asarray(state.getPositions(asNumpy=True)._value),
             np.asarray(state.getVelocities(asNumpy=True)._value))
+
+
+def relaxed_on(engine: Engine, steps: int, monitor: Callable[[int, np.ndarray], None] | None = None,
+               monitor_steps: Sequence[int] = ()) -> tuple[np.ndarray, np.ndarray]:
+    """Replica 0 of ``engine`` after ``steps`` more steps from its state: positions (N, 3) nm and
+    velocities v(-dt/2) (N, 3) nm/ps, with ``monitor`` as in :func:`equilibrated_shell`. An
+    engine built without feedback or timelines relaxes at constant pressure, as
+    :func:`equilibrated_shell` does on the Custom* forces."""
+    advance_monitored(engine.step, lambda: engine.positions()[0], steps, monitor, monitor_steps)
+    return engine.positions()[0], engine.velocities()[0]
+
+
+def advance_monitored(advance: Callable[[int], None], positions: Callable[[], np.ndarray], steps: int,
+                      monitor: Callable[[int, np.ndarray], None] | None, monitor_steps: Sequence[int]) -> None:
+    """``advance(n)`` through ``steps`` steps, calling ``monitor(step, positions())`` at each of
+    ``monitor_steps`` below ``steps`` and at ``steps`` (when a monitor is given)."""
+    done = 0
+    for stop in sorted({s for s in monitor_steps if 0 < s < steps} | {steps}) if monitor else [steps]:
+        advance(stop - done)
+        done = stop
+        if monitor is not None:
+            monitor(done, positions())

@@ -135,6 +135,11 @@ class NativeEngine(Engine):
         evaluation: (R,) float64, energy / length^3."""
         return self._kernel_readout()[1]
 
+    def row_values(self, area_vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`areas` and :meth:`pressures`: what the plugin's force computed and applied, on every
+        platform (``area_vectors`` is not needed)."""
+        return self._kernel_readout()
+
     def step(self, n_steps: int) -> None:
         self.integrator.step(int(n_steps))
         self.step_count += int(n_steps)

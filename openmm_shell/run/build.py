@@ -3,14 +3,16 @@ the equilibrated shell, A0 and the engine."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
 import openmm as mm
 
-from openmm_shell.engines import ENGINES, Engine, equilibrated_shell
+from openmm_shell.engines import ENGINES, Engine, equilibrated_shell, relaxed_on
 from openmm_shell.model.excitations import Excitation, ExcitationTimeline
-from openmm_shell.model.integrator import PressureFeedback
+from openmm_shell.model.integrator import PressureFeedback, openmm_seed
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.run.files import RunError
 from openmm_shell.run.guards import ShellGuard
@@ -83,12 +85,17 @@ def equilibrate(scene: dict[str, dict[str, Any]], network: ShellNetwork, progres
     """The shell relaxed at constant p0 for [run] equilibrate from its ground state: positions
     (N, 3) nm and velocities (N, 3) nm/ps, the start of every replica.
 
+    A native run relaxes one shell on the native engine on the run's platform (its noise from the
+    equilibration's own stream, :func:`~openmm_shell.model.integrator.openmm_seed` stream 1); the
+    other engines relax it on the Custom* forces (:func:`~openmm_shell.engines.equilibrated_shell`).
+
     With ``progress``, a progress bar on stderr; ``samples``, when given, receives (time, total area)
     pairs along the way, among them those that :func:`~openmm_shell.run.steady.steady_state` needs."""
     dt = scene["integrator"]["dt"]
     steps = steps_of(scene["run"]["equilibrate"], dt)
+    relax = _relaxation(scene, network)
     if not (progress or samples is not None):
-        return equilibrated_shell(network, steps, *create_platform(scene), **physics(scene))
+        return relax(steps)
     bar = progress_bar(steps, dt, enabled=progress, desc=f"equilibrating, t = {steps * dt:g}")
     stops = {*range(max(100, steps // 100), steps, max(100, steps // 100)),
              steps - steps_of(check_window(scene["run"]["equilibrate"]), dt)}
@@ -99,10 +106,19 @@ def equilibrate(scene: dict[str, dict[str, Any]], network: ShellNetwork, progres
         bar.update(step - bar.n)
 
     try:
-        return equilibrated_shell(network, steps, *create_platform(scene), **physics(scene), monitor=monitor,
-                                  monitor_steps=sorted(stops))
+        return relax(steps, monitor=monitor, monitor_steps=sorted(stops))
     finally:
         bar.close()
+
+
+def _relaxation(scene: dict[str, dict[str, Any]],
+                network: ShellNetwork) -> Callable[..., tuple[np.ndarray, np.ndarray]]:
+    """``relax(steps, monitor=..., monitor_steps=...)`` of :func:`equilibrate` on the run's engine."""
+    platform, properties = create_platform(scene)
+    if scene["integrator"]["engine"] != "native":
+        return partial(equilibrated_shell, network, platform=platform, properties=properties, **physics(scene))
+    keywords = physics(scene) | {"noise_seed": openmm_seed(physics(scene)["noise_seed"], stream=1)}
+    return partial(relaxed_on, ENGINES["native"](network, 1, platform, properties, **keywords))
 
 
 def create_engine(scene: dict[str, dict[str, Any]], network: ShellNetwork, A0: float,

@@ -20,7 +20,6 @@ from typing import IO
 
 import numpy as np
 
-from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork, spring_lengths
 from openmm_shell.run.binlog import BINARY_FILES, BINARY_VALUES, BinaryLog
 from openmm_shell.run.guards import BlowUpError, ShellGuard, replicas_to_check
@@ -41,8 +40,6 @@ class RunLog:
         ``{"triangles": (k,) int64, "springs": (k,) int64}``: what to log beside the area.
     guards : list of R ShellGuard
         Checks of each replica's configuration before its row is written.
-    pressure_law : PressureFeedback or float
-        The pressure of a logged configuration: the feedback law of its area, or p0.
     events : tuple of (K,) arrays, or None
         Steps, replicas, springs and actions of every excitation action in time order
         (:func:`~openmm_shell.model.excitations.merged_events`); None: no event log.
@@ -52,10 +49,9 @@ class RunLog:
     """
 
     def __init__(self, out: Path, network: ShellNetwork, replicas: int, dt: float, pick: dict[str, np.ndarray],
-                 guards: list[ShellGuard], pressure_law: PressureFeedback | float,
-                 events: tuple[np.ndarray, ...] | None, resume: dict | None = None) -> None:
+                 guards: list[ShellGuard], events: tuple[np.ndarray, ...] | None, resume: dict | None = None) -> None:
         self.network, self.replicas, self.dt, self.pick, self.guards = network, replicas, dt, pick, guards
-        self.pressure_law, self.events = pressure_law, events
+        self.events = events
         self.replica_column = replicas > 1
         self.events_written = 0 if resume is None else resume["events_written"]
         self.last_areas: np.ndarray | None = None  # each replica's area in the last row written
@@ -84,14 +80,8 @@ class RunLog:
     def _write(self, name: str, text: str) -> None:
         self.files[name].write(text)  # flushed with its batch (see sizes)
 
-    def pressures(self, areas: np.ndarray) -> np.ndarray:
-        """The pressure acting on configurations of total ``areas`` (R,): (R,) float64."""
-        if isinstance(self.pressure_law, PressureFeedback):
-            return self.pressure_law.pressure(areas)
-        return np.full(len(areas), float(self.pressure_law))
-
     def row(self, step: int, positions: np.ndarray, area_vectors: np.ndarray, areas: np.ndarray,
-            n_excited: np.ndarray) -> None:
+            pressures: np.ndarray, triangle_areas: np.ndarray, n_excited: np.ndarray) -> None:
         """Check each replica at ``step`` with its guard, then write its row.
 
         Parameters
@@ -99,28 +89,29 @@ class RunLog:
         step : int
         positions : (R, N, 3) float64 array, nm
         area_vectors : (R, T, 3) float64 array, the outward a_i n_i of each triangle, nm^2
-        areas : (R, T) float64 array, their magnitudes a_i, nm^2
+        areas, pressures : (R,) float64 arrays, each replica's total area (nm^2) and the pressure
+            acting on it (energy / nm^3), as its engine reports them
+            (:meth:`~openmm_shell.engines.base.Engine.row_values`)
+        triangle_areas : (R, k) float64 array, the magnitudes a_i of the logged triangles, nm^2
         n_excited : (R,) int array, the springs excited at ``step``
         """
         t = step * self.dt
-        total = areas.sum(axis=1)
-        pressure = self.pressures(total)
-        for r in replicas_to_check(self.guards, positions, total, pressure, area_vectors).tolist():
+        for r in replicas_to_check(self.guards, positions, areas, pressures, area_vectors).tolist():
             try:
-                self.guards[r](step, t, positions[r], float(total[r]), float(pressure[r]), area_vectors[r])
+                self.guards[r](step, t, positions[r], float(areas[r]), float(pressures[r]), area_vectors[r])
             except BlowUpError as exc:
                 raise BlowUpError(f"replica {r}: {exc}" if self.replica_column else str(exc)) from None
-        logged = [areas[:, self.pick["triangles"]], spring_lengths(positions, self.logged_springs)]
+        logged = [triangle_areas, spring_lengths(positions, self.logged_springs)]
         if self.binary:
             for log, block in zip(self.binary.values(), logged, strict=True):
                 log.append(t, block)
             logged = []
-        values = np.column_stack([total, pressure, *logged]).tolist()
+        values = np.column_stack([areas, pressures, *logged]).tolist()
         excited = np.asarray(n_excited).tolist()
         self._write("area.csv", "".join(
             f"{t!r}," + (f"{r}," if self.replica_column else "") + f"{row[0]!r},{row[1]!r},{excited[r]}"
             + "".join(f",{v!r}" for v in row[2:]) + "\n" for r, row in enumerate(values)))
-        self.last_areas = total
+        self.last_areas = areas
 
     def events_upto(self, step: int) -> None:
         """Append the excitation actions due at or before ``step`` not yet written."""

@@ -194,10 +194,9 @@ class Run:
     def _open_outputs(self, resume: dict | None) -> None:
         """Open the logs and the trajectory (appending after truncation to the checkpoint's
         sizes on resume)."""
-        law = self.engine.pressure if self.engine.feedback is None else self.engine.feedback
         events = None if self.scene["excitations"]["mode"] == "none" else merged_events(self.timelines)
         self.log = RunLog(self.out, self.network, self.replicas, self.dt, logged_indices(self.scene, self.network),
-                          self.guards, law, events, resume)
+                          self.guards, events, resume)
         trajectory = self.scene["output"]["trajectory_interval"]
         self.frame_interval = steps_of(trajectory, self.dt) if trajectory > 0 else 0
         if self.frame_interval:
@@ -234,10 +233,10 @@ class Run:
             while (step := self.engine.step_count) < self.total_steps:
                 stops = [self.total_steps, step + MAX_CHUNK] + [(step // k + 1) * k
                                                                 for k in (interval, every, self.frame_interval) if k]
-                with divergence_stops(self.engine.context.getStepCount, self.dt):
+                with divergence_stops(self.engine.context.getStepCount, self.dt):  # in a step or a row's readout
                     self.engine.step(min(stops) - step)
-                step = self.engine.step_count
-                self._record(step, log=step % interval == 0)
+                    step = self.engine.step_count
+                    self._record(step, log=step % interval == 0)
                 now = time.perf_counter()
                 if step % every == 0 or now - last_checkpoint >= wall_every:
                     self.checkpoint(now - started)
@@ -267,7 +266,9 @@ class Run:
             if log:  # a diverging shell overflows the areas: the guards say so in one line, NumPy need not
                 with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
                     vectors = self.engine.area_vectors(positions)
-                    self.log.row(step, positions, vectors, self.engine.triangle_areas(vectors),
+                    areas, pressures = self.engine.row_values(vectors)
+                    logged = self.engine.triangle_areas(vectors[:, self.log.pick["triangles"]])
+                    self.log.row(step, positions, vectors, areas, pressures, logged,
                                  self.engine.n_excited(np.array([step]))[0])
             if frame:
                 self.dcd.write(positions[0])

@@ -1,0 +1,116 @@
+"""The cheap paths of a run's records against slow oracles (Reference platform unless a test
+names another):
+
+- the excited-spring count by binary search in windows keyed by replica against a brute-force
+  count of the windows [on, off) that hold each step;
+- ``area.csv`` of a native run logged every step against the rows rebuilt from the same states by
+  the per-row formatting, with the area and pressure the plugin's force computed and applied;
+- rows written in batches: at every checkpoint the sizes it records are the bytes on disk.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from openmm_shell import native
+from openmm_shell.model.network import spring_lengths
+from openmm_shell.model.windows import ExcitationWindows
+from openmm_shell.run import runner
+from openmm_shell.run.runner import Run
+from openmm_shell.run.scenes import load_scene
+
+needs_native = pytest.mark.skipif(not native.AVAILABLE, reason=native.UNAVAILABLE_REASON)
+
+
+def test_n_excited_counts_the_windows_holding_each_step():
+    """Random disjoint windows of 3 replicas x 7 springs, steps on and around every on and off
+    step: the count equals the number of windows with on <= n < off of that replica."""
+    rng = np.random.default_rng(11)
+    replicas, springs = 3, 7
+    bonds, on, off = [], [], []
+    for bond in range(replicas * springs):
+        edges = np.cumsum(rng.integers(1, 40, size=2 * rng.integers(0, 6)))
+        bonds += [bond] * (len(edges) // 2)
+        on += edges[0::2].tolist()
+        off += edges[1::2].tolist()
+    windows = ExcitationWindows(np.array(bonds), np.array(on), np.array(off))
+    steps = np.unique(np.concatenate([np.array(on) + d for d in (-1, 0, 1)] + [np.array(off) + d for d in (-1, 0, 1)]
+                                     + [np.arange(0, 5)]))
+    steps = steps[steps >= 0]
+    got = windows.n_excited(replicas, springs, steps)
+    replica = np.array(bonds) // springs
+    want = np.array([[np.sum((replica == r) & (np.array(on) <= n) & (n < np.array(off))) for r in range(replicas)]
+                     for n in steps])
+    assert got.shape == (len(steps), replicas) and want.sum() > 0
+    np.testing.assert_array_equal(got, want)
+
+
+@needs_native
+@pytest.mark.filterwarnings("ignore::openmm_shell.run.steady.SteadyStateWarning")
+@pytest.mark.parametrize("platform", ["Reference", "CPU"])
+def test_native_rows_are_the_plugins_values_formatted_row_by_row(tmp_path, platform):
+    """Negative feedback with excitations, R = 2, every step logged: each row equals the row
+    formatted from that step's state, its area and pressure being exactly the plugin's own
+    (``getShellAreas``/``getShellPressures``), the logged springs' lengths from the positions and
+    n_excited from the windows."""
+    scene = load_scene("feedback-negative", [f'integrator.platform="{platform}"', 'integrator.engine="native"',
+                                             "run.equilibrate=5.0", "run.duration=1.0", "output.interval=0.01",
+                                             "run.replicas=2", "run.seed=5", 'excitations.mode="nonperiodic"',
+                                             "output.springs=[0, 17]"])
+    run = Run.start(scene, tmp_path, progress=False)
+    engine, expected = run.engine, []
+
+    def state_row() -> None:
+        x = engine.positions()
+        areas = list(engine.force.getShellAreas(engine.context))
+        pressures = list(engine.force.getShellPressures(engine.context))
+        lengths = spring_lengths(x, engine.network.springs[[0, 17]]).tolist()
+        excited = engine.windows.n_excited(2, engine.network.n_springs, np.array([engine.step_count]))[0].tolist()
+        t = engine.step_count * run.dt
+        for r in range(2):
+            expected.append(f"{t!r},{r},{areas[r]!r},{pressures[r]!r},{excited[r]}"
+                            + "".join(f",{v!r}" for v in lengths[r]) + "\n")
+
+    engine.context.getState(getEnergy=True)
+    state_row()
+    step = engine.step
+
+    def stepping(n_steps: int) -> None:
+        assert n_steps == 1
+        step(n_steps)
+        engine.context.getState(getEnergy=True)  # the plugin's evaluation at x_n
+        state_row()
+
+    engine.step = stepping
+    run.run()
+    lines = (tmp_path / "area.csv").read_text().splitlines(keepends=True)
+    assert lines[0] == "time,replica,area,pressure,n_excited,l_0,l_17\n"
+    assert len(lines) == 1 + 2 * 101
+    assert lines[1:] == expected
+
+
+def test_checkpoints_record_only_bytes_on_disk(tmp_path, monkeypatch):
+    """Rows go out in batches: whenever checkpoint.json is written, every size it records is the
+    file's size on disk at that moment (the files are flushed and synced first)."""
+    seen = []
+    write = runner.write_atomic
+
+    def checking(path, text):
+        if path.name == "checkpoint.json":
+            sizes = json.loads(text)["sizes"]
+            seen.append(sizes)
+            for name, size in sizes.items():
+                assert (tmp_path / name).stat().st_size == size, name
+        write(path, text)
+
+    monkeypatch.setattr(runner, "write_atomic", checking)
+    scene = load_scene("nonperiodic", ['integrator.platform="Reference"', 'integrator.engine="per-event"',
+                                       "run.equilibrate=0.0", "run.duration=3.0", "output.interval=0.01",
+                                       "run.checkpoint_interval=1.0", "run.checkpoint_wall=0.0"])
+    Run.start(scene, tmp_path, progress=False).run()
+    assert len(seen) == 5  # t = 0, 1, 2, 3 and the end
+    assert seen[-1]["area.csv"] == (tmp_path / "area.csv").stat().st_size
+    assert [s["area.csv"] for s in seen] == sorted(s["area.csv"] for s in seen)
