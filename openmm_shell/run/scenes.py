@@ -40,6 +40,7 @@ from openmm_shell.run.schema import (
     SceneError,
     check_value,
     default_engine,
+    default_platform,
     finite,
     is_int,
     is_number,
@@ -237,6 +238,8 @@ def _check_relations(s: dict[str, dict[str, Any]]) -> None:
         if not _is_file(Path(net["path"])):
             raise SceneError(f"network.path: no such file (or not a file) {show(net['path'], 4096)} (a relative path "
                              "is read from the scene file's folder, or from the current one for --set)")
+    if integ["platform"] is None:
+        integ["platform"] = default_platform(replicas, integ["engine"])
     if integ["precision"] is None:
         integ["precision"] = PRECISIONS[integ["platform"]][0]
     if integ["precision"] not in PRECISIONS[integ["platform"]]:

@@ -41,6 +41,22 @@ def default_engine(replicas: int, platform: str = "Reference") -> str:
     return "per-event" if replicas == 1 else "windowed"
 
 
+#: Replicas from which the native engine's CPU kernels beat Reference (one block of shells, vectorised).
+CPU_FROM_REPLICAS = 4
+
+
+def default_platform(replicas: int, engine: str | None = None) -> str:
+    """The platform a scene without ``integrator.platform`` runs on: the fastest whose results equal
+    the Reference platform's bit for bit. That is CPU for the native engine (``engine`` "native",
+    or None where the plugin is built) from :data:`CPU_FROM_REPLICAS` replicas, where the plugin has
+    CPU kernels (the shells vectorised and threaded with Reference's arithmetic); else Reference."""
+    from openmm_shell import native
+
+    if engine in (None, "native") and replicas >= CPU_FROM_REPLICAS and "CPU" in native.PLATFORMS:
+        return "CPU"
+    return "Reference"
+
+
 #: output.interval when the scene has none: every 0.1 time units, or every 1.0 from
 #: COARSE_LOGGING_REPLICAS replicas up (a record of 10^4 replicas downloads 15-30 MB of positions).
 OUTPUT_INTERVAL, COARSE_OUTPUT_INTERVAL, COARSE_LOGGING_REPLICAS = 0.1, 1.0, 1000
@@ -114,7 +130,9 @@ SCHEMA: dict[str, dict[str, tuple[Any, Any, Any, str]]] = {
     },
     "integrator": {
         "dt": (0.01, NUMBER, _positive, "time step"),
-        "platform": ("Reference", str, PLATFORMS, "OpenMM platform"),
+        "platform": (None, str, PLATFORMS,
+                     "OpenMM platform; default: CPU for the native engine from 4 replicas (the same bits), else "
+                     "Reference"),
         "precision": (None, str, ("single", "mixed", "double"), "OpenMM precision; default: the platform's"),
         "engine": (None, str, ENGINES, "native where built, else per-event (R = 1) or windowed"),
         "temperature": (0.0, NUMBER, _non_negative, "kT of the thermal noise (energy); 0: athermal"),

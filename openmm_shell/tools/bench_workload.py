@@ -39,12 +39,11 @@ PARTS = ("start_up", "equilibration", "stepping", "logging")
 
 
 def fastest_identical_platform(replicas: int) -> str:
-    """The fastest platform whose native results equal the Reference platform's bit for bit: CPU
-    (replica shells vectorised and threaded, the same arithmetic) from 4 replicas where the plugin
-    has CPU kernels, else Reference."""
-    from openmm_shell import native
+    """The fastest platform whose native results equal the Reference platform's bit for bit: a
+    scene's default platform for the native engine (:func:`~openmm_shell.run.schema.default_platform`)."""
+    from openmm_shell.run.schema import default_platform
 
-    return "CPU" if replicas >= 4 and "CPU" in native.PLATFORMS else "Reference"
+    return default_platform(replicas, "native")
 
 
 def run_workload(out: Path, dt: float, replicas: int, platform: str | None = None, threads: int | None = None,
