@@ -83,6 +83,7 @@ class NativeEngine(Engine):
         #: Host <-> device transfers the engine asked for on a GPU platform: calls and bytes.
         self.host_traffic = {"calls": 0, "bytes": 0}
         self._readout: tuple[int, np.ndarray, np.ndarray] | None = None
+        self._evaluated_at: int | None = None  # the step of the force's last evaluation at the current positions
         self.set_state(network.positions)
 
     @property
@@ -100,22 +101,29 @@ class NativeEngine(Engine):
 
     def set_state(self, positions: np.ndarray, velocities: np.ndarray | None = None) -> None:
         super().set_state(positions, velocities)
-        self._readout = None
+        self._readout = self._evaluated_at = None
         if self.on_device:  # positions (x, y, z, charge) and velocities (vx, vy, vz, 1/m), uploaded
             self._count(4 * self.context.getSystem().getNumParticles(), 2 * self._real_bytes())
 
     def positions(self) -> np.ndarray:
+        """As :meth:`Engine.positions`; on Reference and CPU the same ``getState`` also evaluates the
+        force, so that a logged row's :meth:`areas` and :meth:`pressures` need no second call (on
+        the CPU platform each call hands work to its threads)."""
         if self.on_device:  # posq (and its correction in mixed precision)
             copies = 2 if self.precision == "mixed" else 1
             self._count(4 * self.context.getSystem().getNumParticles(), copies * self._real_bytes())
-        return super().positions()
+            return super().positions()
+        state = self.context.getState(getPositions=True, getEnergy=True)
+        self._evaluated_at = self.step_count
+        return self._shells(state.getPositions(asNumpy=True)._value)
 
     def _kernel_readout(self) -> tuple[np.ndarray, np.ndarray]:
         """Each replica's area and pressure at the current positions, as the plugin's kernels computed
         them: one force evaluation (its energy comes back) and R areas and R pressures (downloads
         on a GPU platform)."""
         if self._readout is None or self._readout[0] != self.step_count:
-            self.context.getState(getEnergy=True)
+            if self._evaluated_at != self.step_count:
+                self.context.getState(getEnergy=True)
             areas = np.array(self.force.getShellAreas(self.context))
             pressures = np.array(self.force.getShellPressures(self.context))
             if self.on_device:
@@ -157,4 +165,4 @@ class NativeEngine(Engine):
         self.context.loadCheckpoint(base64.b64decode(state["openmm"]))
         self.step_count = int(state["step"])
         self.context.setStepCount(self.step_count)
-        self._readout = None
+        self._readout = self._evaluated_at = None
