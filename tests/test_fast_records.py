@@ -114,3 +114,35 @@ def test_checkpoints_record_only_bytes_on_disk(tmp_path, monkeypatch):
     assert len(seen) == 5  # t = 0, 1, 2, 3 and the end
     assert seen[-1]["area.csv"] == (tmp_path / "area.csv").stat().st_size
     assert [s["area.csv"] for s in seen] == sorted(s["area.csv"] for s in seen)
+
+
+@pytest.mark.parametrize("engine", [pytest.param("native", marks=needs_native), "windowed"])
+def test_folded_replica_stops_the_run_at_the_guards_step_and_message(tmp_path, engine):
+    """Replica 1 of 2 is read with one hexagon centre folded across an edge of its ring from the row
+    at t = 0.1 on (triangle 60 inverted): the batched pre-screen hands it to its guard, which stops the
+    run at the first row where the inversion has lasted more than guards.max_inverted_time = 0.5
+    (t = 0.7), with the guard's message; the rows before it are written, that row is not."""
+    from openmm_shell.run.guards import BlowUpError
+
+    scene = load_scene("pressure-step", ['integrator.platform="Reference"', f'integrator.engine="{engine}"',
+                                         "run.replicas=2", "run.equilibrate=0.0", "run.duration=2.0",
+                                         "output.interval=0.1", "guards.max_inverted_time=0.5"])
+    run = Run.start(scene, tmp_path, progress=False)
+    centre, b, c = run.network.triangles[60]
+    positions = run.engine.positions
+
+    def folded() -> np.ndarray:
+        x = np.array(positions())
+        middle = 0.5 * (x[1, b] + x[1, c])
+        x[1, centre] = middle + 0.3 * (middle - x[1, centre])
+        return x
+
+    run.engine.positions = folded
+    with pytest.raises(BlowUpError, match=r"^replica 1: step 70 \(t = 0.7\): triangle 60 has stayed inverted since "
+                                          r"t = 0.1 - the network folded"):
+        run.run()
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["error"].startswith("replica 1: step 70 (t = 0.7): triangle 60")
+    rows = np.genfromtxt(tmp_path / "area.csv", delimiter=",", names=True)
+    np.testing.assert_allclose(rows["time"][::2], 0.1 * np.arange(7), atol=1e-12)  # t = 0 .. 0.6, both replicas
+    assert len(rows) == 14
