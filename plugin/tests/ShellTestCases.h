@@ -171,13 +171,14 @@ inline double maxNorm(const vector<Vec3>& v) {
 }
 
 /** Energy against its formula and forces against central differences of the energy, for both spring
- * laws, on two shells at constant pressure. */
+ * laws, on four shells at constant pressure (four copies: the CPU platform computes them vectorised). */
 inline void testForcesAreTheEnergysGradient(Platform& platform, const Properties& properties, double tolerance) {
     for (ShellForce::SpringLaw law : {ShellForce::Cubic, ShellForce::Hookean}) {
         System system;
         ShellForce* force = new ShellForce();
-        vector<Vec3> positions = addShells(system, *force, sphereMesh(1, 1.2), 2, 0.3);
+        vector<Vec3> positions = addShells(system, *force, sphereMesh(1, 1.2), 4, 0.3);
         force->setShellPressure(1, 0.7);
+        force->setShellPressure(3, -0.2);
         force->setSpringLaw(law);
         system.addForce(force);
         VerletIntegrator integrator(0.001);
@@ -200,15 +201,18 @@ inline void testForcesAreTheEnergysGradient(Platform& platform, const Properties
 
 /** Spring 3 has the window [5, 8): excited at steps 5, 6 and 7 only, whichever way the step count got
  * there: the first evaluation of a Context (at the window's off step), steps forward one at a time,
- * setStepCount backwards and forwards again, and a checkpoint loaded at the off step. */
+ * setStepCount backwards and forwards again, and a checkpoint loaded at the off step.  Four copies of
+ * the shell, the windows in the first and the last (the CPU platform computes copies vectorised). */
 inline void testWindowsAtTheirExactSteps(Platform& platform, const Properties& properties, double tolerance) {
     System system;
     ShellForce* force = new ShellForce();
-    vector<Vec3> positions = addShells(system, *force, sphereMesh(1, 1.2), 1, 0.2);
+    vector<Vec3> positions = addShells(system, *force, sphereMesh(1, 1.2), 4, 0.2);
+    const int last = 3*force->getNumSprings()/4;  // the last copy's first spring
     force->setExcitation(10.0, 0.5);
     force->addWindow(3, 5, 8);
     force->addWindow(3, 12, 13);
     force->addWindow(7, 0, 6);
+    force->addWindow(last+5, 6, 7);
     system.addForce(force);
     VerletIntegrator integrator(0.001);
     Context context(system, integrator, platform, properties);
@@ -217,6 +221,7 @@ inline void testWindowsAtTheirExactSteps(Platform& platform, const Properties& p
         vector<bool> excited(force->getNumSprings(), false);
         excited[3] = (step >= 5 && step < 8) || step == 12;
         excited[7] = (step < 6);
+        excited[last+5] = (step == 6);
         return formulaEnergy(*force, positions, excited);
     };
     auto check = [&](long long step, const string& how) {
@@ -244,14 +249,15 @@ inline void testWindowsAtTheirExactSteps(Platform& platform, const Properties& p
     check(7, "after the checkpoint");
 }
 
-/** Negative and positive feedback (Eqs. 12-13): the areas and pressures the force reports, and its
- * energy, against the law evaluated here at the area computed here. */
+/** Negative and positive feedback (Eqs. 12-13) on four copies of a shell: the areas and pressures the
+ * force reports, and its energy, against the law evaluated here at the area computed here. */
 inline void testFeedback(Platform& platform, const Properties& properties, double tolerance) {
     System system;
     ShellForce* force = new ShellForce();
-    vector<Vec3> positions = addShells(system, *force, sphereMesh(1, 1.2), 3, 0.1);
+    vector<Vec3> positions = addShells(system, *force, sphereMesh(1, 1.2), 4, 0.1);
     force->setShellFeedback(0, -1, 0.1, 15.0, 40.0);
     force->setShellFeedback(1, 1, 0.2, 12.0, 30.0);
+    force->setShellFeedback(3, -1, 0.3, 10.0, 50.0);
     system.addForce(force);
     VerletIntegrator integrator(0.001);
     Context context(system, integrator, platform, properties);
@@ -260,8 +266,8 @@ inline void testFeedback(Platform& platform, const Properties& properties, doubl
     double expected = formulaEnergy(*force, positions, vector<bool>(), &areas);
     ASSERT_EQUAL_TOL(expected, context.getState(State::Energy).getPotentialEnergy(), tolerance);
     vector<double> reportedAreas = force->getShellAreas(context), pressures = force->getShellPressures(context);
-    const double p[3] = {0.1*(1-(areas[0]-15.0)/25.0), 0.2*(1+(areas[1]-12.0)/18.0), 0.1};
-    for (int s = 0; s < 3; s++) {
+    const double p[4] = {0.1*(1-(areas[0]-15.0)/25.0), 0.2*(1+(areas[1]-12.0)/18.0), 0.1, 0.3*(1-(areas[3]-10.0)/40.0)};
+    for (int s = 0; s < 4; s++) {
         ASSERT_EQUAL_TOL(areas[s], reportedAreas[s], tolerance);
         ASSERT_EQUAL_TOL(p[s], pressures[s], tolerance);
     }
