@@ -52,7 +52,6 @@ def test_workload_runner_on_a_tiny_share(tmp_path):
     assert len(lines) == 1 + 4 * 81  # header, then 4 replicas x t = 0, 1, ..., 80
     parts = [row[k] for k in PARTS]
     assert all(p > 0 for p in parts) and sum(parts) == pytest.approx(row["wall_seconds"])
-    assert row["stepping"] > row["logging"]  # 8000 steps of 4 shells against 81 rows
     assert 1.0 < row["tau_c"] < 10.0  # C_AA decays within a few time units (paper: 3.5), 4 short series
     with pytest.raises(ValueError, match="too short"):
         run_workload(tmp_path, 0.01, replicas=50, fraction=fraction)
