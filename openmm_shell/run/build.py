@@ -120,9 +120,10 @@ def _relaxation(scene: dict[str, dict[str, Any]],
                 network: ShellNetwork) -> Callable[..., tuple[np.ndarray, np.ndarray]]:
     """``relax(steps, monitor=..., monitor_steps=...)`` of :func:`equilibrate` on the run's engine."""
     platform, properties = create_platform(scene)
+    keywords = physics(scene)
     if scene["integrator"]["engine"] != "native":
-        return partial(equilibrated_shell, network, platform=platform, properties=properties, **physics(scene))
-    keywords = physics(scene) | {"noise_seed": openmm_seed(physics(scene)["noise_seed"], stream=1)}
+        return partial(equilibrated_shell, network, platform=platform, properties=properties, **keywords)
+    keywords["noise_seed"] = openmm_seed(keywords["noise_seed"], stream=1)
     return partial(relaxed_on, ENGINES["native"](network, 1, platform, properties, **keywords))
 
 
