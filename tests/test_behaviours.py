@@ -115,6 +115,7 @@ def test_wall_clock_checkpoints(tmp_path, monkeypatch, wall, expected):
     """A fake clock that advances 1 s at each look: with checkpoint_wall = 5 a checkpoint every
     fifth look (one look per 10-step row), with 0 only at the end (the last step and the close);
     no checkpoint by simulated time (checkpoint_interval = 0)."""
+    monkeypatch.setattr(runner, "MAX_CHUNK", 10)  # one look per 10-step row
     run = Run.start(load_scene("pressure-step", [REFERENCE, "run.equilibrate=0.0", "run.duration=10.0",
                                                  "run.checkpoint_interval=0.0", f"run.checkpoint_wall={wall}"]),
                     tmp_path, progress=False)

@@ -373,16 +373,17 @@ def test_ensemble_disk_full_trims_rows_and_resumes(tmp_path, capsys, monkeypatch
             "--set", "excitations.mode=\"nonperiodic\"",
             "--set", "output.springs=[3]", "--quiet"]
     assert main(["run", "feedback-negative", "--out", str(tmp_path / "whole")] + args) == 0
-    row = RunLog.row
+    write_rows = RunLog._write_rows
 
-    def failing(self, step, *args):
-        if step >= 250:
+    def failing(self, rows, n_excited):
+        fit = int(np.sum(rows.steps < 250))
+        write_rows(self, rows[:fit], n_excited[:fit])
+        if fit < len(rows):
             self.files["area.csv"].write("2.5,0,65")  # half a row reaches the disk, then it is full
             self.files["area.csv"].flush()
             raise OSError(28, "No space left on device", self.files["area.csv"].name)
-        row(self, step, *args)
 
-    monkeypatch.setattr(RunLog, "row", failing)
+    monkeypatch.setattr(RunLog, "_write_rows", failing)
     capsys.readouterr()
     assert main(["run", "feedback-negative", "--out", str(tmp_path / "full")] + args) == 1
     err = capsys.readouterr().err.strip().splitlines()
@@ -390,7 +391,7 @@ def test_ensemble_disk_full_trims_rows_and_resumes(tmp_path, capsys, monkeypatch
     text = (tmp_path / "full" / "area.csv").read_text()
     assert text.endswith("\n") and text.count("\n") == 1 + 3 * 25  # rows up to t = 2.4
     assert json.loads((tmp_path / "full" / "checkpoint.json").read_text())["step"] == 200
-    monkeypatch.setattr(RunLog, "row", row)
+    monkeypatch.setattr(RunLog, "_write_rows", write_rows)
     assert main(["resume", str(tmp_path / "full"), "--quiet"]) == 0
     for name in KILL_OUTPUTS:
         assert (tmp_path / "full" / name).read_bytes() == (tmp_path / "whole" / name).read_bytes(), name

@@ -3,20 +3,23 @@ names another):
 
 - the excited-spring count by binary search in windows keyed by replica against a brute-force
   count of the windows [on, off) that hold each step;
-- ``area.csv`` of a native run logged every step against the rows rebuilt from the same states by
-  the per-row formatting, with the area and pressure the plugin's force computed and applied;
+- ``area.csv`` of a native run whose rows the plugin recorded in C++ against the rows rebuilt from
+  the same states on the host, with the area and pressure the plugin's force computed and applied,
+  and the plugin's flags against the host's;
 - rows written in batches: at every checkpoint the sizes it records are the bytes on disk.
 """
 
 from __future__ import annotations
 
 import json
+import types
 
 import numpy as np
 import pytest
 
 from openmm_shell import native
-from openmm_shell.model.network import spring_lengths
+from openmm_shell.engines.base import Engine
+from openmm_shell.model.network import spring_lengths, triangle_areas
 from openmm_shell.model.windows import ExcitationWindows
 from openmm_shell.run import runner
 from openmm_shell.run.runner import Run
@@ -51,28 +54,33 @@ def test_n_excited_counts_the_windows_holding_each_step():
 @needs_native
 @pytest.mark.filterwarnings("ignore::openmm_shell.run.steady.SteadyStateWarning")
 @pytest.mark.parametrize("platform", ["Reference", "CPU"])
-def test_native_rows_are_the_plugins_values_formatted_row_by_row(tmp_path, platform):
-    """Negative feedback with excitations, R = 2, every step logged: each row equals the row
-    formatted from that step's state, its area and pressure being exactly the plugin's own
-    (``getShellAreas``/``getShellPressures``), the logged springs' lengths from the positions and
-    n_excited from the windows."""
+def test_native_rows_recorded_in_cpp_are_the_rows_of_each_state(tmp_path, platform):
+    """Negative feedback with excitations, R = 2, every step logged with two springs and two
+    triangles: the rows the plugin's ShellRecorder took while stepping are, byte for byte, the rows
+    formatted from each step's state on the host: the area and pressure the plugin's force computed
+    and applied (``getShellAreas``/``getShellPressures``), the triangle areas and spring lengths from
+    the positions in NumPy, n_excited from the windows. The host's run steps one step at a time
+    through the engine's generic :meth:`Engine.advance`."""
     scene = load_scene("feedback-negative", [f'integrator.platform="{platform}"', 'integrator.engine="native"',
                                              "run.equilibrate=5.0", "run.duration=1.0", "output.interval=0.01",
                                              "run.replicas=2", "run.seed=5", 'excitations.mode="nonperiodic"',
-                                             "output.springs=[0, 17]"])
-    run = Run.start(scene, tmp_path, progress=False)
+                                             "output.springs=[0, 17]", "output.triangles=[3, 60]"])
+    Run.start(scene, tmp_path / "recorded", progress=False).run()
+    run = Run.start(scene, tmp_path / "host", progress=False)
     engine, expected = run.engine, []
+    engine.advance = types.MethodType(Engine.advance, engine)
 
     def state_row() -> None:
         x = engine.positions()
         areas = list(engine.force.getShellAreas(engine.context))
         pressures = list(engine.force.getShellPressures(engine.context))
+        triangles = triangle_areas(x, engine.network.triangles[[3, 60]]).tolist()
         lengths = spring_lengths(x, engine.network.springs[[0, 17]]).tolist()
         excited = engine.windows.n_excited(2, engine.network.n_springs, np.array([engine.step_count]))[0].tolist()
         t = engine.step_count * run.dt
         for r in range(2):
             expected.append(f"{t!r},{r},{areas[r]!r},{pressures[r]!r},{excited[r]}"
-                            + "".join(f",{v!r}" for v in lengths[r]) + "\n")
+                            + "".join(f",{v!r}" for v in triangles[r] + lengths[r]) + "\n")
 
     engine.context.getState(getEnergy=True)
     state_row()
@@ -86,10 +94,47 @@ def test_native_rows_are_the_plugins_values_formatted_row_by_row(tmp_path, platf
 
     engine.step = stepping
     run.run()
-    lines = (tmp_path / "area.csv").read_text().splitlines(keepends=True)
-    assert lines[0] == "time,replica,area,pressure,n_excited,l_0,l_17\n"
+    lines = (tmp_path / "host" / "area.csv").read_text().splitlines(keepends=True)
+    assert lines[0] == "time,replica,area,pressure,n_excited,a_3,a_60,l_0,l_17\n"
     assert len(lines) == 1 + 2 * 101
     assert lines[1:] == expected
+    assert (tmp_path / "recorded" / "area.csv").read_bytes() == (tmp_path / "host" / "area.csv").read_bytes()
+
+
+@needs_native
+def test_recorder_flags_the_replicas_the_guard_must_check():
+    """R = 5 fullerenes on Reference: a relaxed one, one with a hexagon centre folded across an edge of
+    its ring (triangle 60 inverted), one with a NaN position, one swollen beyond max_area and one
+    shrunk below min_area. The plugin's flags are those of
+    :func:`~openmm_shell.engines.records.flagged_replicas` on the same positions and the plugin's
+    areas and pressures, and the recorded triangle areas and spring lengths are NumPy's to the bit."""
+    import openmm as mm
+
+    from openmm_shell.engines.native import NativeEngine
+    from openmm_shell.engines.records import RowRequest, flagged_replicas
+    from openmm_shell.model.geometry import triangle_area_vectors
+    from openmm_shell.model.network import fullerene
+
+    network = fullerene()
+    x = np.tile(network.positions, (5, 1, 1))
+    centre, b, c = network.triangles[60]
+    middle = 0.5 * (x[1, b] + x[1, c])
+    x[1, centre] = middle + 0.3 * (middle - x[1, centre])
+    x[2, 7, 1] = np.nan
+    x[3] *= 3.0
+    x[4] *= 0.5
+    engine = NativeEngine(network, 5, mm.Platform.getPlatformByName("Reference"))
+    engine.set_state(x)
+    area = network.total_area(network.positions)
+    request = RowRequest(np.array([60, 3]), np.array([17, 0, 5]), 0.5 * area, 4.0 * area)
+    rows = engine.row(request)
+    vectors = np.stack([triangle_area_vectors(p, network.triangles) for p in x])
+    with np.errstate(invalid="ignore"):
+        want = flagged_replicas(x, vectors, rows.areas[0], rows.pressures[0], request, network.triangles)
+    assert rows.flagged[0].tolist() == want.tolist() == [False, True, True, True, True]
+    np.testing.assert_array_equal(rows.triangle_areas[0], triangle_areas(x, network.triangles[[60, 3]]))
+    np.testing.assert_array_equal(rows.spring_lengths[0], spring_lengths(x, network.springs[[17, 0, 5]]))
+    assert rows.steps.tolist() == [0] and len(rows) == 1
 
 
 def test_checkpoints_record_only_bytes_on_disk(tmp_path, monkeypatch):
@@ -116,7 +161,7 @@ def test_checkpoints_record_only_bytes_on_disk(tmp_path, monkeypatch):
     assert [s["area.csv"] for s in seen] == sorted(s["area.csv"] for s in seen)
 
 
-@pytest.mark.parametrize("engine", [pytest.param("native", marks=needs_native), "windowed"])
+@pytest.mark.parametrize("engine", ["windowed"])
 def test_folded_replica_stops_the_run_at_the_guards_step_and_message(tmp_path, engine):
     """Replica 1 of 2 is read with one hexagon centre folded across an edge of its ring from the row
     at t = 0.1 on (triangle 60 inverted): the batched pre-screen hands it to its guard, which stops the

@@ -214,18 +214,19 @@ def test_disk_full_simulated(tmp_path, capsys, monkeypatch):
     """ENOSPC raised from a write after 300 rows: one line, exit 1, complete rows kept."""
     from openmm_shell.run.log import RunLog
 
-    original = RunLog.row
+    original = RunLog._write_rows
     count = {"rows": 0}
 
-    def failing(self, step, *args):
-        count["rows"] += 1
-        if count["rows"] > 300:
+    def failing(self, rows, n_excited):
+        fit = min(len(rows), 300 - count["rows"])
+        count["rows"] += fit
+        original(self, rows[:fit], n_excited[:fit])
+        if fit < len(rows):
             self.files["area.csv"].write("12.5,65")  # half a row reaches the disk, then the disk is full
             self.files["area.csv"].flush()
             raise OSError(28, "No space left on device", str(tmp_path / "area.csv"))
-        original(self, step, *args)
 
-    monkeypatch.setattr(RunLog, "row", failing)
+    monkeypatch.setattr(RunLog, "_write_rows", failing)
     code = main(["run", "pressure-step", "--out", str(tmp_path), "--set", "run.duration=100.0", "--quiet"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 1 and len(err) == 1 and "No space left on device" in err[0]

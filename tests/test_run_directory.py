@@ -158,7 +158,7 @@ def test_write_error_without_a_file_name_names_the_directory(tmp_path, capsys, m
     def full(self, *args):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(RunLog, "row", full)
+    monkeypatch.setattr(RunLog, "rows", full)
     assert main(run_args(tmp_path / "run", 1.0)) == 1
     one_line(capsys, "No space left on device", f"(a file in {tmp_path / 'run'})")
 

@@ -13,6 +13,7 @@ package's own host formulas (Reference platform unless a test names another).
 from __future__ import annotations
 
 import csv
+import types
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,7 @@ import pytest
 from scipy import stats
 
 from openmm_shell import native
+from openmm_shell.engines.base import Engine
 from openmm_shell.model.forces import PRESSURE
 from openmm_shell.model.network import fullerene
 from openmm_shell.run import build
@@ -65,6 +67,8 @@ def test_logged_pressure_is_the_pressure_the_device_used(tmp_path, engine, mode)
     replicas = 1 if engine == "per-event" else 2
     run = started(tmp_path, f"feedback-{mode}", REFERENCE, f'integrator.engine="{engine}"', "run.equilibrate=20.0",
                   "run.duration=3.0", "output.interval=0.01", f"run.replicas={replicas}", "run.seed=3")
+    if engine == "native":  # step by step through the generic path (its rows are the recorder's: test_fast_records)
+        run.engine.advance = types.MethodType(Engine.advance, run.engine)
     used = device_pressure_recorder(run.engine)
     run.run()
     rows = np.genfromtxt(tmp_path / "area.csv", delimiter=",", names=True)

@@ -17,9 +17,10 @@ from typing import Any
 import numpy as np
 import openmm as mm
 
+from openmm_shell.engines.records import RowRequest, Rows, flagged_replicas
 from openmm_shell.model.excitations import PAPER_EXCITATION, Excitation, ExcitationTimeline
 from openmm_shell.model.forces import shell_system
-from openmm_shell.model.geometry import area_magnitudes, triangle_area_vectors
+from openmm_shell.model.geometry import area_magnitudes, spring_lengths, triangle_area_vectors
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback, openmm_seed
 from openmm_shell.model.network import ShellNetwork, stack_indices
 from openmm_shell.model.windows import ExcitationWindows
@@ -176,6 +177,37 @@ class Engine(ABC):
     @abstractmethod
     def step(self, n_steps: int) -> None:
         """Advance every replica ``n_steps`` steps, applying the excitation timelines on the way."""
+
+    # --- records -----------------------------------------------------------------------------
+    def row(self, request: RowRequest) -> Rows:
+        """One row of the current state (:mod:`~openmm_shell.engines.records`), computed on the host
+        from the positions: their :meth:`area_vectors`, :meth:`row_values` and the requested
+        triangle areas and spring lengths."""
+        positions = self.positions()
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # a diverging shell: the guards say so
+            vectors = self.area_vectors(positions)
+            areas, pressures = self.row_values(vectors)
+            triangles = self.triangle_areas(vectors[:, request.triangles])
+            springs = spring_lengths(positions, self.network.springs[request.springs])
+            flagged = flagged_replicas(positions, vectors, areas, pressures, request, self.network.triangles)
+        return Rows(np.array([self.step_count]), areas[None], pressures[None], flagged[None], triangles[None],
+                    springs[None])
+
+    def advance(self, n_steps: int, interval: int, request: RowRequest) -> Rows:
+        """Take ``n_steps`` steps, recording a :meth:`row` whenever the step count reaches a multiple
+        of ``interval``; stop after the first row with a flagged replica. An OpenMMException from a
+        step (a NaN position refused) ends the stepping: it comes back as the rows' ``error``."""
+        rows, target = [], self.step_count + n_steps
+        try:
+            while self.step_count < target:
+                self.step(min(target, (self.step_count // interval + 1) * interval) - self.step_count)
+                if self.step_count % interval == 0:
+                    rows.append(self.row(request))
+                    if rows[-1].flagged.any():
+                        break
+        except mm.OpenMMException as exc:
+            return Rows.join(rows, self.replicas, request, exc)
+        return Rows.join(rows, self.replicas, request)
 
     @abstractmethod
     def save_state(self) -> dict[str, Any]:

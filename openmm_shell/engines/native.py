@@ -7,7 +7,8 @@ evaluated from the Context's step counter and each shell's feedback from its own
 The areas and pressures are read from the plugin's own evaluation on every platform (one force
 evaluation at the current positions, then R areas and R pressures), not computed from the
 positions in NumPy; on a GPU platform (OpenCL, CUDA) :attr:`NativeEngine.host_traffic` counts what
-crosses to the host.
+crosses to the host. A run's rows are recorded in C++ while the Context steps (the plugin's
+``ShellRecorder``): Python sees them in batches, a few microseconds per row and shell.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 import openmm as mm
 
 from openmm_shell.engines.base import Engine
+from openmm_shell.engines.records import RowRequest, Rows
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.platforms import DEVICE_PLATFORMS
 
@@ -71,6 +73,7 @@ class NativeEngine(Engine):
         #: Host <-> device transfers the engine asked for on a GPU platform: calls and bytes.
         self.host_traffic = {"calls": 0, "bytes": 0}
         self._readout: tuple[int, np.ndarray, np.ndarray] | None = None
+        self._recorder: tuple[RowRequest, Any] | None = None  # the ShellRecorder of the last request
         self._evaluated_at: int | None = None  # the step of the force's last evaluation at the current positions
         self.set_state(network.positions)
 
@@ -139,6 +142,53 @@ class NativeEngine(Engine):
     def step(self, n_steps: int) -> None:
         self.integrator.step(int(n_steps))
         self.step_count += int(n_steps)
+
+    def _recorder_for(self, request: RowRequest) -> Any:
+        """The plugin's ShellRecorder of ``request`` (made once per request): replica r's triangle t
+        is the force's triangle r*T + t, its spring s the force's spring r*M + s."""
+        if self._recorder is None or self._recorder[0] is not request:
+            from openmm_shell import native
+
+            def every_replica(indices: np.ndarray, count: int) -> list[int]:
+                return (np.arange(self.replicas)[:, None] * count + indices[None, :]).ravel().tolist()
+
+            recorder = native.ShellRecorder(self.force, every_replica(request.triangles, self.network.n_triangles),
+                                            every_replica(request.springs, self.network.n_springs),
+                                            request.min_area, request.max_area)
+            self._recorder = (request, recorder)
+        return self._recorder[1]
+
+    def _rows(self, recorder: Any, request: RowRequest, error: Exception | None = None) -> Rows:
+        """The rows ``recorder`` holds, as :class:`Rows` (then forgotten by the recorder)."""
+        values = np.array(recorder.getRows()).reshape(recorder.getNumRows(), recorder.getRowSize())
+        recorder.clearRows()
+        r, kt, ks = self.replicas, len(request.triangles), len(request.springs)
+        logged = values[:, 1 + 3 * r:]
+        return Rows(values[:, 0].astype(np.int64), values[:, 1:1 + r], values[:, 1 + r:1 + 2 * r],
+                    values[:, 1 + 2 * r:1 + 3 * r] != 0, logged[:, :r * kt].reshape(len(values), r, kt),
+                    logged[:, r * kt:].reshape(len(values), r, ks), error)
+
+    def row(self, request: RowRequest) -> Rows:
+        """One row of the current state, recorded by the plugin (one force evaluation)."""
+        recorder = self._recorder_for(request)
+        recorder.record(self.context)
+        self._evaluated_at = self.step_count
+        return self._rows(recorder, request)
+
+    def advance(self, n_steps: int, interval: int, request: RowRequest) -> Rows:
+        """As :meth:`Engine.advance`, with the steps and the rows taken in C++ by the plugin's
+        ShellRecorder (one call), which flags a replica as :func:`~openmm_shell.engines.records.flagged_replicas`
+        does or more often (a triangle within 1e-8 of edge-on counts as inverted)."""
+        recorder = self._recorder_for(request)
+        try:
+            self.step_count += recorder.step(self.context, self.integrator, int(n_steps), int(interval))
+        except mm.OpenMMException as exc:
+            self.step_count = self.context.getStepCount()
+            return self._rows(recorder, request, exc)
+        rows = self._rows(recorder, request)
+        at_row = len(rows) > 0 and rows.steps[-1] == self.step_count
+        self._evaluated_at = self.step_count if at_row else None  # a row evaluates the force at its positions
+        return rows
 
     def counters(self) -> dict[str, Any]:
         traffic = {"host_transfer_calls": self.host_traffic["calls"], "host_transfer_bytes": self.host_traffic["bytes"]}

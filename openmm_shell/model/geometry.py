@@ -54,6 +54,25 @@ def enclosed_volume(positions: np.ndarray, triangles: np.ndarray) -> float:
     return float(np.einsum("ij,ij->", a, np.cross(b, c)) / 6.0)
 
 
+def inverted_triangles(positions: np.ndarray, area_vectors: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Which triangles of each shell point inward: n . (r_a - o) < 0, o the shell's centroid
+    (n is perpendicular to the triangle's plane, so any corner r_a gives n . (centroid - o)).
+
+    Parameters
+    ----------
+    positions : (R, N, 3) float64 array, length units
+    area_vectors : (R, T, 3) float64 array, a_i n_i, length^2
+    triangles : (T, 3) int array
+
+    Returns
+    -------
+    (R, T) bool array
+        Each row is computed alone (row-wise sums), so one shell's answer does not depend on R.
+    """
+    offsets = positions[:, triangles[:, 0]] - positions.mean(axis=1)[:, None, :]
+    dots = np.einsum("ij,ij->i", area_vectors.reshape(-1, 3), offsets.reshape(-1, 3))
+    return dots.reshape(len(positions), -1) < 0
+
 
 def orient_outward(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """Triangles (T, 3) int64 with those whose normal points toward the origin flipped (valid

@@ -19,6 +19,9 @@ NativeFrictionLeapfrogIntegrator : type or None
     ``openmm.Integrator`` subclass: the friction leapfrog of Eqs. 5-6 (the C++
     ``FrictionLeapfrogIntegrator``, renamed so as not to clash with the package's CustomIntegrator
     of that name).  None when not AVAILABLE.
+ShellRecorder : type or None
+    Records a run's rows in C++ while a Context steps (areas, pressures, chosen triangle areas and
+    spring lengths, and a flag per shell for the run's checks).  None when not AVAILABLE.
 LIBRARY_DIR : str
     The folder holding the compiled libraries ("" when not AVAILABLE).
 PLATFORMS : tuple of str
@@ -44,7 +47,7 @@ import openmm
 from openmm_shell.platforms import NATIVE_PLATFORMS, OPTIONAL_NATIVE_PLATFORMS
 
 __all__ = ["AVAILABLE", "UNAVAILABLE_REASON", "LIBRARY_DIR", "PLATFORMS", "GPU_UNAVAILABLE", "ShellForce",
-           "NativeFrictionLeapfrogIntegrator"]
+           "NativeFrictionLeapfrogIntegrator", "ShellRecorder"]
 
 #: The kernel libraries built on every machine (one per platform of
 #: :data:`openmm_shell.platforms.NATIVE_PLATFORMS`), and the optional GPU ones by platform: the file
@@ -117,11 +120,13 @@ if _module is not None:
     LIBRARY_DIR: str = os.path.dirname(os.path.abspath(_module.__file__))
     ShellForce = _module.ShellForce
     NativeFrictionLeapfrogIntegrator = _module.NativeFrictionLeapfrogIntegrator
+    ShellRecorder = _module.ShellRecorder
     _gpu, GPU_UNAVAILABLE = _load_gpu(LIBRARY_DIR)
     PLATFORMS: tuple[str, ...] = (*NATIVE_PLATFORMS, *_gpu)
 else:
     LIBRARY_DIR = ""
     ShellForce = None
     NativeFrictionLeapfrogIntegrator = None
+    ShellRecorder = None
     PLATFORMS = ()
     GPU_UNAVAILABLE = dict.fromkeys(GPU_LIBRARIES, UNAVAILABLE_REASON)

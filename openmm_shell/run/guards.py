@@ -9,6 +9,7 @@ from contextlib import contextmanager
 import numpy as np
 import openmm as mm
 
+from openmm_shell.model.geometry import inverted_triangles
 from openmm_shell.model.network import ShellNetwork, spring_lengths, triangle_area_vectors
 
 
@@ -121,53 +122,3 @@ class ShellGuard:
             raise BlowUpError(f"{where}: triangle {t} has stayed inverted since t = {self.inverted_since[t]:g} - "
                               "the network folded; lower integrator.dt or excitations.stiffness, or raise "
                               "guards.max_inverted_time")
-
-
-def replicas_to_check(guards: list[ShellGuard], positions: np.ndarray, areas: np.ndarray, pressures: np.ndarray,
-                      area_vectors: np.ndarray) -> np.ndarray:
-    """The replicas whose guard must run in full at this row, found for all replicas at once.
-
-    A :class:`ShellGuard` passes a configuration without changing its state when every position is
-    finite, the pressure is not negative, the area is within bounds and no triangle is inverted
-    while none was before; this tests those conditions for every replica with the guard's own
-    arithmetic (:func:`inverted_triangles`), so a replica left out is one its guard would have passed.
-
-    Parameters
-    ----------
-    guards : list of R ShellGuard
-    positions : (R, N, 3) float64 array, nm
-    areas, pressures : (R,) float64 arrays, nm^2 and energy / nm^3
-    area_vectors : (R, T, 3) float64 array, the outward a_i n_i of each triangle, nm^2
-
-    Returns
-    -------
-    (K,) int64 array
-        Replica indices in increasing order.
-    """
-    low = np.array([g.min_area for g in guards])
-    high = np.array([g.max_area for g in guards])
-    flagged = ~np.isfinite(positions).all(axis=(1, 2)) | ~np.isfinite(areas) | (pressures < 0)
-    flagged |= (areas > high) | (areas < low)
-    flagged |= np.array([g.tracking for g in guards], dtype=bool)
-    flagged |= inverted_triangles(positions, area_vectors, guards[0].network.triangles).any(axis=1)
-    return np.flatnonzero(flagged)
-
-
-def inverted_triangles(positions: np.ndarray, area_vectors: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """Which triangles of each replica point inward: n . (r_a - o) < 0, o the replica's centroid
-    (n is perpendicular to the triangle's plane, so any corner r_a gives n . (centroid - o)).
-
-    Parameters
-    ----------
-    positions : (R, N, 3) float64 array, nm
-    area_vectors : (R, T, 3) float64 array, a_i n_i, nm^2
-    triangles : (T, 3) int array
-
-    Returns
-    -------
-    (R, T) bool array
-        Each row is computed alone (row-wise sums), so one replica's answer does not depend on R.
-    """
-    offsets = positions[:, triangles[:, 0]] - positions.mean(axis=1)[:, None, :]
-    dots = np.einsum("ij,ij->i", area_vectors.reshape(-1, 3), offsets.reshape(-1, 3))
-    return dots.reshape(len(positions), -1) < 0

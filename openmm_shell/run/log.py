@@ -15,14 +15,16 @@ there. A big shell's run that logs more than
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
 import numpy as np
 
-from openmm_shell.model.network import ShellNetwork, spring_lengths
+from openmm_shell.engines.records import Rows
+from openmm_shell.model.network import ShellNetwork
 from openmm_shell.run.binlog import BINARY_FILES, BINARY_VALUES, BinaryLog
-from openmm_shell.run.guards import BlowUpError, ShellGuard, replicas_to_check
+from openmm_shell.run.guards import BlowUpError, ShellGuard
 
 
 class RunLog:
@@ -55,7 +57,6 @@ class RunLog:
         self.replica_column = replicas > 1
         self.events_written = 0 if resume is None else resume["events_written"]
         self.last_areas: np.ndarray | None = None  # each replica's area in the last row written
-        self.logged_springs = network.springs[pick["springs"]]
         self.files: dict[str, IO[str]] = {}
         self.binary: dict[str, BinaryLog] = {}
         if len(pick["triangles"]) + len(pick["springs"]) > BINARY_VALUES:
@@ -80,38 +81,61 @@ class RunLog:
     def _write(self, name: str, text: str) -> None:
         self.files[name].write(text)  # flushed with its batch (see sizes)
 
-    def row(self, step: int, positions: np.ndarray, area_vectors: np.ndarray, areas: np.ndarray,
-            pressures: np.ndarray, triangle_areas: np.ndarray, n_excited: np.ndarray) -> None:
-        """Check each replica at ``step`` with its guard, then write its row.
+    def rows(self, rows: Rows, n_excited: np.ndarray, state: Callable[[], tuple[np.ndarray, np.ndarray]]) -> None:
+        """Write the rows an engine recorded (:meth:`~openmm_shell.engines.base.Engine.advance`).
+
+        Only the last row can hold a flagged replica. Its flagged replicas, and those whose guard
+        tracks an inversion, first pass their guards in full, with the positions and area vectors
+        of ``state()``, the engine at that row; a guard that trips raises :class:`BlowUpError`
+        after the rows before it are written (and the events up to them).
 
         Parameters
         ----------
-        step : int
-        positions : (R, N, 3) float64 array, nm
-        area_vectors : (R, T, 3) float64 array, the outward a_i n_i of each triangle, nm^2
-        areas, pressures : (R,) float64 arrays, each replica's total area (nm^2) and the pressure
-            acting on it (energy / nm^3), as its engine reports them
-            (:meth:`~openmm_shell.engines.base.Engine.row_values`)
-        triangle_areas : (R, k) float64 array, the magnitudes a_i of the logged triangles, nm^2
-        n_excited : (R,) int array, the springs excited at ``step``
+        rows : Rows
+        n_excited : (S, R) int array, the springs excited at each row's step
+        state : callable returning the positions (R, N, 3) float64, nm, and the area vectors
+            (R, T, 3) float64, nm^2, of the engine now
         """
-        t = step * self.dt
-        for r in replicas_to_check(self.guards, positions, areas, pressures, area_vectors).tolist():
+        if not len(rows):
+            return
+        last = len(rows) - 1
+        check = rows.flagged[last] | np.array([guard.tracking for guard in self.guards])
+        if not check.any():
+            self._write_rows(rows, n_excited)
+            return
+        self._write_rows(rows[:last], n_excited[:last])
+        positions, vectors = state()
+        step = int(rows.steps[last])
+        for r in np.flatnonzero(check).tolist():
             try:
-                self.guards[r](step, t, positions[r], float(areas[r]), float(pressures[r]), area_vectors[r])
+                self.guards[r](step, step * self.dt, positions[r], float(rows.areas[last, r]),
+                               float(rows.pressures[last, r]), vectors[r])
             except BlowUpError as exc:
+                if last:
+                    self.events_upto(int(rows.steps[last - 1]))
                 raise BlowUpError(f"replica {r}: {exc}" if self.replica_column else str(exc)) from None
-        logged = [triangle_areas, spring_lengths(positions, self.logged_springs)]
+        self._write_rows(rows[last:], n_excited[last:])
+
+    def _write_rows(self, rows: Rows, n_excited: np.ndarray) -> None:
+        """Append rows to area.csv (and the binary logs), without checks."""
+        if not len(rows):
+            return
+        times = (rows.steps * self.dt).tolist()
+        columns = [rows.areas[..., None], rows.pressures[..., None]]
         if self.binary:
-            for log, block in zip(self.binary.values(), logged, strict=True):
-                log.append(t, block)
-            logged = []
-        values = np.column_stack([areas, pressures, *logged]).tolist()
+            for t, triangles, springs in zip(times, rows.triangle_areas, rows.spring_lengths, strict=True):
+                for log, block in zip(self.binary.values(), (triangles, springs), strict=True):
+                    log.append(t, block)
+        else:
+            columns += [rows.triangle_areas, rows.spring_lengths]
+        values = np.concatenate(columns, axis=2).tolist()
         excited = np.asarray(n_excited).tolist()
+        replica = self.replica_column
         self._write("area.csv", "".join(
-            f"{t!r}," + (f"{r}," if self.replica_column else "") + f"{row[0]!r},{row[1]!r},{excited[r]}"
-            + "".join(f",{v!r}" for v in row[2:]) + "\n" for r, row in enumerate(values)))
-        self.last_areas = areas
+            f"{t!r}," + (f"{r}," if replica else "") + f"{row[0]!r},{row[1]!r},{excited[i][r]}"
+            + "".join(f",{v!r}" for v in row[2:]) + "\n"
+            for i, t in enumerate(times) for r, row in enumerate(values[i])))
+        self.last_areas = rows.areas[-1]
 
     def events_upto(self, step: int) -> None:
         """Append the excitation actions due at or before ``step`` not yet written."""

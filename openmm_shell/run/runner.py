@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import openmm as mm
 
+from openmm_shell.engines.records import RowRequest, Rows
 from openmm_shell.model.excitations import merged_events
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.run.build import (
@@ -63,6 +64,10 @@ __all__ = ["Run", "RunError", "resume_run", "resumed_run", "run_scene", "start_r
 
 #: The longest stretch of steps between two looks at the wall clock (checkpoints, progress).
 MAX_CHUNK = 2000
+#: Vertex-steps (replicas x vertices x steps) between two looks at the wall clock, at most: a
+#: fraction of a second on one core (0.1 s natively), whatever the size of the run (a count of
+#: steps, not a time, so that the stretches do not depend on the machine).
+LOOK_WORK = 2_000_000
 
 
 class Run:
@@ -126,7 +131,8 @@ class Run:
         self.engine.set_state(positions, velocities)
         self._open_outputs(resume=None)
         try:
-            self._record(0)
+            with divergence_stops(self.engine.context.getStepCount, self.dt):
+                self._record(self.engine.row(self.request))
         except BlowUpError as exc:
             self._finish("failed", str(exc), 0.0, 0)
             raise
@@ -195,8 +201,9 @@ class Run:
         """Open the logs and the trajectory (appending after truncation to the checkpoint's
         sizes on resume)."""
         events = None if self.scene["excitations"]["mode"] == "none" else merged_events(self.timelines)
-        self.log = RunLog(self.out, self.network, self.replicas, self.dt, logged_indices(self.scene, self.network),
-                          self.guards, events, resume)
+        pick = logged_indices(self.scene, self.network)
+        self.log = RunLog(self.out, self.network, self.replicas, self.dt, pick, self.guards, events, resume)
+        self.request = RowRequest(pick["triangles"], pick["springs"], self.guards[0].min_area, self.guards[0].max_area)
         trajectory = self.scene["output"]["trajectory_interval"]
         self.frame_interval = steps_of(trajectory, self.dt) if trajectory > 0 else 0
         if self.frame_interval:
@@ -226,17 +233,19 @@ class Run:
         every = steps_of(run["checkpoint_interval"], self.dt) or self.total_steps
         wall_every = run["checkpoint_wall"] or float("inf")
         interval = steps_of(self.scene["output"]["interval"], self.dt)
+        look = max(1, min(MAX_CHUNK, LOOK_WORK // (self.replicas * self.network.n_vertices)))
         first_step = self.engine.step_count
         bar = progress_bar(self.total_steps, self.dt, first_step, self.progress)
         started = last_checkpoint = time.perf_counter()
         try:
             while (step := self.engine.step_count) < self.total_steps:
-                stops = [self.total_steps, step + MAX_CHUNK] + [(step // k + 1) * k
-                                                                for k in (interval, every, self.frame_interval) if k]
+                # Rows are recorded by the engine on the way; one row at a time while a guard tracks an inversion.
+                row_stop = interval if any(guard.tracking for guard in self.guards) else 0
+                stops = [self.total_steps, step + look] + [(step // k + 1) * k
+                                                                for k in (row_stop, every, self.frame_interval) if k]
                 with divergence_stops(self.engine.context.getStepCount, self.dt):  # in a step or a row's readout
-                    self.engine.step(min(stops) - step)
+                    self._record(self.engine.advance(min(stops) - step, interval, self.request))
                     step = self.engine.step_count
-                    self._record(step, log=step % interval == 0)
                 now = time.perf_counter()
                 if step % every == 0 or now - last_checkpoint >= wall_every:
                     self.checkpoint(now - started)
@@ -256,23 +265,26 @@ class Run:
         self.checkpoint(time.perf_counter() - started)
         return self._finish("completed", None, time.perf_counter() - started, first_step)
 
-    def _record(self, step: int, log: bool = True) -> None:
-        """The records of ``step``: the guarded area rows (when ``log``), the excitation actions
-        due by then, and a trajectory frame at its interval (at t = 0 only with output.trajectory_t0)."""
-        frame = (self.dcd is not None and step % self.frame_interval == 0
-                 and (step > 0 or self.scene["output"]["trajectory_t0"]))
-        if log or frame:
-            positions = self.engine.positions()
-            if log:  # a diverging shell overflows the areas: the guards say so in one line, NumPy need not
-                with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                    vectors = self.engine.area_vectors(positions)
-                    areas, pressures = self.engine.row_values(vectors)
-                    logged = self.engine.triangle_areas(vectors[:, self.log.pick["triangles"]])
-                    self.log.row(step, positions, vectors, areas, pressures, logged,
-                                 self.engine.n_excited(np.array([step]))[0])
-            if frame:
-                self.dcd.write(positions[0])
+    def _record(self, rows: Rows) -> None:
+        """The records up to the engine's step: the guarded area rows the engine recorded, then (when
+        it stepped on without an error) a trajectory frame at its interval (at t = 0 only with
+        output.trajectory_t0) and the excitation actions due by then."""
+        self.log.rows(rows, self.engine.n_excited(rows.steps), self._state)
+        if rows.error is not None:
+            if len(rows):
+                self.log.events_upto(int(rows.steps[-1]))
+            raise rows.error
+        step = self.engine.step_count
+        if (self.dcd is not None and step % self.frame_interval == 0
+                and (step > 0 or self.scene["output"]["trajectory_t0"])):
+            self.dcd.write(self.engine.positions()[0])
         self.log.events_upto(step)
+
+    def _state(self) -> tuple[np.ndarray, np.ndarray]:
+        """The engine's positions (R, N, 3) and area vectors (R, T, 3) now, for the guards' full checks."""
+        positions = self.engine.positions()
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # a diverging shell: the guards say so
+            return positions, self.engine.area_vectors(positions)
 
     def checkpoint(self, wall_this_session: float) -> None:
         """Write ``checkpoint.json`` atomically (temporary file, then rename): the engine's

@@ -3,7 +3,9 @@
 ``python -m openmm_shell.tools.bench_timed_run TIMINGS.json run SCENE ...`` runs the command line
 after ``TIMINGS.json`` through :func:`openmm_shell.cli.main`, as ``openmm-shell`` does, and writes
 to TIMINGS.json the seconds spent in each part: ``equilibration`` (the run's equilibration),
-``stepping`` (the engine's steps), ``logging`` (records, checkpoints and the summary) and
+``stepping`` (the engine's :meth:`~openmm_shell.engines.base.Engine.advance`: its steps and the rows
+it records on the way, in C++ for the native engine), ``logging`` (the rows' checks and writing,
+trajectory frames, checkpoints and the summary) and
 ``in_process`` (from the start of this module to the end of the run). What the process spent
 before (the interpreter's start) the caller measures from outside.
 """
@@ -47,7 +49,7 @@ def timed_main(argv: list[str]) -> tuple[int, dict[str, float]]:
 
     def build_timed_engine(run: runner.Run) -> None:
         build_engine(run)
-        run.engine.step = timed(run.engine.step, totals, "stepping")
+        run.engine.advance = timed(run.engine.advance, totals, "stepping")
 
     runner.Run._build_engine = build_timed_engine
     status = cli.main(argv)

@@ -16,6 +16,8 @@
 #include "openmm/RPMDMonteCarloBarostat.h"
 #include "ShellForce.h"
 #include "FrictionLeapfrogIntegrator.h"
+#include "ShellRecorder.h"
+#include <climits>
 #include <vector>
 %}
 
@@ -44,6 +46,31 @@ import openmm
     for (size_t i = 0; i < $1.size(); i++)
         PyTuple_SET_ITEM($result, i, PyFloat_FromDouble($1[i]));
 }
+
+/* A sequence of Python ints -> const std::vector<int>& (the recorder's triangles and springs). */
+%typemap(in) const std::vector<int>& (std::vector<int> values) {
+    PyObject* sequence = PySequence_Fast($input, "expected a sequence of integers");
+    if (sequence == NULL)
+        SWIG_fail;
+    const Py_ssize_t size = PySequence_Fast_GET_SIZE(sequence);
+    values.reserve(size);
+    for (Py_ssize_t i = 0; i < size; i++) {
+        const long value = PyLong_AsLong(PySequence_Fast_GET_ITEM(sequence, i));
+        if ((value == -1 && PyErr_Occurred()) || value < INT_MIN || value > INT_MAX) {
+            Py_DECREF(sequence);
+            if (!PyErr_Occurred())
+                PyErr_SetString(PyExc_OverflowError, "an index does not fit a 32-bit integer");
+            SWIG_fail;
+        }
+        values.push_back((int) value);
+    }
+    Py_DECREF(sequence);
+    $1 = &values;
+}
+%typemap(typecheck, precedence=SWIG_TYPECHECK_INT32_ARRAY) const std::vector<int>& {
+    $1 = PySequence_Check($input) ? 1 : 0;
+}
+%typemap(doctype) const std::vector<int>& "sequence of int";
 
 /* Several output arguments -> a tuple. */
 %define OUTPUT_TUPLE(method)
@@ -88,6 +115,10 @@ OUTPUT_TUPLE(OpenMMShell::ShellForce::getWindowParameters)
 %ignore OpenMMShell::ShellForce::TriangleInfo;
 %ignore OpenMMShell::ShellForce::SpringInfo;
 %ignore OpenMMShell::ShellForce::WindowInfo;
+/* The recorder refers to its force: keep the force alive as long as the recorder. */
+%pythonappend OpenMMShell::ShellRecorder::ShellRecorder %{
+    self._force = force
+%}
 %rename(NativeFrictionLeapfrogIntegrator) OpenMMShell::FrictionLeapfrogIntegrator;
 
 %extend OpenMMShell::ShellForce {
@@ -130,3 +161,4 @@ OUTPUT_TUPLE(OpenMMShell::ShellForce::getWindowParameters)
 
 %include "ShellForce.h"
 %include "FrictionLeapfrogIntegrator.h"
+%include "ShellRecorder.h"

@@ -15,6 +15,7 @@
 
 #include "FrictionLeapfrogIntegrator.h"
 #include "ShellForce.h"
+#include "ShellRecorder.h"
 #include "openmm/Context.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/Platform.h"
@@ -438,6 +439,66 @@ inline void testThermalNoise(Platform& platform, const Properties& properties, d
     ASSERT(end[0][0][0] != end[2][0][0]);
 }
 
+/** A ShellRecorder's rows: taken at the multiples of the interval while stepping, each shell's area and
+ * pressure as the force reports them, the chosen triangles' areas and springs' lengths from the positions
+ * (to the bit, as NumPy computes them), and the flags: a shell with a vertex pushed through its centre
+ * (inverted triangles) or beyond the area bounds is flagged, and step() stops after that row. */
+inline void testRecorder(Platform& platform, const Properties& properties, double /*tolerance*/) {
+    System system;
+    ShellForce* force = new ShellForce();
+    const Mesh mesh = sphereMesh(1, 1.2);
+    vector<Vec3> positions = addShells(system, *force, mesh, 3, 0.1);
+    force->setShellFeedback(0, -1, 0.1, 15.0, 40.0);
+    system.addForce(force);
+    FrictionLeapfrogIntegrator integrator(0.001, 1.0);
+    Context context(system, integrator, platform, properties);
+    context.setPositions(positions);
+    const int T = (int) mesh.triangles.size()/3, M = (int) mesh.edges.size(), N = (int) mesh.positions.size();
+    const vector<int> triangles = {0, T+5, 2*T+T-1}, springs = {3, M+7};
+    ShellRecorder recorder(*force, triangles, springs, 1.0, 100.0);
+    ASSERT_EQUAL(1+3*3+3+2, recorder.getRowSize());
+    ASSERT_EQUAL(25, recorder.step(context, integrator, 25, 10));
+    ASSERT_EQUAL(2, recorder.getNumRows());
+    recorder.clearRows();
+    ASSERT_EQUAL(5, recorder.step(context, integrator, 5, 10));  // to step 30: one row
+    vector<double> row = recorder.getRows();
+    ASSERT_EQUAL(30.0, row[0]);
+    const vector<Vec3> x = context.getState(State::Positions).getPositions();
+    const vector<double> areas = force->getShellAreas(context), pressures = force->getShellPressures(context);
+    for (int s = 0; s < 3; s++) {
+        ASSERT_EQUAL(areas[s], row[1+s]);
+        ASSERT_EQUAL(pressures[s], row[4+s]);
+        ASSERT_EQUAL(0.0, row[7+s]);
+    }
+    for (int i = 0; i < 3; i++) {
+        int shell, a, b, c;
+        force->getTriangleParameters(triangles[i], shell, a, b, c);
+        const Vec3 u = x[b]-x[a], v = x[c]-x[a];
+        const Vec3 n(0.5*(u[1]*v[2]-u[2]*v[1]), 0.5*(u[2]*v[0]-u[0]*v[2]), 0.5*(u[0]*v[1]-u[1]*v[0]));
+        ASSERT_EQUAL(std::sqrt((n[0]*n[0]+n[1]*n[1])+n[2]*n[2]), row[10+i]);
+    }
+    for (int i = 0; i < 2; i++) {
+        int a, b;
+        double stiffness, restLength;
+        force->getSpringParameters(springs[i], a, b, stiffness, restLength);
+        const Vec3 d = x[a]-x[b];
+        ASSERT_EQUAL(std::sqrt((d[0]*d[0]+d[1]*d[1])+d[2]*d[2]), row[13+i]);
+    }
+    vector<Vec3> folded = x;
+    folded[N] = folded[N]*(-0.5)+Vec3(10.0, 0, 0)*1.5;  // shell 1's first vertex through its centre (shell 1 sits at x = 10)
+    for (int i = 2*N; i < 3*N; i++)
+        folded[i] = (folded[i]-Vec3(20.0, 0, 0))*3.0+Vec3(20.0, 0, 0);  // shell 2 swollen to 9 times its area
+    context.setPositions(folded);
+    recorder.clearRows();
+    ASSERT_EQUAL(1, recorder.step(context, integrator, 15, 1));  // stops after the first, flagged, row
+    row = recorder.getRows();
+    ASSERT_EQUAL(0.0, row[7]);
+    ASSERT_EQUAL(1.0, row[8]);
+    ASSERT_EQUAL(1.0, row[9]);
+    ASSERT(recorder.record(context));
+    ASSERT_EQUAL(2, recorder.getNumRows());
+}
+
 /** Load OpenMM's own platforms (CPU, OpenCL, ... from the wheel's plugin folder) and then the given
  * kernel libraries of the plugin, as openmm_shell.native does in Python (Reference first, so that a
  * platform derived from it gets only the kernels it lacks). */
@@ -457,6 +518,7 @@ inline int runAll(Platform& platform, const Properties& properties, double toler
         {"integrator steps with unequal masses", testIntegratorStepWithUnequalMasses},
         {"a shell of 8192 triangles against Reference", testLargeShellMatchesReference},
         {"thermal noise: <m v^2> = kT, seeded", testThermalNoise},
+        {"recorded rows and flags", testRecorder},
     };
     int failed = 0;
     for (const auto& c : cases) {

@@ -1,0 +1,112 @@
+"""The rows an engine records for a run's log: what a row holds (:class:`RowRequest`), a batch of
+rows (:class:`Rows`), and the flag that sends a replica's row to the run's full checks.
+
+An engine records rows while it steps (:meth:`~openmm_shell.engines.base.Engine.advance`): each
+replica's area and pressure as its force applied them, the areas of chosen triangles and the
+lengths of chosen springs. A replica is *flagged* in a row when the run's guard
+(:class:`~openmm_shell.run.guards.ShellGuard`) might not pass it unchanged: a position, the area or
+the pressure not finite, a negative pressure, the area outside the guard's bounds, or a triangle
+that points inward. The engine stops after the first row with a flagged replica, so that the run
+can check that row in full with the engine at its positions; every other row is written as it is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from openmm_shell.model.geometry import inverted_triangles
+
+
+@dataclass(frozen=True)
+class RowRequest:
+    """What a logged row holds beside each replica's area and pressure, and the area bounds that flag it.
+
+    Attributes
+    ----------
+    triangles : (kt,) int64 array
+        The network's triangles whose areas a row holds.
+    springs : (ks,) int64 array
+        The network's springs whose lengths a row holds.
+    min_area, max_area : float
+        A replica whose area lies outside [min_area, max_area] is flagged, length^2.
+    """
+
+    triangles: np.ndarray
+    springs: np.ndarray
+    min_area: float
+    max_area: float
+
+
+@dataclass(frozen=True)
+class Rows:
+    """S recorded rows of R replicas, in step order.
+
+    Attributes
+    ----------
+    steps : (S,) int64 array
+        The step count of each row.
+    areas, pressures : (S, R) float64 arrays
+        Each replica's total area (length^2) and the pressure acting on it (energy / length^3).
+    flagged : (S, R) bool array
+        Replicas that the run must check in full (only the last row can have one).
+    triangle_areas : (S, R, kt) float64 array
+        The areas a_i of the requested triangles, length^2.
+    spring_lengths : (S, R, ks) float64 array
+        The lengths of the requested springs, length.
+    error : Exception or None
+        What stopped the stepping after these rows (OpenMM refusing a NaN position), to be raised
+        once they are written.
+    """
+
+    steps: np.ndarray
+    areas: np.ndarray
+    pressures: np.ndarray
+    flagged: np.ndarray
+    triangle_areas: np.ndarray
+    spring_lengths: np.ndarray
+    error: Exception | None = None
+
+    def __len__(self) -> int:
+        return len(self.steps)
+
+    @classmethod
+    def join(cls, rows: list[Rows], replicas: int, request: RowRequest, error: Exception | None = None) -> Rows:
+        """The rows of several batches, one after the other (none: an empty batch)."""
+        if not rows:
+            empty = np.empty((0, replicas))
+            return cls(np.empty(0, np.int64), empty, empty, empty.astype(bool),
+                       np.empty((0, replicas, len(request.triangles))), np.empty((0, replicas, len(request.springs))),
+                       error)
+        return cls(*(np.concatenate([getattr(r, name) for r in rows]) for name in
+                     ("steps", "areas", "pressures", "flagged", "triangle_areas", "spring_lengths")), error)
+
+    def __getitem__(self, part: slice) -> Rows:
+        """The rows of a slice (without the error)."""
+        return Rows(self.steps[part], self.areas[part], self.pressures[part], self.flagged[part],
+                    self.triangle_areas[part], self.spring_lengths[part])
+
+
+def flagged_replicas(positions: np.ndarray, area_vectors: np.ndarray, areas: np.ndarray, pressures: np.ndarray,
+                     request: RowRequest, triangles: np.ndarray) -> np.ndarray:
+    """Which replicas a row flags (see the module's docstring), found for all replicas at once with the
+    guard's own arithmetic (:func:`~openmm_shell.model.geometry.inverted_triangles`).
+
+    Parameters
+    ----------
+    positions : (R, N, 3) float64 array, length
+    area_vectors : (R, T, 3) float64 array, the outward a_i n_i of each triangle, length^2
+    areas, pressures : (R,) float64 arrays, length^2 and energy / length^3
+    request : RowRequest
+        Its area bounds.
+    triangles : (T, 3) int array
+        The network's triangles.
+
+    Returns
+    -------
+    (R,) bool array
+    """
+    flagged = ~np.isfinite(positions).all(axis=(1, 2)) | ~np.isfinite(areas) | ~np.isfinite(pressures)
+    flagged |= (pressures < 0) | (areas > request.max_area) | (areas < request.min_area)
+    return flagged | inverted_triangles(positions, area_vectors, triangles).any(axis=1)

@@ -1,0 +1,103 @@
+#ifndef OPENMM_SHELL_SHELLRECORDER_H_
+#define OPENMM_SHELL_SHELLRECORDER_H_
+
+/* -------------------------------------------------------------------------- *
+ * OpenMMShell: elastic shells swollen by hydrostatic pressure                 *
+ * -------------------------------------------------------------------------- */
+
+#include "ShellForce.h"
+#include "openmm/Context.h"
+#include "openmm/Integrator.h"
+#include "internal/windowsExportShell.h"
+#include <vector>
+
+namespace OpenMMShell {
+
+/**
+ * Rows of a run's log, recorded in C++ while a Context steps: per row, each shell's area and pressure as
+ * the ShellForce computed and applied them, the areas of chosen triangles, the lengths of chosen springs,
+ * and whether the row needs the run's full checks.
+ *
+ * A row is recorded at the Context's current positions: one force evaluation there (the energy's), then
+ * the force's getShellAreas() and getShellPressures() and, from the positions, for each chosen triangle
+ * |a_i n_i| with a_i n_i = (b - a) x (c - a) / 2, and for each chosen spring |r_1 - r_2|, computed as
+ * NumPy computes them (the components of the cross product, then the halving, then
+ * sqrt((x*x + y*y) + z*z)), so that a log written from these rows has the bytes of one written from
+ * the positions on the host.
+ *
+ * A shell is flagged in a row when one of its positions, its area or its pressure is not finite, its
+ * pressure is negative, its area lies outside [minArea, maxArea], or one of its triangles may point
+ * inward: n . (r_a - o) <= 1e-8 |a_i n_i|_1 (|r_a|_1 + |o|_1), with r_a the triangle's first vertex and o
+ * the mean position of the shell's vertices.  The margin makes the inward test a superset of the exact
+ * one whatever the order in which o is summed, so a shell not flagged is one that every check of its row
+ * passes.  step() stops after the first row with a flagged shell, so that the caller can check that row
+ * in full with the Context at its positions.
+ *
+ * The recorder reads the force's triangles and springs when it is created: create it after the shells
+ * are complete.
+ */
+class OPENMM_EXPORT_SHELL ShellRecorder {
+public:
+    /**
+     * Create a ShellRecorder.
+     *
+     * @param force      the ShellForce whose shells are recorded
+     * @param triangles  the triangles (indices into the force's triangles) whose areas each row holds, in this order
+     * @param springs    the springs (indices into the force's springs) whose lengths each row holds, in this order
+     * @param minArea    a shell whose area is below this is flagged (nm^2; not NaN)
+     * @param maxArea    a shell whose area is above this is flagged (nm^2; not NaN, at least minArea)
+     */
+    ShellRecorder(const ShellForce& force, const std::vector<int>& triangles, const std::vector<int>& springs,
+                  double minArea, double maxArea);
+    /**
+     * Get the number of values in one row: 1 + 3 * (number of shells) + (number of triangles) + (number of springs).
+     */
+    int getRowSize() const;
+    /**
+     * Record one row of the Context's current state (one force evaluation).
+     *
+     * @param context  a Context whose System holds the force
+     * @return whether a shell is flagged in the row
+     */
+    bool record(OpenMM::Context& context);
+    /**
+     * Take steps with an integrator, recording a row whenever the Context's step count reaches a
+     * multiple of interval, and stop after the first row with a flagged shell.  If the integrator
+     * throws (OpenMM's platforms refuse a NaN position before a step), the rows recorded before are
+     * kept.
+     *
+     * @param context     a Context whose System holds the force, stepped by integrator
+     * @param integrator  the Context's integrator
+     * @param steps       the number of steps to take, at least 0
+     * @param interval    the steps between two rows, at least 1
+     * @return the number of steps taken: steps, or fewer when a row was flagged
+     */
+    int step(OpenMM::Context& context, OpenMM::Integrator& integrator, int steps, int interval);
+    /**
+     * Get the number of rows recorded since the last clearRows().
+     */
+    int getNumRows() const;
+    /**
+     * Get the rows recorded since the last clearRows(), one after the other.  Each row is its step count,
+     * then each shell's area (nm^2), each shell's pressure (kJ/mol/nm^3), each shell's flag (1 or 0), the
+     * chosen triangles' areas (nm^2) and the chosen springs' lengths (nm).
+     */
+    std::vector<double> getRows() const;
+    /**
+     * Forget the rows recorded.
+     */
+    void clearRows();
+private:
+    const ShellForce& force;
+    int numShells;
+    double minArea, maxArea;
+    std::vector<int> triangleParticles;            // 3 per triangle of the force
+    std::vector<int> shellTriangleStart, shellTriangles; // each shell's triangles
+    std::vector<int> shellParticleStart, shellParticles; // each shell's vertices
+    std::vector<int> loggedTriangles, loggedSpringParticles;
+    std::vector<double> rows;
+};
+
+} // namespace OpenMMShell
+
+#endif /*OPENMM_SHELL_SHELLRECORDER_H_*/
