@@ -61,7 +61,8 @@ def device_pressure_recorder(engine) -> list[np.ndarray]:
 @pytest.mark.parametrize("mode", ["negative", "positive"])
 def test_logged_pressure_is_the_pressure_the_device_used(tmp_path, engine, mode):
     """Feedback with excitations, every step logged (R = 2, or 1 for per-event): each row's
-    pressure equals the one the device's force used at that step, to 1e-13."""
+    pressure equals the one the device's force used at that step, bit for bit (a law recomputed
+    from the host's area would differ in the last bits)."""
     replicas = 1 if engine == "per-event" else 2
     run = started(tmp_path, f"feedback-{mode}", REFERENCE, f'integrator.engine="{engine}"', "run.equilibrate=20.0",
                   "run.duration=3.0", "output.interval=0.01", f"run.replicas={replicas}", "run.seed=3")
@@ -70,7 +71,7 @@ def test_logged_pressure_is_the_pressure_the_device_used(tmp_path, engine, mode)
     rows = np.genfromtxt(tmp_path / "area.csv", delimiter=",", names=True)
     logged = rows["pressure"].reshape(-1, replicas)  # one row per step and replica
     assert logged.shape == (301, replicas) and len(used) == 300
-    np.testing.assert_allclose(logged[:-1], np.array(used), rtol=1e-13, atol=0)
+    np.testing.assert_array_equal(logged[:-1], np.array(used))
     assert np.ptp(logged) > 1e-4  # the excitations moved the area, the feedback the pressure
 
 

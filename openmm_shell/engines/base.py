@@ -157,13 +157,9 @@ class Engine(ABC):
     def row_values(self, area_vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Total area A_r and pressure p_r of each replica for a logged row at the current positions,
         given their :meth:`area_vectors` (R, T, 3): two (R,) float64 arrays, length^2 and energy /
-        length^3. Here the sum of :meth:`triangle_areas` and p, or the feedback law of that sum (the
-        bytes the logs of the Custom* engines were recorded with); an engine whose force reports
-        what it applied returns that."""
-        totals = self.triangle_areas(area_vectors).sum(axis=1)
-        if self.feedback is None:
-            return totals, np.full(self.replicas, self.pressure)
-        return totals, self.feedback.pressure(totals)
+        length^3. Here the sum of :meth:`triangle_areas` and :meth:`pressures`, the pressure the
+        engine's force applies (read from its Context), not a law of that sum."""
+        return self.triangle_areas(area_vectors).sum(axis=1), self.pressures()
 
     def pressures(self) -> np.ndarray:
         """The pressure of each replica at the current positions, the one the next step's force

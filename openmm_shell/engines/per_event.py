@@ -6,6 +6,16 @@ This is the design card's form: ``CustomBondForce`` springs (Eq. 8), the -3 p V
 ``CustomCompoundBondForce`` (Eq. 1), the ``FrictionLeapfrogIntegrator`` (Eqs. 5-6, with the
 feedback of Eqs. 12-13 on the device) and a reporter, all of which a user's own OpenMM script
 can use the same way (README, "Using it from a plain OpenMM script").
+
+The pressure. Without feedback the force applies the Context's parameter
+:data:`~openmm_shell.model.forces.PRESSURE`. With feedback the integrator sets that parameter at
+the start of each step, p(A) of ``energy1``, the area read-out at the positions of that step;
+between two steps the parameter still holds the pressure of the step before. So
+:meth:`PerEventEngine.pressures` reads the area read-out from the Context at the current
+positions (the same force-group evaluation as ``energy1``) and applies the integrator's feedback
+to it: the pressure the next step's force will use, bit for bit (the integrator evaluates the same
+law in double from the same energy; tests/test_pressure_readout.py checks it against the parameter
+after that step on Reference and CPU).
 """
 
 from __future__ import annotations
@@ -13,12 +23,13 @@ from __future__ import annotations
 import base64
 from typing import Any
 
+import numpy as np
 import openmm as mm
 import openmm.app as app
 
 from openmm_shell.engines.base import Engine
 from openmm_shell.engines.reporters import ExcitationReporter
-from openmm_shell.model.forces import shell_system
+from openmm_shell.model.forces import AREA_GROUP, PRESSURE, shell_system
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.model.topology import shell_topology
@@ -56,6 +67,16 @@ class PerEventEngine(Engine):
         self.excitations = ExcitationReporter(*self._reporter_arguments)
         self.simulation.reporters = [self.excitations]
         self.set_state(network.positions)
+
+    def pressures(self) -> np.ndarray:
+        """The pressure at the current positions, the one the next step's force uses: the Context's
+        pressure parameter without feedback, else the integrator's p(A) of the area read-out that
+        the next step starts from (read from the Context now): (1,) float64, energy / length^3."""
+        feedback = self.integrator.getFeedback()
+        if feedback is None:
+            return np.array([self.context.getParameter(PRESSURE)])
+        area = self.context.getState(getEnergy=True, groups={AREA_GROUP}).getPotentialEnergy()
+        return np.array([feedback.pressure(area.value_in_unit(mm.unit.kilojoule_per_mole))])
 
     def step(self, n_steps: int) -> None:
         # Simulation calls a reporter only after a step: apply what is due now (an excitation

@@ -116,8 +116,8 @@ class WindowedEngine(Engine):
 
     def pressures(self) -> np.ndarray:
         """The pressure of each replica at the current positions, the one the next step's force
-        uses (p, or p(A_r(x(n dt))) with feedback, written by the integrator into the probes):
-        (R,) float64."""
+        uses (p, or p(A_r(x(n dt))) with feedback, written by the integrator into the probes), which
+        the logged rows read (:meth:`~openmm_shell.engines.base.Engine.row_values`): (R,) float64."""
         x = self.context.getState(getPositions=True).getPositions(asNumpy=True)._value
         return np.asarray(x[self.replicas * self.network.n_vertices:, 0])
 
