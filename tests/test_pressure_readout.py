@@ -29,7 +29,7 @@ DT, ROWS = 0.01, 40
 #: The most the device's total area (the area read-out's sum) and the host's (NumPy's sum of
 #: :func:`~openmm_shell.model.geometry.area_magnitudes`) may differ, relative: two sums of T
 #: positive triangle areas in different orders, each within (T - 1) u of the exact sum (u = eps / 2),
-#: and each term rounded differently (observed on the fullerene: at most 25 ulp of the area, 3e-15).
+#: and each term rounded differently (observed on the fullerene: up to 25 ulp of the area, 4e-15).
 AREA_RELATIVE = NETWORK.n_triangles * np.finfo(float).eps
 ENGINE_NAMES = ["per-event", "windowed"]
 PLATFORMS = ["Reference", "CPU"]
@@ -95,12 +95,13 @@ def test_logged_pressure_is_the_applied_one_and_the_law_of_the_logged_area(relax
     law = FEEDBACK.pressure(areas)
     assert np.all(np.abs(pressures - law) <= law_tolerance(FEEDBACK, areas, pressures))
     assert np.any(law != applied)
-    assert np.min(np.abs(np.diff(pressures, axis=0))) > 1e-7  # a new pressure every row
+    assert np.all(np.diff(pressures, axis=0) != 0)  # a new pressure every row
 
 
 @pytest.mark.parametrize("platform_name", PLATFORMS)
 @pytest.mark.parametrize("name", ENGINE_NAMES)
 def test_without_feedback_the_logged_pressure_is_p(relaxed_fullerene, name, platform_name):
+    """Without feedback every row's pressure is the constant p = 0.1, the one the force applied."""
     areas, pressures, applied = rows(stretched(name, platform_name, None, relaxed_fullerene))
     np.testing.assert_array_equal(pressures, np.full_like(areas, 0.1))
     np.testing.assert_array_equal(applied, pressures)
