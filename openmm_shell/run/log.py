@@ -15,13 +15,14 @@ there. A big shell's run that logs more than
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
 import numpy as np
 
+from openmm_shell.engines.base import Engine
 from openmm_shell.engines.records import Rows
+from openmm_shell.model.geometry import triangle_area_vectors
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.run.binlog import BINARY_FILES, BINARY_VALUES, BinaryLog
 from openmm_shell.run.guards import BlowUpError, ShellGuard
@@ -81,35 +82,33 @@ class RunLog:
     def _write(self, name: str, text: str) -> None:
         self.files[name].write(text)  # flushed with its batch (see sizes)
 
-    def rows(self, rows: Rows, n_excited: np.ndarray, state: Callable[[], tuple[np.ndarray, np.ndarray]]) -> None:
+    def rows(self, rows: Rows, engine: Engine) -> None:
         """Write the rows an engine recorded (:meth:`~openmm_shell.engines.base.Engine.advance`).
 
         Only the last row can hold a flagged replica. Its flagged replicas, and those whose guard
-        tracks an inversion, first pass their guards in full, with the positions and area vectors
-        of ``state()``, the engine at that row; a guard that trips raises :class:`BlowUpError`
-        after the rows before it are written (and the events up to them).
-
-        Parameters
-        ----------
-        rows : Rows
-        n_excited : (S, R) int array, the springs excited at each row's step
-        state : callable returning the positions (R, N, 3) float64, nm, and the area vectors
-            (R, T, 3) float64, nm^2, of the engine now
+        tracks an inversion, first pass their guards in full, with the positions of ``engine``,
+        which is at that row, and their area vectors; a guard that trips raises
+        :class:`BlowUpError` after the rows before it are written (and the events up to them). The
+        excited springs of each row come from the engine's windows.
         """
         if not len(rows):
             return
+        n_excited = engine.n_excited(rows.steps)
         last = len(rows) - 1
         check = rows.flagged[last] | np.array([guard.tracking for guard in self.guards])
         if not check.any():
             self._write_rows(rows, n_excited)
             return
         self._write_rows(rows[:last], n_excited[:last])
-        positions, vectors = state()
+        replicas = np.flatnonzero(check)
+        positions = engine.positions()[replicas]
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # a diverging shell: the guards say so
+            vectors = triangle_area_vectors(positions, self.network.triangles)
         step = int(rows.steps[last])
-        for r in np.flatnonzero(check).tolist():
+        for k, r in enumerate(replicas.tolist()):
             try:
-                self.guards[r](step, step * self.dt, positions[r], float(rows.areas[last, r]),
-                               float(rows.pressures[last, r]), vectors[r])
+                self.guards[r](step, step * self.dt, positions[k], float(rows.areas[last, r]),
+                               float(rows.pressures[last, r]), vectors[k])
             except BlowUpError as exc:
                 if last:
                     self.events_upto(int(rows.steps[last - 1]))

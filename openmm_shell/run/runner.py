@@ -21,7 +21,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import openmm as mm
 
 from openmm_shell.engines.records import RowRequest, Rows
@@ -269,7 +268,7 @@ class Run:
         """The records up to the engine's step: the guarded area rows the engine recorded, then (when
         it stepped on without an error) a trajectory frame at its interval (at t = 0 only with
         output.trajectory_t0) and the excitation actions due by then."""
-        self.log.rows(rows, self.engine.n_excited(rows.steps), self._state)
+        self.log.rows(rows, self.engine)
         if rows.error is not None:
             if len(rows):
                 self.log.events_upto(int(rows.steps[-1]))
@@ -279,12 +278,6 @@ class Run:
                 and (step > 0 or self.scene["output"]["trajectory_t0"])):
             self.dcd.write(self.engine.positions()[0])
         self.log.events_upto(step)
-
-    def _state(self) -> tuple[np.ndarray, np.ndarray]:
-        """The engine's positions (R, N, 3) and area vectors (R, T, 3) now, for the guards' full checks."""
-        positions = self.engine.positions()
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # a diverging shell: the guards say so
-            return positions, self.engine.area_vectors(positions)
 
     def checkpoint(self, wall_this_session: float) -> None:
         """Write ``checkpoint.json`` atomically (temporary file, then rename): the engine's

@@ -3,12 +3,14 @@
 Every OpenMM platform present (Reference, CPU, OpenCL, CUDA) and every precision it supports
 (:data:`openmm_shell.platforms.PRECISIONS`) runs the paper's network (fullerene, dt 0.01, friction 6,
 p0 0.1, from the relaxed state) with and without negative feedback (Eq. 12, on device), non-periodic
-excitations and area logging (:class:`~openmm_shell.engines.reporters.AreaReporter` with its
-:class:`~openmm_shell.run.guards.ShellGuard`), the way the run loop (`openmm_shell.run.runner`) drives
-them. The NumPy :class:`~openmm_shell.model.reference.ReferenceShell` runs each workload in the same
-process; the ratio of the two rates is the figure to quote (absolute rates depend on the machine
-and on whatever else it runs). Each rate is the median of ``--repeats`` timed chunks after a
-warm-up.
+excitations and area logging (for the per-event engine its
+:class:`~openmm_shell.engines.reporters.AreaReporter` with a
+:class:`~openmm_shell.run.guards.ShellGuard`; for the native engine the rows the plugin records,
+written by a run's :class:`~openmm_shell.run.log.RunLog`), the way the run loop
+(`openmm_shell.run.runner`) drives them. The NumPy
+:class:`~openmm_shell.model.reference.ReferenceShell` runs each workload in the same process; the
+ratio of the two rates is the figure to quote (absolute rates depend on the machine and on whatever
+else it runs). Each rate is the median of ``--repeats`` timed chunks after a warm-up.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from tqdm import tqdm
 from openmm_shell import native
 from openmm_shell.engines import ENGINES, equilibrated_shell
 from openmm_shell.engines.base import wait_for_device
+from openmm_shell.engines.records import RowRequest
 from openmm_shell.engines.reporters import AreaReporter
 from openmm_shell.model.excitations import (
     RESTORE,
@@ -44,6 +47,7 @@ from openmm_shell.model.reference import ReferenceShell
 from openmm_shell.platforms import DEVICE_PLATFORMS, HOST_PLATFORMS, NATIVE_PLATFORMS, PLATFORMS, PRECISIONS
 from openmm_shell.run.build import openmm_platform, scene_guard
 from openmm_shell.run.guards import ShellGuard
+from openmm_shell.run.log import RunLog
 from openmm_shell.run.schema import SCHEMA
 from openmm_shell.tools import bench_gpu, bench_sizes, bench_traffic, yardstick
 from openmm_shell.tools.bench_profile import profile_report
@@ -160,6 +164,7 @@ class BenchSetup:
     timeline: ExcitationTimeline
     log_interval: int
     log: IO[str]
+    log_dir: Path
     dt: float = DT
 
     @property
@@ -198,8 +203,9 @@ def _waiting(step: Callable[[int], None], context: mm.Context) -> Callable[[int]
 
 def native_engine(setup: BenchSetup, workload: Workload, platform: str, precision: str) -> Callable[[int], None]:
     """The :class:`~openmm_shell.engines.native.NativeEngine` (one shell) running ``workload``: the
-    excitations as windows, the feedback inside the force, the rows written as the per-event engine's
-    reporter writes them; returns its ``step``."""
+    excitations as windows, the feedback inside the force, the rows recorded by the plugin and
+    written by a run's :class:`~openmm_shell.run.log.RunLog` (its guards included), as in a run;
+    returns its ``step``."""
     timelines = [setup.timeline] if workload.excitations else ()
     engine = ENGINES["native"](setup.network, 1, *openmm_platform(platform, precision), friction=FRICTION,
                                dt=setup.dt,
@@ -207,16 +213,13 @@ def native_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
     engine.set_state(setup.start)
     if not workload.logging:
         return _waiting(engine.step, engine.context)
-    reporter = setup.area_reporter(lambda area, state: float(engine.pressures()[0]),
-                                   lambda: int(engine.n_excited(np.array([engine.step_count]))[0, 0]))
+    guard, none = default_guard(setup.network), np.empty(0, np.int64)
+    log = RunLog(Path(tempfile.mkdtemp(dir=setup.log_dir)), setup.network, 1, setup.dt,
+                 {"triangles": none, "springs": none}, [guard], None)
+    request = RowRequest(none, none, guard.min_area, guard.max_area)
 
     def step(n: int) -> None:
-        end = engine.step_count + n
-        while engine.step_count < end:
-            next_row = (engine.step_count // setup.log_interval + 1) * setup.log_interval
-            engine.step(min(end, next_row) - engine.step_count)
-            if engine.step_count % setup.log_interval == 0:
-                reporter.write_row(engine.step_count, engine.positions()[0])
+        log.rows(engine.advance(n, setup.log_interval, request), engine)
 
     return _waiting(step, engine.context)
 
@@ -283,6 +286,23 @@ def guard_cost(setup: BenchSetup, rows: int = 2000, repeats: int = 5) -> dict[st
     return result
 
 
+def native_row_cost(setup: BenchSetup, platforms: list[str], steps: int = 2000, repeats: int = 5) -> dict[str, float]:
+    """CPU-time microseconds per logged row of the native engine (one shell, plain workload) on each
+    of ``platforms``: the rows recorded by the plugin every ``setup.log_interval`` steps and written
+    by a run's RunLog, against the same steps unlogged; medians over ``repeats``."""
+    plain = Workload(False, False, False)
+    advance: dict[Any, Callable[[int], None]] = {}
+    for platform in platforms:
+        advance[platform, "logged"] = native_engine(setup, Workload(False, False, True), platform, "double")
+        advance[platform, "unlogged"] = native_engine(setup, plain, platform, "double")
+    rates = interleaved_rates(advance, steps, repeats, warmup=steps // 10)
+    rows = steps / setup.log_interval
+    return {platform: 1e6 * steps / rows * statistics.median(
+        1 / logged - 1 / unlogged for logged, unlogged in zip(rates[platform, "logged"]["cpu"],
+                                                              rates[platform, "unlogged"]["cpu"], strict=True))
+            for platform in platforms}
+
+
 def _write_rows(reporter: AreaReporter, positions: np.ndarray, n: int) -> None:
     for step in range(n):
         reporter.write_row(step, positions)
@@ -304,7 +324,8 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
         feedback, excitations, logging (bools), steps_per_second, numpy_steps_per_second, ratio
         (wall clock), cpu_steps_per_second, cpu_ratio (per CPU-second of this process).
     guard : dict
-        :func:`guard_cost` of the same setup.
+        :func:`guard_cost` of the same setup, and under "native_row_us" :func:`native_row_cost` per
+        platform with native kernels.
     """
     network = fullerene() if network is None else network
     start = relaxed_positions(network)
@@ -313,10 +334,10 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
     engines = [("NumPy", "numpy", "double")] + [("per-event", p, q) for p in platforms for q in PRECISIONS[p]]
     engines += [("native", p, "double" if p in NATIVE_PLATFORMS else q) for p in platforms if p in native.PLATFORMS
                 for q in PRECISIONS[p][:1 if p in NATIVE_PLATFORMS else None]]
-    with tempfile.TemporaryFile("w+") as log:
+    with tempfile.TemporaryFile("w+") as log, tempfile.TemporaryDirectory() as log_dir:
         timeline = ExcitationTimeline.from_onsets(nonperiodic_schedule(network, (total + 1) * dt),
                                                   PAPER_EXCITATION.lifetime, dt)
-        setup = BenchSetup(network, start, timeline, log_interval, log, dt)
+        setup = BenchSetup(network, start, timeline, log_interval, log, Path(log_dir), dt)
         bar = tqdm(total=len(workloads) * (len(engines) + 1) * (repeats + 1), unit="chunk", file=sys.stderr,
                    disable=not progress, desc="bench")
         for workload in workloads:
@@ -343,6 +364,7 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
                              "cpu_ratio": float(np.median(cpu / numpy_rates["cpu"]))})
         bar.close()
         guard = guard_cost(setup)
+        guard["native_row_us"] = native_row_cost(setup, [p for p in platforms if p in native.PLATFORMS])
     return rows, guard
 
 
@@ -417,7 +439,7 @@ def main(args: argparse.Namespace) -> int:
                             progress=True)
     caption = (f"{machine_line()}; fullerene (92 vertices), dt {DT}, median of {args.repeats} x {args.steps} steps "
                f"after {args.warmup}; logging every {args.log_interval} steps")
-    text = [caption, "", bench_table(rows), "", "Guard cost per logged row:", "",
+    text = [caption, "", bench_table(rows), "", "Cost of a logged row:", "",
             guard_table(guard, rows, args.log_interval)]
     write_csv(out / "bench.csv", rows)
     plot(rows, out / "bench.png")

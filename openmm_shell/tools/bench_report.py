@@ -20,15 +20,20 @@ def bench_table(rows: list[dict[str, Any]]) -> str:
           r["cpu_steps_per_second"], r["cpu_ratio"]] for r in rows])
 
 
-def guard_table(guard: dict[str, float], rows: list[dict[str, Any]], log_interval: int) -> str:
-    """The guard's cost per logged row, and as a share of the CPU time of ``log_interval`` steps
-    on each OpenMM platform (plain workload)."""
-    plain = [r for r in rows if r["engine"] in ("per-event", "native") and r["workload"] == "plain"]
-    table = [[f"{r['engine']}, {r['platform']} ({r['precision']})", guard["row_us"], guard["row_with_guard_us"],
-              guard["guard_us"], 100 * guard["guard_us"] * 1e-6 * r["cpu_steps_per_second"] / log_interval]
-             for r in plain]
-    return markdown_table(["engine, platform", "row without guard (CPU us)", "row with guard (CPU us)",
-                           "guard (CPU us/row)", f"guard, % of the CPU time of {log_interval} steps"], table)
+def guard_table(guard: dict[str, Any], rows: list[dict[str, Any]], log_interval: int) -> str:
+    """The cost of a logged row, and as a share of the CPU time of ``log_interval`` steps on each OpenMM
+    platform (plain workload): the per-event engine's reporter row without and with its guard, and the
+    native engine's row recorded by the plugin and written by the run's log (``guard["native_row_us"]``)."""
+    plain = {(r["engine"], r["platform"]): r for r in rows if r["workload"] == "plain"}
+    share = 100 * 1e-6 / log_interval
+    table = [[f"per-event, {r['platform']} ({r['precision']}): reporter", guard["row_us"], guard["row_with_guard_us"],
+              share * guard["row_with_guard_us"] * r["cpu_steps_per_second"]]
+             for (engine, _), r in plain.items() if engine == "per-event"]
+    table += [[f"native, {platform} (double): recorded in C++, run's log", "", cost,
+               share * cost * plain["native", platform]["cpu_steps_per_second"]]
+              for platform, cost in guard.get("native_row_us", {}).items() if ("native", platform) in plain]
+    return markdown_table(["engine, platform: row", "row without guard (CPU us)", "row with guard (CPU us)",
+                           f"row, % of the CPU time of {log_interval} steps"], table)
 
 
 def replica_table(rows: list[dict[str, Any]]) -> str:
