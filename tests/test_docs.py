@@ -163,6 +163,27 @@ def test_native_by_hand_example_prints_what_the_page_says(capsys):
                                                             rel=1e-12)
 
 
+def test_native_recorder_example_prints_what_the_page_says(capsys):
+    """docs/native-plugin.md's ShellRecorder, continuing the example above it: the block runs and
+    prints the numbers the page shows, and its last row is the Context's state at step 600."""
+    _native_or_skip()
+    text = (ROOT / "docs" / "native-plugin.md").read_text()
+    first = text.split("## Building a ShellForce by hand", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    section = text.split("## Recording rows in C++", 1)[1]
+    code = section.split("```python\n", 1)[1].split("```", 1)[0]
+    shown = section.split("```text\n", 1)[1].split("```", 1)[0]
+    namespace: dict = {}
+    exec(compile(first, "native-plugin.md", "exec"), namespace)
+    capsys.readouterr()
+    exec(compile(code, "native-plugin.md", "exec"), namespace)
+    assert capsys.readouterr().out == shown
+    context, network, last = namespace["context"], namespace["network"], namespace["last"]
+    positions = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+    assert context.getStepCount() == 600 and last[0] == 600
+    assert last[1] == namespace["force"].getShellAreas(context)[0]
+    assert last[6] == np.linalg.norm(positions[network.springs[0, 0]] - positions[network.springs[0, 1]])
+
+
 def test_native_classes_have_the_headers_docstrings_with_units():
     """swig -doxygen turns the header's comments into __doc__ for every public method of ShellForce
     and NativeFrictionLeapfrogIntegrator, parameters and units included; the API page lists them."""
