@@ -108,6 +108,18 @@ class NativeEngine(Engine):
         self._evaluated_at = self.step_count
         return self._shells(state.getPositions(asNumpy=True)._value)
 
+    def _count_rows(self, rows: int) -> None:
+        """The downloads of ``rows`` rows recorded by the plugin on a GPU platform: per row the positions
+        (as :meth:`positions`), one energy and R areas and R pressures (as :meth:`_kernel_readout`)."""
+        if self.on_device:
+            copies = 2 if self.precision == "mixed" else 1
+            mixed_bytes = 4 if self.precision == "single" else 8
+            for _ in range(rows):
+                self._count(4 * self.context.getSystem().getNumParticles(), copies * self._real_bytes())
+                self._count(1, mixed_bytes)
+                self._count(self.replicas, mixed_bytes)
+                self._count(self.replicas, mixed_bytes)
+
     def _kernel_readout(self) -> tuple[np.ndarray, np.ndarray]:
         """Each replica's area and pressure at the current positions, as the plugin's kernels computed
         them: one force evaluation (its energy comes back) and R areas and R pressures (downloads
@@ -162,6 +174,7 @@ class NativeEngine(Engine):
         """The rows ``recorder`` holds, as :class:`Rows` (then forgotten by the recorder)."""
         values = np.array(recorder.getRows()).reshape(recorder.getNumRows(), recorder.getRowSize())
         recorder.clearRows()
+        self._count_rows(len(values))
         r, kt, ks = self.replicas, len(request.triangles), len(request.springs)
         logged = values[:, 1 + 3 * r:]
         return Rows(values[:, 0].astype(np.int64), values[:, 1:1 + r], values[:, 1 + r:1 + 2 * r],
