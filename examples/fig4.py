@@ -83,7 +83,7 @@ def stability(ctx: FigureContext, stats: dict) -> None:
              f"shrinking: p reaches 0 at bar-A = {(2 * A0 - Amax) / A0:.3f}, then turns negative, and the shell "
              f"collapses (the run then stops with BlowUpError 'collapsed'). Here the area went no lower than "
              f"bar-A = {low:.3f}, far above that point; {len(failed)} run(s) collapsed"
-             + ("" if not failed else ": " + "; ".join(f"seed {r.seed}: {r.summary['error']}" for r in failed))
+             + ("" if not failed else ": " + "; ".join(f"{r.label}: {r.summary['error']}" for r in failed))
              + ".")
     none = ctx.ensemble("nonperiodic")
     deficit = estimate([1 - r.bar("area")[r.after(ctx.burn_in("nonperiodic"))].mean() for r in none])

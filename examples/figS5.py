@@ -28,7 +28,8 @@ def make(ctx: FigureContext) -> None:
     average = estimate([c.mean() for c in counts])
     ctx.compare("Mean number of simultaneous excitations", 1.0, average, tolerance=0.05)
     peaks = [int(np.argmax(p)) for p in probability]
-    ctx.claim("The distribution peaks at 1", "1", f"peak at {peaks}", all(p == 1 for p in peaks),
+    ctx.claim("The distribution peaks at 1", "1", f"peak at 1 in {peaks.count(1)} of {len(peaks)} runs",
+              all(p == 1 for p in peaks),
               f"P(1) = {mean[1]:.3f}, P(0) = {mean[0]:.3f}, P(2) = {mean[min(2, top)]:.3f}")
     beyond = estimate([np.mean(c > 5) for c in counts])
     ctx.claim("Between 0 and 5 excitations at any time", "0-5", f"0-{top}; fraction of time above 5: {beyond}",

@@ -28,6 +28,8 @@ from openmm_shell.analysis.figures import (
     pm,
 )
 from openmm_shell.model.network import fullerene
+from openmm_shell.run.scenes import load_scene
+from openmm_shell.run.schedules import excitation_onsets, replica_onsets
 
 #: CSV files per figure script and the columns each must have.
 COLUMNS = {
@@ -248,14 +250,20 @@ def test_run_cache_key_covers_model_engines_and_run():
     assert files == sorted(files) and code_digest() == code_digest()
 
 
+def raw_rows(run) -> np.ndarray:
+    """The rows of the run's area.csv (of its replica, for a replica of a run with several)."""
+    rows = np.genfromtxt(run.dir / "area.csv", delimiter=",", names=True)
+    return rows if run.replica is None else rows[rows["replica"] == run.replica]
+
+
 # --- the figure data against the runs they come from --------------------------------------------
 #: The figure CSVs hold 8 significant digits (%.8g).
 CSV_RTOL = 1e-7
 
 
 def raw_area(run) -> np.ndarray:
-    """The run's area.csv read here (not through RunData): (rows,) float64 area column."""
-    return np.genfromtxt(run.dir / "area.csv", delimiter=",", names=True)["area"]
+    """The run's (or replica's) area.csv read here (not through RunData): (rows,) float64 area column."""
+    return raw_rows(run)["area"]
 
 
 def direct_autocorrelation(x: np.ndarray, max_lag: int) -> np.ndarray:
@@ -284,19 +292,18 @@ def test_area_figures_hold_the_runs_data(smoke, name, scenes):
         pooled = np.concatenate(series)
         width = b[f"Abar_{label}"][1] - b[f"Abar_{label}"][0]
         density = b[f"pdf_{label}"]
-        mean = np.sum(b[f"Abar_{label}"] * density) * width
+        # the density over its own sum: the bin width from the %.8g centres is off by up to 1e-4 relative
+        mean = np.sum(b[f"Abar_{label}"] * density) / np.sum(density)
         # each seed's histogram weighs its samples by 1/n_r; the seeds' series have equal lengths here
         assert len({len(s) for s in series}) == 1
         assert mean == pytest.approx(pooled.mean(), abs=width / 2)
-        spread = np.sqrt(np.sum((b[f"Abar_{label}"] - mean) ** 2 * density) * width)
+        spread = np.sqrt(np.sum((b[f"Abar_{label}"] - mean) ** 2 * density) / np.sum(density))
         assert spread == pytest.approx(pooled.std(), abs=width)
         max_lag = len(c["tau"]) - 1
         expected = np.mean([direct_autocorrelation(s, max_lag) for s in series], axis=0)
         np.testing.assert_allclose(c[f"CAA_{label}"], expected, rtol=1e-6, atol=1e-7)
 
 
-def raw_rows(run) -> np.ndarray:
-    return np.genfromtxt(run.dir / "area.csv", delimiter=",", names=True)
 
 
 def test_series_figures_hold_the_runs_data(smoke):
@@ -321,3 +328,25 @@ def test_series_figures_hold_the_runs_data(smoke):
         at = np.searchsorted(rows["time"], fig5["time"] - 1e-9)
         np.testing.assert_allclose(rows["time"][at], fig5["time"], atol=1e-6)
         np.testing.assert_allclose(fig5[f"abar0_{mode}"], rows["a_0"][at] / rows["a_0"][0], rtol=CSV_RTOL)
+
+
+def test_replicas_are_the_ensembles_timelines(smoke):
+    """An ensemble run of R replicas gives R timelines (smoke: 2 seeds x 2 replicas): each
+    replica's onsets are its own schedule (:func:`replica_onsets`, stepped to dt) and its columns
+    are its own rows of area.csv, and replica 0 of seed 1 has the schedule of a single run of seed 1."""
+    ctx = FigureContext(MODES["smoke"], smoke["out"], RunCache(smoke["cache"], log=lambda line: None))
+    timelines = ctx.ensemble("nonperiodic")
+    assert [(t.seed, t.replica) for t in timelines] == [(1, 0), (1, 1), (2, 0), (2, 1)]
+    single = excitation_onsets(load_scene("nonperiodic", ["run.seed=1", "run.duration=60.0"]), 270)
+    for timeline in timelines:
+        expected = replica_onsets(timeline.scene, 270)[timeline.replica]
+        expected = expected[expected[:, 0] < timeline.summary["final_time"]]
+        times, springs = timeline.onsets
+        np.testing.assert_array_equal(springs, expected[:, 1])
+        np.testing.assert_allclose(times, expected[:, 0], atol=0.0051)
+        rows = raw_rows(timeline)
+        assert set(timeline.table) == set(rows.dtype.names) - {"replica"}
+        for name in timeline.table:
+            np.testing.assert_array_equal(timeline.table[name], rows[name])
+    np.testing.assert_array_equal(timelines[0].onsets[1], single[single[:, 0] < 60.0, 1])
+    assert not np.array_equal(timelines[0].onsets[1][:20], timelines[1].onsets[1][:20])

@@ -21,16 +21,18 @@ from openmm_shell.run.scenes import dump_scene, load_scene
 
 
 class RunData:
-    """The files of one run in the cache (finished or stopped by a guard).
+    """The files of one run in the cache (finished or stopped by a guard), or of one of its replicas.
 
     Columns of ``area.csv`` are read on first use; ``bar(name)`` normalises a column by its value
-    at t = 0, the excitation-free steady state (bar-A = A/A_s, bar-a = a/a_s, bar-l = l/l_s).
+    at t = 0, the excitation-free steady state (bar-A = A/A_s, bar-a = a/a_s, bar-l = l/l_s). A run
+    with R > 1 replicas (``run.replicas``) holds R timelines: :attr:`replicas` gives one
+    :class:`RunData` per replica, whose columns and onsets are that replica's alone.
     """
 
-    def __init__(self, directory: Path) -> None:
-        self.dir = directory
-        self.summary = json.loads((directory / "summary.json").read_text())
-        self.scene = load_scene(directory / "scene.toml")
+    def __init__(self, directory: Path, replica: int | None = None, run: RunData | None = None) -> None:
+        self.dir, self.replica, self._run = directory, replica, run
+        self.summary = run.summary if run else json.loads((directory / "summary.json").read_text())
+        self.scene = run.scene if run else load_scene(directory / "scene.toml")
 
     @property
     def failed(self) -> bool:
@@ -42,14 +44,33 @@ class RunData:
         """The run's excitation seed (``run.seed``)."""
         return self.scene["run"]["seed"]
 
+    @property
+    def label(self) -> str:
+        """Which timeline this is: "seed S", or "seed S, replica r" for a replica."""
+        return f"seed {self.seed}" + ("" if self.replica is None else f", replica {self.replica}")
+
+    @cached_property
+    def replicas(self) -> list[RunData]:
+        """One :class:`RunData` per replica of the run (``[self]`` for a run of one shell); the
+        replicas share the run's files, read once."""
+        count = self.scene["run"]["replicas"]
+        return [self] if count == 1 else [RunData(self.dir, r, self) for r in range(count)]
+
     @cached_property
     def table(self) -> dict[str, np.ndarray]:
-        """``area.csv`` as column name -> (n_rows,) float64 array."""
+        """``area.csv`` (of this replica) as column name -> (n_rows,) float64 array; a run of R > 1
+        replicas has rows (time, replica, ...) for every replica at each time, and its ``replica``
+        column is left out of each replica's table."""
+        if self._run is not None:
+            count = len(self._run.replicas)
+            return {name: column.reshape(-1, count)[:, self.replica] for name, column in self._run.table.items()}
         path = self.dir / "area.csv"
         with path.open() as handle:
             names = handle.readline().strip().split(",")
         values = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-        return {name: values[:, k] for k, name in enumerate(names)}
+        count = self.scene["run"]["replicas"]
+        values = values[: len(values) // count * count]  # a stopped run may end inside a block of rows
+        return {name: values[:, k] for k, name in enumerate(names) if name != "replica"}
 
     @property
     def time(self) -> np.ndarray:
@@ -82,14 +103,28 @@ class RunData:
 
     @cached_property
     def onsets(self) -> tuple[np.ndarray, np.ndarray]:
-        """Excitation onsets from ``events.csv`` (``excite`` and ``extend`` rows): (K,) float64
-        times and (K,) int64 springs; empty when the run had no excitations."""
+        """Excitation onsets from ``events.csv`` (``excite`` and ``extend`` rows, of this replica):
+        (K,) float64 times and (K,) int64 springs; empty when the run had no excitations."""
+        if self._run is not None:
+            times, springs, replicas = self._run._all_onsets
+            mine = replicas == self.replica
+            return times[mine], springs[mine]
+        times, springs, _ = self._all_onsets
+        return times, springs
+
+    @cached_property
+    def _all_onsets(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Onsets of every replica: (K,) float64 times, (K,) int64 springs, (K,) int64 replicas
+        (0 without a ``replica`` column)."""
         path = self.dir / "events.csv"
-        if not path.exists() or len(path.read_text().splitlines()) < 2:
-            return np.empty(0), np.empty(0, dtype=np.int64)
-        rows = np.loadtxt(path, delimiter=",", skiprows=1, dtype=str, ndmin=2)
-        onset = rows[:, 2] != "restore"
-        return rows[onset, 0].astype(np.float64), rows[onset, 1].astype(np.int64)
+        lines = path.read_text().splitlines() if path.exists() else []
+        rows = [line for line in lines[1:] if not line.endswith(",restore")]
+        if not rows:
+            return np.empty(0), np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
+        names = lines[0].split(",")
+        values = np.loadtxt(rows, delimiter=",", usecols=range(len(names) - 1), ndmin=2)  # all but the action
+        replicas = values[:, names.index("replica")] if "replica" in names else np.zeros(len(values))
+        return values[:, 0], values[:, names.index("spring")].astype(np.int64), replicas.astype(np.int64)
 
 
 #: The packages whose code decides what a run computes: the source of their modules (and the
@@ -130,7 +165,8 @@ class RunCache:
     """Runs scenes once: a scene with its overrides is run into ``root/<scene>-<hash>`` where the
     hash is that of the resolved scene and of the code of :data:`RUN_MODULES` (:func:`code_digest`;
     so changed defaults or a changed engine run again), resumed from its checkpoint if it was
-    interrupted, and read back from there afterwards.
+    interrupted, and read back from there afterwards (once per cache: every figure that asks for
+    the run gets the same :class:`RunData`, whose files are read on first use).
 
     A run stopped by a guard (:class:`~openmm_shell.run.guards.BlowUpError`) is a result too:
     its logs up to the stop are returned with ``failed`` set and the error in its summary.
@@ -143,6 +179,7 @@ class RunCache:
         self.root, self.log = Path(root), log
         self.requested: list[RunData] = []
         self.code = code_digest()
+        self._loaded: dict[Path, RunData] = {}
 
     def run(self, scene: str, overrides: Sequence[str] = ()) -> RunData:
         """The run of built-in ``scene`` with ``--set``-style ``overrides``, running it if needed."""
@@ -159,7 +196,9 @@ class RunCache:
                     start_run(resolved, directory, overwrite=True, progress=False).run()
             except BlowUpError as exc:
                 self.log(f"      stopped by a guard: {exc}")
-        data = RunData(directory)
+        if directory not in self._loaded:
+            self._loaded[directory] = RunData(directory)
+        data = self._loaded[directory]
         self.requested.append(data)
         return data
 

@@ -24,7 +24,8 @@ class FigureContext:
     figure's record (:meth:`save`, :meth:`csv`, :meth:`claim`, :meth:`note` add to it).
 
     The ensemble runs are the same for every figure that uses them (one non-periodic run per
-    seed serves Figs. 3, 7, S5, S6 and S7), logging what all those figures need.
+    seed serves Figs. 3, 7, S5, S6 and S7), logging what all those figures need; each of their
+    replicas is one independent timeline.
     """
 
     def __init__(self, mode: Mode, out: Path, cache: RunCache) -> None:
@@ -43,13 +44,21 @@ class FigureContext:
         return self.cache.run(scene, overrides)
 
     def ensemble(self, scene: str) -> list[RunData]:
-        """The runs of an ensemble scene (:data:`ENSEMBLES`), one per seed."""
-        return [self.run(scene, self.ensemble_overrides(scene, seed)) for seed in range(1, self.mode.seeds + 1)]
+        """The independent timelines of an ensemble scene (:data:`ENSEMBLES`): every replica of the
+        run of each seed, seed by seed (seed 1's replica 0 first)."""
+        return [replica for seed in range(1, self.mode.seeds + 1)
+                for replica in self.run(scene, self.ensemble_overrides(scene, seed)).replicas]
 
     def ensemble_overrides(self, scene: str, seed: int) -> list[str]:
-        """Seed, duration and logged columns of an ensemble run: the triangles of Fig. 7 (no
-        feedback) or triangle 0 (feedback), the traced spring of Fig. 6 (periodic)."""
-        overrides = [f"run.seed={seed}", f"run.duration={self.mode.durations[scene]!r}"]
+        """Seed, duration, replicas, log interval and logged columns of an ensemble run: the
+        triangles of Fig. 7 (no feedback) or triangle 0 (feedback), the traced spring of Fig. 6
+        (periodic); replicas run on the native engine."""
+        mode = self.mode
+        overrides = [f"run.seed={seed}", f"run.duration={mode.durations[scene]!r}"]
+        if mode.replicas > 1:
+            overrides += [f"run.replicas={mode.replicas}", "integrator.engine=native"]
+        if mode.interval is not None:
+            overrides.append(f"output.interval={mode.interval!r}")
         if scene == "nonperiodic":
             overrides.append(f"output.triangles={[0, *self.partners]}")
         elif scene.startswith("feedback"):

@@ -23,8 +23,8 @@ def write_report(path: Path, results: list[FigureResult], mode: Mode, wall: floa
     held = sum(c.holds for _, c in claims)
     v = versions()
     runs = {r.dir: r for result in results for r in result.runs}.values()
-    engines = sorted({f"{r.summary['platform']} platform, {r.summary['precision']} precision" for r in runs})
-    durations = ", ".join(f"{k} {d:g}" for k, d in mode.durations.items())
+    engines = sorted({f"{r.summary.get('engine', 'per-event')} engine, {r.summary['platform']} platform, "
+                      f"{r.summary['precision']} precision" for r in runs})
     full = MODES["full"]
     lines = [
         "# Reproduction of Maji & Rabin, *Network Model of Active Fluctuations of Thin Elastic Shells "
@@ -38,17 +38,16 @@ def write_report(path: Path, results: list[FigureResult], mode: Mode, wall: floa
         "",
         f"- Runs: OpenMM {v['openmm']}, {'; '.join(engines)}, dt = 0.01; openmm-shell {v['openmm_shell']}, "
         f"numpy {v['numpy']}, Python {v['python']} on {v['machine']}.",
-        f"- Ensembles: {mode.seeds} independent seeds (excitation schedules) per scene; durations (time units): "
-        f"{durations}; the first {', '.join(f'{d:g}' for d in BURN_IN.values())} time units after the first "
-        "excitation (same order) are left out. " + mode.why,
+        f"- Ensembles: {ensembles(mode)}; the first {', '.join(f'{d:g}' for d in BURN_IN.values())} time units "
+        "after the first excitation (same order) are left out. " + mode.why,
         f"- Single excitations: one spring of each of {mode.single_classes} rest-length classes (every spring of a "
         "class is equivalent by the icosahedral symmetry, so these are all the distinct responses; the paper excited "
         f"one random spring), equilibrated {mode.single_equilibrate:g}, followed for {mode.single_duration:g} time "
         "units; their mean ± s.e. is a spread over classes, not a statistical error.",
-        "- Uncertainties are mean ± standard error over the independent runs (std / sqrt(R)).",
-        *([] if mode.name == "full" else [
-            f"- Full mode (`openmm-shell figures`, no flag): {full.seeds} seeds of "
-            + ", ".join(f"{k} {d:g}" for k, d in full.durations.items()) + f" time units. {full.why}"]),
+        "- Uncertainties are mean ± standard error over the independent runs (std / sqrt(R)); a run is one "
+        "timeline, a seed's or a replica's.",
+        *([] if mode.name == "full" else [f"- Full mode (`openmm-shell figures`, no flag): {ensembles(full)}. "
+                                          f"{full.why}"]),
         "",
         f"**{held} of {len(claims)} claims hold.** Those that do not:",
         "",
@@ -82,6 +81,18 @@ def write_report(path: Path, results: list[FigureResult], mode: Mode, wall: floa
         lines.append(f"| `{run.dir.name}` | `{_overrides(run)}` | {status} | {rate} | {s['wall_seconds']:.1f} |")
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
+
+
+def ensembles(mode: Mode) -> str:
+    """The ensemble runs of ``mode`` in words: seeds, replicas, durations and log interval."""
+    durations = ", ".join(f"{k} {d:g}" for k, d in mode.durations.items())
+    if mode.replicas == 1:
+        runs = f"{mode.seeds} independent seeds (excitation schedules) per scene"
+    else:
+        runs = (f"{mode.seeds} run{'s' if mode.seeds > 1 else ''} (seeds) per scene of {mode.replicas} replicas "
+                "each, every replica with its own excitation schedule: independent timelines")
+    interval = "" if mode.interval is None else f", logged every {mode.interval:g}"
+    return f"{runs}; durations (time units{', per replica' if mode.replicas > 1 else ''}): {durations}{interval}"
 
 
 def link(target: Path, report: Path) -> str:
