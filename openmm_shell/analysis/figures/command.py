@@ -58,7 +58,8 @@ CACHE_NAME, REPORT_NAME = "runs", "REPRODUCTION.md"
 def _mode_arguments(parser: argparse.ArgumentParser) -> None:
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--quick", action="store_true",
-                       help="short runs, about 4 minutes in all (default: full mode, about 2.5 hours)")
+                       help="short runs, about 4 minutes in all (default: full mode, the paper's 9e5 time units "
+                       "per statistics scene, about half an hour on 2 cores)")
     group.add_argument("--smoke", action="store_true", help="tiny runs that only exercise the code (tests)")
     parser.add_argument("--out", default=DEFAULT_OUT, metavar="OUT",
                         help=f"output directory: PNG, CSV and movie files, the run cache (default {DEFAULT_OUT})")
@@ -77,7 +78,7 @@ def _context(args: argparse.Namespace, log: Callable[[str], None] = print) -> Fi
 
 def run_script(make: Callable[[FigureContext], None], argv: list[str] | None = None) -> int:
     """Entry point of a figure script: ``python examples/<name>.py [--quick] [--out DIR]``
-    (default: full mode, hours for the ensemble figures)."""
+    (default: full mode, minutes to half an hour for the ensemble figures)."""
     module = sys.modules[make.__module__]
     name = Path(module.__file__).stem
     parser = argparse.ArgumentParser(prog=f"{name}.py", description=(module.__doc__ or "").strip().split("\n\n")[0])

@@ -57,8 +57,8 @@ class FigureContext:
         overrides = [f"run.seed={seed}", f"run.duration={mode.durations[scene]!r}"]
         if mode.replicas > 1:
             overrides += [f"run.replicas={mode.replicas}", "integrator.engine=native"]
-        if mode.interval is not None:
-            overrides.append(f"output.interval={mode.interval!r}")
+        if scene in mode.intervals:
+            overrides.append(f"output.interval={mode.intervals[scene]!r}")
         if scene == "nonperiodic":
             overrides.append(f"output.triangles={[0, *self.partners]}")
         elif scene.startswith("feedback"):

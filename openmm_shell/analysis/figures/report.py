@@ -89,9 +89,11 @@ def ensembles(mode: Mode) -> str:
     if mode.replicas == 1:
         runs = f"{mode.seeds} independent seeds (excitation schedules) per scene"
     else:
-        runs = (f"{mode.seeds} run{'s' if mode.seeds > 1 else ''} (seeds) per scene of {mode.replicas} replicas "
+        seeds = "seed 1" if mode.seeds == 1 else f"seeds 1-{mode.seeds}"
+        runs = (f"{mode.seeds} run{'s' if mode.seeds > 1 else ''} ({seeds}) per scene of {mode.replicas} replicas "
                 "each, every replica with its own excitation schedule: independent timelines")
-    interval = "" if mode.interval is None else f", logged every {mode.interval:g}"
+    every = ", ".join(f"{k} {v:g}" for k, v in mode.intervals.items())
+    interval = f"; logged every (time units): {every}" if every else ""
     return f"{runs}; durations (time units{', per replica' if mode.replicas > 1 else ''}): {durations}{interval}"
 
 
