@@ -241,7 +241,7 @@ class Run:
                 # Rows are recorded by the engine on the way; one row at a time while a guard tracks an inversion.
                 row_stop = interval if any(guard.tracking for guard in self.guards) else 0
                 stops = [self.total_steps, step + look] + [(step // k + 1) * k
-                                                                for k in (row_stop, every, self.frame_interval) if k]
+                                                           for k in (row_stop, every, self.frame_interval) if k]
                 with divergence_stops(self.engine.context.getStepCount, self.dt):  # in a step or a row's readout
                     self._record(self.engine.advance(min(stops) - step, interval, self.request))
                     step = self.engine.step_count
