@@ -245,7 +245,8 @@ def check(s: dict, platform_name: str) -> None:
         return
     force, context, integrator = build(s, d, platform_name)
     assert context.getPlatform().getName() == platform_name
-    assert (force.getShellPressure(0), force.getShellFeedback(0)) == (d.pressure, (s["gain"][1], d.p0, d.A0, d.Amax))
+    # setShellFeedback came after addShell: its p0 is the shell's one pressure
+    assert (force.getShellPressure(0), force.getShellFeedback(0)) == (d.p0, (s["gain"][1], d.p0, d.A0, d.Amax))
     assert force.getSpringParameters(0)[2] == s["stiffness"][1]
     assert (force.getExcitedStiffness(), force.getExcitedLengthFactor()) == (s["excited_stiffness"][1],
                                                                                s["excited_length_factor"][1])

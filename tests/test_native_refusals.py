@@ -94,12 +94,13 @@ def test_finite_values_of_any_size_are_accepted_and_stored_exactly():
     """The checks are about finiteness and sign, not size: 1e300 and 5e-324 are kept as given."""
     force = octahedron()
     force.setShellPressure(0, -1e300)
+    assert force.getShellPressure(0) == -1e300
     force.setSpringParameters(0, 0, 2, 1e300, 5e-324)
     force.setShellFeedback(0, 0, 1e300, 7.0, 3.0)  # gain 0: A0 and Amax are not used
     force.setExcitation(5e-324, 1e300)
-    assert force.getShellPressure(0) == -1e300
     assert force.getSpringParameters(0) == (0, 2, 1e300, 5e-324)
     assert force.getShellFeedback(0) == (0, 1e300, 7.0, 3.0)
+    assert force.getShellPressure(0) == 1e300  # p0 is the shell's one pressure
     assert (force.getExcitedStiffness(), force.getExcitedLengthFactor()) == (5e-324, 1e300)
 
 

@@ -28,9 +28,10 @@ namespace OpenMMShell {
  * puts the force p * sum_{T at k} a_T n_T on each of its vertices k, which is -grad(-3 p V);
  * the energy reported is -3 p V.
  *
- * Pressure: either constant (setShellPressure), or set by area feedback
- * p = p0 (1 + g (A - A0) / (Amax - A0)) with g = -1 or +1 and A the shell's area at the
- * positions being evaluated (setShellFeedback).  With feedback the force is not conservative.
+ * Pressure: each shell has one pressure p0 (addShell, setShellPressure, setShellFeedback), either
+ * constant (gain 0) or set by area feedback p = p0 (1 + g (A - A0) / (Amax - A0)) with g = -1 or +1
+ * and A the shell's area at the positions being evaluated (setShellFeedback).  With feedback the
+ * force is not conservative.
  *
  * Excitations: while a spring is excited its parameters (K, l) become (K_ex, f l), with
  * K_ex and f set for the whole force by setExcitation().  A spring is excited while
@@ -94,21 +95,23 @@ public:
      */
     int addShell(double pressure);
     /**
-     * Set the constant pressure of a shell (used while its feedback gain is 0).
+     * Set the pressure p0 of a shell: its constant pressure while its feedback gain is 0, the pressure at
+     * A = A0 under feedback (the p0 of setShellFeedback()).
      *
      * @param shell     the index of the shell
      * @param pressure  the pressure, in kJ/mol/nm^3
      */
     void setShellPressure(int shell, double pressure);
     /**
-     * Get the constant pressure of a shell.
+     * Get the pressure p0 of a shell (the p0 of getShellFeedback()).
      *
      * @param shell  the index of the shell
      * @return the pressure, in kJ/mol/nm^3
      */
     double getShellPressure(int shell) const;
     /**
-     * Set the area feedback of a shell: p = p0 (1 + gain (A - A0) / (Amax - A0)).
+     * Set the area feedback of a shell: p = p0 (1 + gain (A - A0) / (Amax - A0)).  p0 is the shell's
+     * pressure (setShellPressure() sets the same value).
      *
      * @param shell  the index of the shell
      * @param gain   -1 (negative feedback, Eq. 12), +1 (positive feedback, Eq. 13) or 0 (constant pressure)
@@ -301,11 +304,11 @@ private:
  */
 class ShellForce::ShellInfo {
 public:
-    double pressure, p0, A0, Amax;
+    double p0, A0, Amax;
     int gain;
-    ShellInfo() : pressure(0.0), p0(0.0), A0(0.0), Amax(1.0), gain(0) {
+    ShellInfo() : p0(0.0), A0(0.0), Amax(1.0), gain(0) {
     }
-    explicit ShellInfo(double pressure) : pressure(pressure), p0(pressure), A0(0.0), Amax(1.0), gain(0) {
+    explicit ShellInfo(double p0) : p0(p0), A0(0.0), Amax(1.0), gain(0) {
     }
 };
 

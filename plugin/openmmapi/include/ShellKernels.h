@@ -7,6 +7,7 @@
 
 #include "FrictionLeapfrogIntegrator.h"
 #include "ShellForce.h"
+#include "internal/ShellLayout.h"
 #include "openmm/KernelImpl.h"
 #include "openmm/Platform.h"
 #include "openmm/System.h"
@@ -30,8 +31,9 @@ public:
      *
      * @param system  the System this kernel will be applied to
      * @param force   the ShellForce this kernel will be used for
+     * @param layout  what ShellForceImpl prepared of it for every platform
      */
-    virtual void initialize(const OpenMM::System& system, const ShellForce& force) = 0;
+    virtual void initialize(const OpenMM::System& system, const ShellForce& force, const ShellLayout& layout) = 0;
     /**
      * Execute the kernel to calculate the forces and/or energy.
      *
@@ -42,14 +44,17 @@ public:
      */
     virtual double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) = 0;
     /**
-     * Copy changed parameters over to a context (validated by ShellForceImpl).
+     * Copy changed parameters over to a context (validated by ShellForceImpl, which has prepared the
+     * windows again in layout if they changed; the numbers of shells, triangles and springs and the
+     * particles of the springs are those of initialize()).
      *
      * @param context         the context to copy parameters to
      * @param force           the ShellForce to copy the parameters from
+     * @param layout          what ShellForceImpl prepared of it
      * @param changedSprings  the indices of the springs whose parameters changed
      * @param windowsChanged  whether the windows changed
      */
-    virtual void copyParametersToContext(OpenMM::ContextImpl& context, const ShellForce& force,
+    virtual void copyParametersToContext(OpenMM::ContextImpl& context, const ShellForce& force, const ShellLayout& layout,
             const std::vector<int>& changedSprings, bool windowsChanged) = 0;
     /**
      * Get the area of each shell at the last evaluation.

@@ -44,12 +44,12 @@ int ShellForce::addShell(double pressure) {
 
 void ShellForce::setShellPressure(int shell, double pressure) {
     checkIndex(shell, shells.size(), "shell");
-    shells[shell].pressure = checkValue(pressure, Sign::Any, "ShellForce.setShellPressure", "pressure");
+    shells[shell].p0 = checkValue(pressure, Sign::Any, "ShellForce.setShellPressure", "pressure");
 }
 
 double ShellForce::getShellPressure(int shell) const {
     checkIndex(shell, shells.size(), "shell");
-    return shells[shell].pressure;
+    return shells[shell].p0;
 }
 
 void ShellForce::setShellFeedback(int shell, int gain, double p0, double A0, double Amax) {

@@ -30,15 +30,6 @@ ShellForceImpl::ShellForceImpl(const ShellForce& owner) : owner(owner) {
 ShellForceImpl::~ShellForceImpl() {
 }
 
-void ShellForceImpl::validateSpring(const ShellForce& force, int index, int numParticles) {
-    int p1, p2;
-    double stiffness, restLength;
-    force.getSpringParameters(index, p1, p2, stiffness, restLength);
-    for (int p : {p1, p2})
-        if (p >= numParticles)
-            fail("spring "+to_string(index)+" has particle index "+to_string(p)+" out of range (the System has "+to_string(numParticles)+" particles)");
-}
-
 void ShellForceImpl::validateWindows(const ShellForce& force) {
     // (spring, onStep, offStep, window index), sorted by spring then onStep.
     vector<tuple<int, long long, long long, int> > windows;
@@ -60,30 +51,7 @@ void ShellForceImpl::validateWindows(const ShellForce& force) {
     }
 }
 
-void ShellForceImpl::groupWindows(const ShellForce& force, const vector<int>& springSlot, vector<int>& start,
-                                  vector<long long>& on, vector<long long>& off) {
-    const int numSlots = springSlot.size();
-    vector<vector<pair<long long, long long> > > bySlot(numSlots);
-    for (int i = 0; i < force.getNumWindows(); i++) {
-        int spring;
-        long long onStep, offStep;
-        force.getWindowParameters(i, spring, onStep, offStep);
-        bySlot[springSlot[spring]].push_back(make_pair(onStep, offStep));
-    }
-    start.assign(numSlots+1, 0);
-    on.clear();
-    off.clear();
-    for (int slot = 0; slot < numSlots; slot++) {
-        sort(bySlot[slot].begin(), bySlot[slot].end());
-        for (auto& window : bySlot[slot]) {
-            on.push_back(window.first);
-            off.push_back(window.second);
-        }
-        start[slot+1] = on.size();
-    }
-}
-
-void ShellForceImpl::validate(const ShellForce& force, int numParticles) {
+vector<int> ShellForceImpl::validate(const ShellForce& force, int numParticles) {
     int numShells = force.getNumShells();
 
     // Triangles: particles, membership of particles in shells.
@@ -132,10 +100,12 @@ void ShellForceImpl::validate(const ShellForce& force, int numParticles) {
 
     map<pair<int, int>, int> firstSpring;
     for (int i = 0; i < force.getNumSprings(); i++) {
-        validateSpring(force, i, numParticles);
         int p1, p2;
         double stiffness, restLength;
         force.getSpringParameters(i, p1, p2, stiffness, restLength);
+        for (int p : {p1, p2})
+            if (p >= numParticles)
+                fail("spring "+to_string(i)+" has particle index "+to_string(p)+" out of range (the System has "+to_string(numParticles)+" particles)");
         pair<int, int> key(min(p1, p2), max(p1, p2));
         auto inserted = firstSpring.insert(make_pair(key, i));
         if (!inserted.second)
@@ -151,13 +121,14 @@ void ShellForceImpl::validate(const ShellForce& force, int numParticles) {
         }
     }
     validateWindows(force);
+    return particleShell;
 }
 
 void ShellForceImpl::initialize(ContextImpl& context) {
     const System& system = context.getSystem();
-    validate(owner, system.getNumParticles());
+    layout.initialize(owner, validate(owner, system.getNumParticles()));
     kernel = context.getPlatform().createKernel(CalcShellForceKernel::Name(), context);
-    kernel.getAs<CalcShellForceKernel>().initialize(system, owner);
+    kernel.getAs<CalcShellForceKernel>().initialize(system, owner, layout);
 }
 
 double ShellForceImpl::calcForcesAndEnergy(ContextImpl& context, bool includeForces, bool includeEnergy, int groups) {
@@ -183,12 +154,21 @@ vector<pair<int, int> > ShellForceImpl::getBondedParticles() const {
 }
 
 void ShellForceImpl::updateParametersInContext(ContextImpl& context, const vector<int>& changedSprings, bool windowsChanged) {
-    int numParticles = context.getSystem().getNumParticles();
-    for (int index : changedSprings)
-        validateSpring(owner, index, numParticles);
-    if (windowsChanged)
+    if (owner.getNumShells() != layout.numShells || owner.getNumSprings() != (int) layout.springSlot.size() ||
+            3*owner.getNumTriangles() != (int) layout.triangleParticles.size())
+        fail("updateParametersInContext cannot change the number of shells, triangles or springs (create a new Context)");
+    for (int index : changedSprings) {
+        int p1, p2;
+        double stiffness, restLength;
+        owner.getSpringParameters(index, p1, p2, stiffness, restLength);
+        if (make_pair(min(p1, p2), max(p1, p2)) != layout.springEnds[index])
+            fail("updateParametersInContext cannot change the particles of spring "+to_string(index));
+    }
+    if (windowsChanged) {
         validateWindows(owner);
-    kernel.getAs<CalcShellForceKernel>().copyParametersToContext(context, owner, changedSprings, windowsChanged);
+        layout.updateWindows(owner);
+    }
+    kernel.getAs<CalcShellForceKernel>().copyParametersToContext(context, owner, layout, changedSprings, windowsChanged);
     context.systemChanged();
 }
 

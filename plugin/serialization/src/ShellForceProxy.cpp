@@ -28,7 +28,8 @@ void ShellForceProxy::serialize(const void* object, SerializationNode& node) con
         int gain;
         double p0, A0, Amax;
         force.getShellFeedback(i, gain, p0, A0, Amax);
-        shells.createChildNode("Shell").setDoubleProperty("p", force.getShellPressure(i)).setIntProperty("gain", gain)
+        // "p" and "p0" are one value (version 1 wrote a constant pressure and a feedback p0 apart).
+        shells.createChildNode("Shell").setDoubleProperty("p", p0).setIntProperty("gain", gain)
                 .setDoubleProperty("p0", p0).setDoubleProperty("A0", A0).setDoubleProperty("Amax", Amax);
     }
     SerializationNode& triangles = node.createChildNode("Triangles");
@@ -63,8 +64,10 @@ void* ShellForceProxy::deserialize(const SerializationNode& node) const {
     force->setSpringLaw((ShellForce::SpringLaw) node.getIntProperty("springLaw"));
     force->setExcitation(node.getDoubleProperty("excitedStiffness"), node.getDoubleProperty("excitedLengthFactor"));
     for (const SerializationNode& shell : node.getChildNode("Shells").getChildren()) {
-        int index = force->addShell(shell.getDoubleProperty("p"));
-        force->setShellFeedback(index, shell.getIntProperty("gain"), shell.getDoubleProperty("p0"), shell.getDoubleProperty("A0"), shell.getDoubleProperty("Amax"));
+        // The pressure the shell used: "p" at gain 0, "p0" under feedback.
+        const int gain = shell.getIntProperty("gain");
+        const double p = shell.getDoubleProperty("p"), p0 = shell.getDoubleProperty("p0");
+        force->setShellFeedback(force->addShell(p), gain, gain == 0 ? p : p0, shell.getDoubleProperty("A0"), shell.getDoubleProperty("Amax"));
     }
     for (const SerializationNode& triangle : node.getChildNode("Triangles").getChildren())
         force->addTriangle(triangle.getIntProperty("s"), triangle.getIntProperty("p1"), triangle.getIntProperty("p2"), triangle.getIntProperty("p3"));

@@ -133,11 +133,34 @@ void testIncompleteXmlIsRefused() {
     ASSERT(threw);
 }
 
+/** XML written when a shell held a constant pressure "p" and a feedback "p0" apart: the shell reads the one it
+ * used, "p" at gain 0 and "p0" under feedback; written again, both are that value. */
+void testSeparatePressuresReadAsTheOneUsed() {
+    const string xml = "<Force excitedLengthFactor=\".5\" excitedStiffness=\"10\" forceGroup=\"0\" name=\"ShellForce\" "
+        "springLaw=\"0\" type=\"ShellForce\" version=\"1\"><Shells>"
+        "<Shell A0=\"0\" Amax=\"1\" gain=\"0\" p=\".25\" p0=\".75\"/>"
+        "<Shell A0=\"10\" Amax=\"20\" gain=\"-1\" p=\".25\" p0=\".5\"/>"
+        "</Shells><Triangles/><Springs/><Windows/></Force>";
+    stringstream input(xml);
+    unique_ptr<ShellForce> force(XmlSerializer::deserialize<ShellForce>(input));
+    int gain;
+    double p0, A0, Amax;
+    force->getShellFeedback(0, gain, p0, A0, Amax);
+    ASSERT(gain == 0 && p0 == 0.25 && force->getShellPressure(0) == 0.25);
+    force->getShellFeedback(1, gain, p0, A0, Amax);
+    ASSERT(gain == -1 && p0 == 0.5 && force->getShellPressure(1) == 0.5 && A0 == 10.0 && Amax == 20.0);
+    stringstream output;
+    XmlSerializer::serialize<ShellForce>(force.get(), "ShellForce", output);
+    ASSERT(output.str().find("p=\".5\" p0=\".5\"") != string::npos);
+    ASSERT(output.str().find("p=\".25\" p0=\".25\"") != string::npos);
+}
+
 int main() {
     try {
         testShellForceRoundTrip();
         testIntegratorRoundTrip();
         testIncompleteXmlIsRefused();
+        testSeparatePressuresReadAsTheOneUsed();
         cout << "serialization: round trips and refused XML: passed" << endl;
         return 0;
     }

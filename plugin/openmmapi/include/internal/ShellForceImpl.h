@@ -6,6 +6,7 @@
  * -------------------------------------------------------------------------- */
 
 #include "ShellForce.h"
+#include "internal/ShellLayout.h"
 #include "openmm/Kernel.h"
 #include "openmm/internal/ForceImpl.h"
 #include <map>
@@ -17,7 +18,8 @@ namespace OpenMMShell {
 
 /**
  * This is the internal implementation of ShellForce.  It validates the force when a Context
- * is created (one-line OpenMMException naming the problem) and forwards to the kernel.
+ * is created (one-line OpenMMException naming the problem), prepares what every platform's kernel
+ * needs (ShellLayout) and forwards to the kernel.
  */
 class OPENMM_EXPORT_SHELL ShellForceImpl : public OpenMM::ForceImpl {
 public:
@@ -46,29 +48,19 @@ public:
         return kernel;
     }
     /**
-     * Check a whole ShellForce for a System of numParticles particles; throw an
-     * OpenMMException naming the first problem found.
-     */
-    static void validate(const ShellForce& force, int numParticles);
-    /**
-     * Check that the particles of one spring are in the System (the setters of ShellForce have
+     * Check a whole ShellForce for a System of numParticles particles (the setters of ShellForce have
      * checked everything that does not depend on the System: finite values, signs, feedback, windows
-     * one by one).
+     * one by one); throw an OpenMMException naming the first problem found.  Returns the shell of each
+     * particle (-1: none).
      */
-    static void validateSpring(const ShellForce& force, int index, int numParticles);
+    static std::vector<int> validate(const ShellForce& force, int numParticles);
     /**
      * Check the windows together (spring in range, no overlap within a spring).
      */
     static void validateWindows(const ShellForce& force);
-    /**
-     * The windows as the kernels store them: grouped by slot (spring i goes to slot springSlot[i],
-     * one slot per spring) and sorted by onStep within a slot; slot s holds windows
-     * start[s] .. start[s+1] of on and off.
-     */
-    static void groupWindows(const ShellForce& force, const std::vector<int>& springSlot, std::vector<int>& start,
-                             std::vector<long long>& on, std::vector<long long>& off);
 private:
     const ShellForce& owner;
+    ShellLayout layout;
     OpenMM::Kernel kernel;
 };
 

@@ -31,9 +31,9 @@ public:
     CommonCalcShellForceKernel(std::string name, const OpenMM::Platform& platform, OpenMM::ComputeContext& cc) :
             CalcShellForceKernel(name, platform), cc(cc) {
     }
-    void initialize(const OpenMM::System& system, const ShellForce& force);
+    void initialize(const OpenMM::System& system, const ShellForce& force, const ShellLayout& layout);
     double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy);
-    void copyParametersToContext(OpenMM::ContextImpl& context, const ShellForce& force,
+    void copyParametersToContext(OpenMM::ContextImpl& context, const ShellForce& force, const ShellLayout& layout,
             const std::vector<int>& changedSprings, bool windowsChanged);
     std::vector<double> getShellAreas() const;
     std::vector<double> getShellPressures() const;
@@ -45,7 +45,7 @@ private:
     class ForceInfo;
     void copyExcitation(const ShellForce& force);
     void uploadShells(const ShellForce& force);
-    void uploadWindows(const ShellForce& force);
+    void uploadWindows(const ShellLayout& layout);
     std::vector<double> downloadShellValues(const OpenMM::ComputeArray& array) const; // R values, as double
     OpenMM::ComputeContext& cc;
     int numSprings, numTriangles, numShells, numBlocks;
@@ -58,7 +58,7 @@ private:
     OpenMM::ComputeArray windowStart, windowOn, windowOff, windowCursor; // int, mm_long, mm_long, int
     OpenMM::ComputeArray triangles, blockTriangles, shellOrigin;    // int4 (a, b, c, shell), int2, int
     OpenMM::ComputeArray shellBlockStart, blockSums;                 // int, mixed2 (area, 3V)
-    OpenMM::ComputeArray shellPressure, shellFeedback;               // mixed, mixed4 (gain, p0, A0, Amax)
+    OpenMM::ComputeArray shellFeedback;                              // mixed4 (gain, p0, A0, Amax)
     OpenMM::ComputeArray shellArea, shellPressureUsed;               // mixed
     OpenMM::ComputeKernel springsKernel, blockSumsKernel, pressuresKernel, pressureForcesKernel;
 };

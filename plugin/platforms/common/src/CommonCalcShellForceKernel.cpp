@@ -7,13 +7,11 @@
 #include "openmm/OpenMMException.h"
 #include "openmm/common/ComputeForceInfo.h"
 #include "openmm/common/ContextSelector.h"
-#include "internal/ShellForceImpl.h"
 #include "openmm/internal/ContextImpl.h"
 #include <algorithm>
 #include <climits>
 #include <limits>
 #include <map>
-#include <numeric>
 #include <string>
 #include <utility>
 
@@ -28,22 +26,13 @@ using namespace std;
  */
 class CommonCalcShellForceKernel::ForceInfo : public ComputeForceInfo {
 public:
-    explicit ForceInfo(const ShellForce& force) {
-        map<int, int> particleShell;
-        groups.resize(force.getNumShells());
-        for (int i = 0; i < force.getNumTriangles(); i++) {
-            int shell, p[3];
-            force.getTriangleParameters(i, shell, p[0], p[1], p[2]);
-            for (int particle : p)
-                if (particleShell.insert(make_pair(particle, shell)).second)
-                    groups[shell].push_back(particle);
-        }
-        for (int i = 0; i < force.getNumSprings(); i++) {
-            int p1, p2;
-            double stiffness, restLength;
-            force.getSpringParameters(i, p1, p2, stiffness, restLength);
-            if (particleShell.count(p1) == 0)
-                groups.push_back({p1, p2});
+    explicit ForceInfo(const ShellLayout& layout) {
+        for (int shell = 0; shell < layout.numShells; shell++)
+            groups.push_back(vector<int>(layout.shellParticles.begin()+layout.shellParticleStart[shell],
+                                         layout.shellParticles.begin()+layout.shellParticleStart[shell+1]));
+        for (int slot = layout.groupSpringStart[layout.numShells]; slot < layout.groupSpringStart[layout.numShells+1]; slot++) {
+            const pair<int, int>& ends = layout.springEnds[layout.slotSpring[slot]];
+            groups.push_back({ends.first, ends.second});
         }
     }
     int getNumParticleGroups() {
@@ -95,7 +84,7 @@ void uploadPairs(ComputeArray& array, const vector<mm_double2>& values, int firs
 
 } // namespace
 
-void CommonCalcShellForceKernel::initialize(const System& /*system*/, const ShellForce& force) {
+void CommonCalcShellForceKernel::initialize(const System& /*system*/, const ShellForce& force, const ShellLayout& layout) {
     ContextSelector selector(cc);
     if (cc.getNumContexts() > 1)
         throw OpenMMException("ShellForce runs on one device per Context on the "+getPlatform().getName()+" platform (set DeviceIndex to one device)");
@@ -122,25 +111,21 @@ void CommonCalcShellForceKernel::initialize(const System& /*system*/, const Shel
     copyExcitation(force);
     initializeArray(cc, windowStart, numSprings+1, sizeof(int), "shellWindowStart");
     initializeArray(cc, windowCursor, numSprings, sizeof(int), "shellWindowCursor");
-    uploadWindows(force);
+    uploadWindows(layout);
 
-    // Triangles grouped by shell, in the order they were added; blocks of at most TrianglesPerBlock.
+    // Triangles grouped by shell (the layout's order); blocks of at most TrianglesPerBlock.
 
-    vector<vector<mm_int4> > byShell(numShells);
-    for (int i = 0; i < numTriangles; i++) {
-        int shell, p1, p2, p3;
-        force.getTriangleParameters(i, shell, p1, p2, p3);
-        byShell[shell].push_back(mm_int4(p1, p2, p3, shell));
-    }
+    const vector<int>& particles = layout.triangleParticles;
+    const vector<int>& triangleStart = layout.shellTriangleStart;
     vector<mm_int4> triangleVector;
     vector<mm_int2> blockVector;
     vector<int> origin(numShells), blockStart(numShells+1, 0);
     for (int shell = 0; shell < numShells; shell++) {
-        origin[shell] = byShell[shell][0].x;
-        const int first = triangleVector.size();
-        triangleVector.insert(triangleVector.end(), byShell[shell].begin(), byShell[shell].end());
-        for (int start = first; start < (int) triangleVector.size(); start += TrianglesPerBlock)
-            blockVector.push_back(mm_int2(start, min(start+TrianglesPerBlock, (int) triangleVector.size())));
+        origin[shell] = particles[3*triangleStart[shell]];
+        for (int t = triangleStart[shell]; t < triangleStart[shell+1]; t++)
+            triangleVector.push_back(mm_int4(particles[3*t], particles[3*t+1], particles[3*t+2], shell));
+        for (int start = triangleStart[shell]; start < triangleStart[shell+1]; start += TrianglesPerBlock)
+            blockVector.push_back(mm_int2(start, min(start+TrianglesPerBlock, triangleStart[shell+1])));
         blockStart[shell+1] = blockVector.size();
     }
     numBlocks = blockVector.size();
@@ -156,7 +141,6 @@ void CommonCalcShellForceKernel::initialize(const System& /*system*/, const Shel
 
     // Shells: pressure, feedback, and the results of the last evaluation (NaN before the first).
 
-    initializeArray(cc, shellPressure, numShells, mixedSize, "shellPressure");
     initializeArray(cc, shellFeedback, numShells, 4*mixedSize, "shellFeedback");
     initializeArray(cc, shellArea, numShells, mixedSize, "shellArea");
     initializeArray(cc, shellPressureUsed, numShells, mixedSize, "shellPressureUsed");
@@ -195,7 +179,6 @@ void CommonCalcShellForceKernel::initialize(const System& /*system*/, const Shel
     pressuresKernel->addArg(numShells);
     pressuresKernel->addArg(shellBlockStart);
     pressuresKernel->addArg(blockSums);
-    pressuresKernel->addArg(shellPressure);
     pressuresKernel->addArg(shellFeedback);
     pressuresKernel->addArg(shellArea);
     pressuresKernel->addArg(shellPressureUsed);
@@ -207,7 +190,7 @@ void CommonCalcShellForceKernel::initialize(const System& /*system*/, const Shel
     pressureForcesKernel->addArg(shellPressureUsed);
     pressureForcesKernel->addArg(cc.getLongForceBuffer());
     lastStepCount = LLONG_MIN;
-    cc.addForce(new ForceInfo(force));
+    cc.addForce(new ForceInfo(layout));
 }
 
 void CommonCalcShellForceKernel::copyExcitation(const ShellForce& force) {
@@ -217,28 +200,21 @@ void CommonCalcShellForceKernel::copyExcitation(const ShellForce& force) {
 }
 
 void CommonCalcShellForceKernel::uploadShells(const ShellForce& force) {
-    vector<double> pressure(numShells);
     vector<mm_double4> feedback(numShells);
     for (int shell = 0; shell < numShells; shell++) {
         int gain;
-        pressure[shell] = force.getShellPressure(shell);
         force.getShellFeedback(shell, gain, feedback[shell].y, feedback[shell].z, feedback[shell].w);
         feedback[shell].x = gain;
     }
-    uploadPadded(shellPressure, pressure);
     uploadPadded(shellFeedback, feedback);
 }
 
-void CommonCalcShellForceKernel::uploadWindows(const ShellForce& force) {
-    vector<int> identity(numSprings), start;
-    iota(identity.begin(), identity.end(), 0);
-    vector<long long> on, off;
-    ShellForceImpl::groupWindows(force, identity, start, on, off);
-    initializeArray(cc, windowOn, on.size(), sizeof(long long), "shellWindowOn");
-    initializeArray(cc, windowOff, off.size(), sizeof(long long), "shellWindowOff");
-    uploadPadded(windowStart, start);
-    uploadPadded(windowOn, on);
-    uploadPadded(windowOff, off);
+void CommonCalcShellForceKernel::uploadWindows(const ShellLayout& layout) {
+    initializeArray(cc, windowOn, layout.windowOn.size(), sizeof(long long), "shellWindowOn");
+    initializeArray(cc, windowOff, layout.windowOff.size(), sizeof(long long), "shellWindowOff");
+    uploadPadded(windowStart, layout.windowStart);
+    uploadPadded(windowOn, layout.windowOn);
+    uploadPadded(windowOff, layout.windowOff);
     windowsReset = true;
 }
 
@@ -270,21 +246,15 @@ double CommonCalcShellForceKernel::execute(ContextImpl& context, bool /*includeF
     return 0.0;
 }
 
-void CommonCalcShellForceKernel::copyParametersToContext(ContextImpl& /*context*/, const ShellForce& force,
+void CommonCalcShellForceKernel::copyParametersToContext(ContextImpl& /*context*/, const ShellForce& force, const ShellLayout& layout,
         const vector<int>& changedSprings, bool windowsChanged) {
     ContextSelector selector(cc);
-    if (force.getNumShells() != numShells || force.getNumSprings() != numSprings || force.getNumTriangles() != numTriangles)
-        throw OpenMMException("ShellForce: updateParametersInContext cannot change the number of shells, triangles or springs (create a new Context)");
     // Only the range of changed springs travels (as OpenMM does for its bonded forces).
 
     int first = numSprings, last = 0;
     for (int index : changedSprings) {
-        int p1, p2;
         mm_int2& particles = springParticlesHost[index];
-        force.getSpringParameters(index, p1, p2, springParametersHost[index].x, springParametersHost[index].y);
-        if (min(p1, p2) != min(particles.x, particles.y) || max(p1, p2) != max(particles.x, particles.y))
-            throw OpenMMException("ShellForce: updateParametersInContext cannot change the particles of spring "+to_string(index));
-        particles = mm_int2(p1, p2);
+        force.getSpringParameters(index, particles.x, particles.y, springParametersHost[index].x, springParametersHost[index].y);
         first = min(first, index);
         last = max(last, index+1);
     }
@@ -294,7 +264,7 @@ void CommonCalcShellForceKernel::copyParametersToContext(ContextImpl& /*context*
     copyExcitation(force);
     uploadShells(force);
     if (windowsChanged)
-        uploadWindows(force);
+        uploadWindows(layout);
 }
 
 vector<double> CommonCalcShellForceKernel::downloadShellValues(const ComputeArray& array) const {

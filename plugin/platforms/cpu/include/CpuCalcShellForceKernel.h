@@ -32,9 +32,9 @@ public:
             OpenMM::CpuPlatform::PlatformData& cpuData) : ReferenceCalcShellForceKernel(name, platform, data), cpuData(cpuData),
             minShellsForThreads(0), batched(false), holdsAll(false) {
     }
-    void initialize(const OpenMM::System& system, const ShellForce& force);
+    void initialize(const OpenMM::System& system, const ShellForce& force, const ShellLayout& layout);
     double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy);
-    void copyParametersToContext(OpenMM::ContextImpl& context, const ShellForce& force,
+    void copyParametersToContext(OpenMM::ContextImpl& context, const ShellForce& force, const ShellLayout& layout,
             const std::vector<int>& changedSprings, bool windowsChanged);
     std::vector<double> getShellAreas() const;
     std::vector<double> getShellPressures() const;

@@ -7,6 +7,8 @@
 
 #include "ReferenceShellForce.h"
 #include "ShellForce.h"
+#include "internal/ShellLayout.h"
+#include "internal/ShellWindows.h"
 #include "openmm/Vec3.h"
 #include <vector>
 
@@ -16,20 +18,20 @@ namespace OpenMMShell {
  * The shells of a ShellForce that are copies of one template shell, computed lane-parallel.
  *
  * When every shell has the same triangles and springs as shell 0, shifted by a particle offset
- * (the replicas of an ensemble), the shells are computed getNumLanes() at a time in blocks whose
+ * (the replicas of an ensemble, as ShellLayout finds them), the shells are computed getNumLanes() at a time in blocks whose
  * arrays keep the shell index innermost: position component k of template particle i of the
  * block's lane l is at (3*i+k)*getNumLanes()+l.  The arithmetic of one spring or one triangle is then
  * one vector operation over the block's shells, with no gathers or scatters; the library is compiled
  * for AVX-512, AVX2 and SSE2 and the loader picks the widest the processor has.
  *
  * Each lane does the arithmetic of ReferenceShellForce::computeShell() for its shell, operation for
- * operation and in the same order (no contraction into fused multiply-adds), so the results are
- * identical to the Reference platform's.  Blocks are independent, so they do not depend on the
+ * operation and in the same order (the laws of ShellLaws.h; no contraction into fused multiply-adds),
+ * so the results are identical to the Reference platform's.  Blocks are independent, so they do not depend on the
  * number of threads that compute them.
  *
- * Excitation windows are kept per block as a list of transitions (a window's spring becomes excited
- * at onStep and relaxed at offStep) sorted by step: an evaluation applies the transitions up to its
- * step, so its cost does not grow with the number of windows.  Going back in steps replays the list.
+ * Excitation windows are kept per block as the layout's transitions of its shells, merged and sorted
+ * by step, with a ShellWindowCursor (the Reference kernel's mechanism): an evaluation applies the
+ * transitions up to its step, and each lane's parameters are recomputed when a transition touches it.
  * Blocks keep their own cursors, so a block can also be stepped through many steps on its own
  * (stepBlock(), CpuShellBatchSteps.cpp) while another thread steps another block.
  */
@@ -41,14 +43,14 @@ public:
     static constexpr int Lanes = 8;
     static int getNumLanes();
     /**
-     * Set up from a ShellForce and its grouped copy.  Returns false (and sets up nothing) unless the
-     * shells are copies of shell 0.
+     * Set up from a ShellForce, its layout and its Reference arithmetic (both kept: they must outlive
+     * this).  Returns false (and sets up nothing) unless the shells are copies of shell 0.
      */
-    bool initialize(const ShellForce& force, const ReferenceShellForce& grouped, int numThreads);
+    bool initialize(const ShellForce& force, const ShellLayout& layout, const ReferenceShellForce& grouped, int numThreads);
     /**
-     * Copy the pressures, feedback, law and excitation, and the windows if windowsChanged, after
-     * grouped.copyParameters() has copied them; every lane's spring parameters are then recomputed
-     * from grouped at the next evaluation.
+     * Copy the pressures, feedback, law and excitation, and the windows (prepared again in the layout)
+     * if windowsChanged, after grouped.copyParameters() has copied them; every lane's spring parameters
+     * are then recomputed from grouped at the next evaluation.
      */
     void copyParameters(const ShellForce& force, bool windowsChanged);
     /**
@@ -105,14 +107,12 @@ public:
         return shellPressureUsed;
     }
 private:
-    struct Transition {
-        long long step;
-        int lane;   // index into laneStiffness / laneRestLength
-        int change; // +1 at onStep, -1 at offStep
-    };
     void copyPressures(const ShellForce& force);
-    void copyWindows(const ShellForce& force);
-    void applyExcitation(int lane);
+    void copyWindows();
+    /**
+     * Recompute the stiffness and rest length of one lane of a block (index: spring j, lane l is j*Lanes+l).
+     */
+    void applyExcitation(int block, int index);
     /**
      * Apply the window transitions of one block up to stepCount (replaying them if needed).
      */
@@ -128,6 +128,7 @@ private:
     void gatherBlock(int block, const std::vector<OpenMM::Vec3>& from, double* to) const;
     void scatterBlock(int block, const double* from, std::vector<OpenMM::Vec3>& to) const;
     void recordBlock(int block, const double* energy, const double* area, const double* pressure);
+    const ShellLayout* layout;
     const ReferenceShellForce* grouped;
     int numShells, numBlocks, numTemplateParticles, numTemplateSprings, numTemplateTriangles;
     bool cubic;
@@ -139,15 +140,12 @@ private:
     std::vector<int> shellOffset;       // particle offset of each shell
     // Per block, spring and lane: the stiffness and rest length in effect, and its base spring slot.
     std::vector<double> laneStiffness, laneRestLength;
-    std::vector<int> laneSlot, slotLane; // lane -> spring slot in grouped; spring slot -> lane (-1: no lane)
-    // Per block and lane: pressure, and feedback gain, p0, A0, Amax.
-    std::vector<double> lanePressure, laneGain, laneP0, laneA0, laneAmax;
-    // Windows as sorted transitions per block, with each block's cursor and last step.
-    std::vector<std::vector<Transition> > transitions;
-    std::vector<int> excitedCount;
-    std::vector<size_t> nextTransition;
-    std::vector<long long> lastStepCount;
-    std::vector<char> replayWindows;
+    std::vector<int> laneSlot;           // lane -> spring slot in the layout
+    // Per block and lane: feedback gain, p0, A0, Amax.
+    std::vector<double> laneGain, laneP0, laneA0, laneAmax;
+    // Windows as sorted transitions per block, each with its cursor.
+    std::vector<std::vector<ShellTransition> > transitions;
+    std::vector<ShellWindowCursor> windowCursor;
     // Per block, particle and lane ([block][particle][lane]): the leapfrog's factors.
     std::vector<double> laneVelocityScale, laneForceScale, laneNoiseScale;
     // Scratch per thread: positions, forces, vector areas, velocities and noise of one block.

@@ -52,15 +52,15 @@ int CpuCalcShellForceKernel::getMinShellsForBatch() {
     return 4;
 }
 
-void CpuCalcShellForceKernel::initialize(const System& system, const ShellForce& force) {
-    ReferenceCalcShellForceKernel::initialize(system, force);
+void CpuCalcShellForceKernel::initialize(const System& system, const ShellForce& force, const ShellLayout& layout) {
+    ReferenceCalcShellForceKernel::initialize(system, force, layout);
     minShellsForThreads = getDefaultMinShellsForThreads();
     const char* value = getenv("OPENMM_SHELL_CPU_MIN_SHELLS");
     if (value != NULL && *value != '\0')
         minShellsForThreads = max(1, atoi(value));
     batched = (force.getNumShells() >= getMinShellsForBatch() &&
-               batch.initialize(force, shellForce, cpuData.threads.getNumThreads()));
-    const vector<int>& springStart = shellForce.getGroupSpringStart();
+               batch.initialize(force, layout, shellForce, cpuData.threads.getNumThreads()));
+    const vector<int>& springStart = layout.groupSpringStart;
     holdsAll = (batched && springStart[force.getNumShells()+1] == springStart[force.getNumShells()] &&
                 batch.holdsAllParticles(system.getNumParticles()));
 }
@@ -110,9 +110,9 @@ double CpuCalcShellForceKernel::execute(ContextImpl& context, bool includeForces
     return energy+shellForce.getLooseSpringsEnergy();
 }
 
-void CpuCalcShellForceKernel::copyParametersToContext(ContextImpl& context, const ShellForce& force,
+void CpuCalcShellForceKernel::copyParametersToContext(ContextImpl& context, const ShellForce& force, const ShellLayout& layout,
         const vector<int>& changedSprings, bool windowsChanged) {
-    ReferenceCalcShellForceKernel::copyParametersToContext(context, force, changedSprings, windowsChanged);
+    ReferenceCalcShellForceKernel::copyParametersToContext(context, force, layout, changedSprings, windowsChanged);
     if (batched)
         batch.copyParameters(force, windowsChanged);
 }

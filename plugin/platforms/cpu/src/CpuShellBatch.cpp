@@ -4,6 +4,7 @@
 
 #include "CpuShellBatch.h"
 #include "CpuShellTargetClones.h"
+#include "internal/ShellLaws.h"
 #include <algorithm>
 #include <climits>
 #include <cmath>
@@ -30,8 +31,7 @@ struct Block {
     const int* particleTriangles;     // in increasing order
     const double* stiffness;      // [spring][lane]
     const double* restLength;
-    const double* pressure;       // [lane]
-    const double* gain;
+    const double* gain;           // [lane]
     const double* p0;
     const double* a0;
     const double* amax;
@@ -64,17 +64,7 @@ inline __attribute__((always_inline)) void computeLanes(const Block& b) {
             double dx = x1[l]-x2[l], dy = x1[L+l]-x2[L+l], dz = x1[2*L+l]-x2[2*L+l];
             double r = sqrt(dx*dx+dy*dy+dz*dz);
             double springEnergy, dEdR;
-            if (CUBIC) {
-                double q = r/restLength[l]-1;
-                double q3 = q*q*q;
-                springEnergy = 0.25*stiffness[l]*restLength[l]*restLength[l]*q3*q;
-                dEdR = stiffness[l]*restLength[l]*q3;
-            }
-            else {
-                double dr = r-restLength[l];
-                springEnergy = 0.5*stiffness[l]*dr*dr;
-                dEdR = stiffness[l]*dr;
-            }
+            shellSpringLaw<CUBIC>(r, stiffness[l], restLength[l], springEnergy, dEdR);
             energy[l] += springEnergy;
             double scale = -dEdR/r;   // computed in every lane, used where r > 0 (as the Reference kernel)
             scale = (r > 0 ? scale : 0.0);
@@ -106,9 +96,7 @@ inline __attribute__((always_inline)) void computeLanes(const Block& b) {
     }
     double p[LANES];
     for (int l = 0; l < L; l++) {
-        p[l] = b.pressure[l];
-        if (b.gain[l] != 0)
-            p[l] = b.p0[l]*(1.0+b.gain[l]*(area[l]-b.a0[l])/(b.amax[l]-b.a0[l]));
+        p[l] = shellFeedbackPressure(b.p0[l], b.gain[l], b.a0[l], b.amax[l], area[l]);
         b.energy[l] = energy[l]-p[l]*volume3[l];
         b.area[l] = area[l];
         b.pressureUsed[l] = p[l];
@@ -154,45 +142,19 @@ int CpuShellBatch::getNumLanes() {
     return LANES;
 }
 
-bool CpuShellBatch::initialize(const ShellForce& force, const ReferenceShellForce& groupedForce, int numThreads) {
-    const vector<ReferenceShellForce::Spring>& springs = groupedForce.getSprings();
-    const vector<int>& springStart = groupedForce.getGroupSpringStart();
-    const vector<int>& triangles = groupedForce.getTriangleParticles();
-    const vector<int>& triangleStart = groupedForce.getShellTriangleStart();
-    const int shells = groupedForce.getNumShells();
-    if (shells < 1 || triangleStart[1] == 0)
+bool CpuShellBatch::initialize(const ShellForce& force, const ShellLayout& shellLayout, const ReferenceShellForce& groupedForce,
+        int numThreads) {
+    if (!shellLayout.shellsAreCopies)
         return false;
-    const int S = springStart[1]-springStart[0], T = triangleStart[1]-triangleStart[0];
+    const vector<int>& springStart = shellLayout.groupSpringStart;
+    const int shells = shellLayout.numShells;
+    const int S = springStart[1], T = shellLayout.shellTriangleStart[1];
+    const vector<int> particles(shellLayout.shellParticles.begin(), shellLayout.shellParticles.begin()+shellLayout.shellParticleStart[1]);
+    const vector<ReferenceShellForce::Spring>& springs = groupedForce.getSprings();
 
-    // Shell s must be shell 0 shifted by offset[s], with disjoint particle ranges in increasing order.
+    // The template (shell 0) by local particle index.
 
-    vector<int> particles(triangles.begin(), triangles.begin()+3*T);
-    for (int j = 0; j < S; j++) {
-        particles.push_back(springs[j].particle1);
-        particles.push_back(springs[j].particle2);
-    }
-    sort(particles.begin(), particles.end());
-    particles.erase(unique(particles.begin(), particles.end()), particles.end());
-    const int span = particles.back()-particles.front()+1;
-    vector<int> offset(shells);
-    for (int s = 0; s < shells; s++) {
-        if (springStart[s+1]-springStart[s] != S || triangleStart[s+1]-triangleStart[s] != T)
-            return false;
-        offset[s] = triangles[3*triangleStart[s]]-triangles[0];
-        if (s > 0 && offset[s]-offset[s-1] < span)
-            return false;
-        for (int i = 0; i < 3*T; i++)
-            if (triangles[3*triangleStart[s]+i] != triangles[i]+offset[s])
-                return false;
-        for (int j = 0; j < S; j++) {
-            const ReferenceShellForce::Spring& spring = springs[springStart[s]+j];
-            if (spring.particle1 != springs[j].particle1+offset[s] || spring.particle2 != springs[j].particle2+offset[s])
-                return false;
-        }
-    }
-
-    // The template by local particle index.
-
+    layout = &shellLayout;
     grouped = &groupedForce;
     numShells = shells;
     numBlocks = (shells+LANES-1)/LANES;
@@ -200,7 +162,7 @@ bool CpuShellBatch::initialize(const ShellForce& force, const ReferenceShellForc
     numTemplateSprings = S;
     numTemplateTriangles = T;
     templateParticles = particles;
-    shellOffset = offset;
+    shellOffset = shellLayout.shellOffset;
     auto local = [&](int particle) {
         return (int) (lower_bound(particles.begin(), particles.end(), particle)-particles.begin());
     };
@@ -211,7 +173,7 @@ bool CpuShellBatch::initialize(const ShellForce& force, const ReferenceShellForc
     }
     triangleParticles.resize(3*T);
     for (int i = 0; i < 3*T; i++)
-        triangleParticles[i] = local(triangles[i]);
+        triangleParticles[i] = local(shellLayout.triangleParticles[i]);
     centerParticle = triangleParticles[0];
     particleTriangleStart.assign(numTemplateParticles+1, 0);
     for (int i = 0; i < 3*T; i++)
@@ -228,21 +190,13 @@ bool CpuShellBatch::initialize(const ShellForce& force, const ReferenceShellForc
 
     const int numLanes = numBlocks*S*LANES;
     laneSlot.resize(numLanes);
-    slotLane.assign(springs.size(), -1);
     for (int b = 0; b < numBlocks; b++)
         for (int j = 0; j < S; j++)
-            for (int l = 0; l < LANES; l++) {
-                int shell = b*LANES+l;
-                int lane = (b*S+j)*LANES+l;
-                laneSlot[lane] = springStart[min(shell, shells-1)]+j;
-                if (shell < shells)
-                    slotLane[laneSlot[lane]] = lane;
-            }
+            for (int l = 0; l < LANES; l++)
+                laneSlot[(b*S+j)*LANES+l] = springStart[min(b*LANES+l, shells-1)]+j;
     laneStiffness.resize(numLanes);
     laneRestLength.resize(numLanes);
-    excitedCount.assign(numLanes, 0);
     const int blockValues = numBlocks*LANES;
-    lanePressure.resize(blockValues);
     laneGain.resize(blockValues);
     laneP0.resize(blockValues);
     laneA0.resize(blockValues);
@@ -256,7 +210,7 @@ bool CpuShellBatch::initialize(const ShellForce& force, const ReferenceShellForc
     shellArea.assign(shells, numeric_limits<double>::quiet_NaN());
     shellPressureUsed.assign(shells, numeric_limits<double>::quiet_NaN());
     copyPressures(force);
-    copyWindows(force);
+    copyWindows();
     return true;
 }
 
@@ -264,8 +218,9 @@ void CpuShellBatch::copyParameters(const ShellForce& force, bool windowsChanged)
     // The base parameters live in grouped (already updated); replaying recomputes every lane from them.
     copyPressures(force);
     if (windowsChanged)
-        copyWindows(force);
-    replayWindows.assign(numBlocks, 1);
+        copyWindows();
+    for (ShellWindowCursor& cursor : windowCursor)
+        cursor.replayNext();
 }
 
 void CpuShellBatch::copyPressures(const ShellForce& force) {
@@ -273,39 +228,35 @@ void CpuShellBatch::copyPressures(const ShellForce& force) {
     excitedStiffness = force.getExcitedStiffness();
     excitedLengthFactor = force.getExcitedLengthFactor();
     for (int v = 0; v < numBlocks*LANES; v++) {
-        int shell = min(v, numShells-1), gain;
-        lanePressure[v] = force.getShellPressure(shell);
-        force.getShellFeedback(shell, gain, laneP0[v], laneA0[v], laneAmax[v]);
+        int gain;
+        force.getShellFeedback(min(v, numShells-1), gain, laneP0[v], laneA0[v], laneAmax[v]);
         laneGain[v] = gain;
     }
 }
 
-void CpuShellBatch::copyWindows(const ShellForce& force) {
-    const vector<int>& springSlots = grouped->getSpringSlots();
-    const int blockLanes = numTemplateSprings*LANES;
-    transitions.assign(numBlocks, vector<Transition>());
-    for (int i = 0; i < force.getNumWindows(); i++) {
-        int spring;
-        long long onStep, offStep;
-        force.getWindowParameters(i, spring, onStep, offStep);
-        int lane = slotLane[springSlots[spring]];
-        if (lane < 0)
-            continue; // a spring in no shell: ReferenceShellForce evaluates its windows
-        transitions[lane/blockLanes].push_back({onStep, lane, 1});
-        transitions[lane/blockLanes].push_back({offStep, lane, -1});
-    }
-    for (vector<Transition>& list : transitions)
-        stable_sort(list.begin(), list.end(), [](const Transition& a, const Transition& b) {
-            return a.step < b.step;
+void CpuShellBatch::copyWindows() {
+    // Block b's list: the layout's transitions of its shells, spring j of lane l as index j*LANES+l, sorted by step.
+
+    const vector<ShellTransition>& all = layout->transitions;
+    const vector<int>& start = layout->groupTransitionStart;
+    transitions.assign(numBlocks, vector<ShellTransition>());
+    windowCursor.assign(numBlocks, ShellWindowCursor());
+    for (int b = 0; b < numBlocks; b++) {
+        vector<ShellTransition>& list = transitions[b];
+        for (int l = 0; l < min(LANES, numShells-b*LANES); l++)
+            for (int i = start[b*LANES+l]; i < start[b*LANES+l+1]; i++)
+                list.push_back({all[i].step, all[i].index*LANES+l, all[i].change});
+        stable_sort(list.begin(), list.end(), [](const ShellTransition& x, const ShellTransition& y) {
+            return x.step < y.step;
         });
-    nextTransition.assign(numBlocks, 0);
-    lastStepCount.assign(numBlocks, LLONG_MIN);
-    replayWindows.assign(numBlocks, 1);
+        windowCursor[b].assign(list.data(), list.data()+list.size(), numTemplateSprings*LANES);
+    }
 }
 
-void CpuShellBatch::applyExcitation(int lane) {
+void CpuShellBatch::applyExcitation(int block, int index) {
+    const int lane = block*numTemplateSprings*LANES+index;
     const ReferenceShellForce::Spring& spring = grouped->getSprings()[laneSlot[lane]];
-    if (excitedCount[lane] > 0) {
+    if (windowCursor[block].isExcited(index)) {
         laneStiffness[lane] = excitedStiffness;
         laneRestLength[lane] = spring.restLength*excitedLengthFactor;
     }
@@ -321,24 +272,12 @@ void CpuShellBatch::beginEvaluation(long long stepCount) {
 }
 
 void CpuShellBatch::advanceWindows(int block, long long stepCount) {
-    const vector<Transition>& list = transitions[block];
-    size_t& next = nextTransition[block];
-    if (replayWindows[block] || stepCount < lastStepCount[block]) {
-        const int first = block*numTemplateSprings*LANES, last = first+numTemplateSprings*LANES;
-        fill(excitedCount.begin()+first, excitedCount.begin()+last, 0);
-        for (next = 0; next < list.size() && list[next].step <= stepCount; next++)
-            excitedCount[list[next].lane] += list[next].change;
-        for (int lane = first; lane < last; lane++)
-            applyExcitation(lane);
-        replayWindows[block] = 0;
-    }
-    else {
-        for (; next < list.size() && list[next].step <= stepCount; next++) {
-            excitedCount[list[next].lane] += list[next].change;
-            applyExcitation(list[next].lane);
-        }
-    }
-    lastStepCount[block] = stepCount;
+    const bool replayed = windowCursor[block].advance(stepCount, [&](int index) {
+        applyExcitation(block, index);
+    });
+    if (replayed)
+        for (int index = 0; index < numTemplateSprings*LANES; index++)
+            applyExcitation(block, index);
 }
 
 void CpuShellBatch::computeLanesOf(int block, const double* x, double* f, double* vectorArea, double* energy, double* area,
@@ -346,8 +285,7 @@ void CpuShellBatch::computeLanesOf(int block, const double* x, double* f, double
     const int L = LANES, S = numTemplateSprings;
     Block b = {S, numTemplateTriangles, springParticles.data(), triangleParticles.data(), centerParticle,
                numTemplateParticles, particleTriangleStart.data(), particleTriangles.data(),
-               laneStiffness.data()+block*S*L, laneRestLength.data()+block*S*L, lanePressure.data()+block*L,
-               laneGain.data()+block*L, laneP0.data()+block*L, laneA0.data()+block*L, laneAmax.data()+block*L,
+               laneStiffness.data()+block*S*L, laneRestLength.data()+block*S*L, laneGain.data()+block*L, laneP0.data()+block*L, laneA0.data()+block*L, laneAmax.data()+block*L,
                x, f, vectorArea, energy, area, pressure};
     if (cubic)
         computeLanesCubic(b);

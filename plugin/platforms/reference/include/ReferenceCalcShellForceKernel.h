@@ -21,9 +21,9 @@ public:
     ReferenceCalcShellForceKernel(std::string name, const OpenMM::Platform& platform, OpenMM::ReferencePlatform::PlatformData& data) :
             CalcShellForceKernel(name, platform), data(data) {
     }
-    void initialize(const OpenMM::System& system, const ShellForce& force);
+    void initialize(const OpenMM::System& system, const ShellForce& force, const ShellLayout& layout);
     double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy);
-    void copyParametersToContext(OpenMM::ContextImpl& context, const ShellForce& force,
+    void copyParametersToContext(OpenMM::ContextImpl& context, const ShellForce& force, const ShellLayout& layout,
             const std::vector<int>& changedSprings, bool windowsChanged);
     std::vector<double> getShellAreas() const;
     std::vector<double> getShellPressures() const;

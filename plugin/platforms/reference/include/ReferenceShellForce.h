@@ -6,6 +6,7 @@
  * -------------------------------------------------------------------------- */
 
 #include "ShellForce.h"
+#include "internal/ShellLayout.h"
 #include "openmm/Vec3.h"
 #include <vector>
 
@@ -18,22 +19,23 @@ namespace OpenMMShell {
  * area, volume, pressure and pressure forces) in a fixed order and writes the forces of
  * shell s's particles only, so shells can be computed by different threads in any order
  * with identical results.  Springs whose particles are in no shell form one more group,
- * computed by computeLooseSprings().
+ * computed by computeLooseSprings().  Each group moves its own window cursor (ShellWindows.h).
+ * The laws are those of ShellLaws.h.
  */
 class ReferenceShellForce {
 public:
     ReferenceShellForce();
     /**
-     * Set up from a ShellForce already validated by ShellForceImpl.
+     * Set up from a ShellForce validated and prepared by ShellForceImpl (layout is kept: it must outlive this).
      */
-    void initialize(const ShellForce& force);
+    void initialize(const ShellForce& force, const ShellLayout& layout);
     /**
      * Copy the parameters of the given springs, the pressures and feedback of all shells,
-     * the spring law and excitation, and the windows if windowsChanged.
+     * the spring law and excitation, and the windows (prepared again in the layout) if windowsChanged.
      */
     void copyParameters(const ShellForce& force, const std::vector<int>& changedSprings, bool windowsChanged);
     /**
-     * Call once per evaluation before computeShell(): tells the window cursors the step count.
+     * Call once per evaluation before computeShell(): the step count whose windows are applied.
      */
     void beginEvaluation(long long stepCount);
     /**
@@ -72,54 +74,26 @@ public:
         double stiffness, restLength;
     };
     /**
-     * The springs grouped by shell, in the order they were added: group g (g = numShells: the
-     * springs in no shell) is getSprings()[getGroupSpringStart()[g] .. getGroupSpringStart()[g+1]).
+     * The springs in the layout's slots (grouped by shell), with their parameters now.
      */
     const std::vector<Spring>& getSprings() const {
         return springs;
     }
-    const std::vector<int>& getGroupSpringStart() const {
-        return groupSpringStart;
-    }
-    /**
-     * Spring index (as in ShellForce) -> its position in getSprings().
-     */
-    const std::vector<int>& getSpringSlots() const {
-        return springSlot;
-    }
-    /**
-     * The triangles grouped by shell, three particles each: shell s holds triangles
-     * getShellTriangleStart()[s] .. getShellTriangleStart()[s+1].
-     */
-    const std::vector<int>& getTriangleParticles() const {
-        return triangleParticles;
-    }
-    const std::vector<int>& getShellTriangleStart() const {
-        return shellTriangleStart;
-    }
 private:
     double computeSprings(int group, const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& forces, bool includeForces);
-    void copyWindows(const ShellForce& force);
+    void copyWindows();
+    const ShellLayout* layout;
     int numShells;
     ShellForce::SpringLaw law;
     double excitedStiffness, excitedLengthFactor;
-    // Springs grouped by shell (group numShells holds the springs in no shell).
-    std::vector<Spring> springs;
-    std::vector<int> groupSpringStart;   // size numShells+2
-    std::vector<int> springSlot;         // spring index -> position in springs
-    // Triangles grouped by shell, three particles each.
-    std::vector<int> triangleParticles;
-    std::vector<int> shellTriangleStart; // size numShells+1
+    std::vector<Spring> springs;          // by slot
     std::vector<OpenMM::Vec3> vectorArea; // scratch, one per triangle
-    // Pressure of each shell.
-    std::vector<double> shellPressure, shellP0, shellA0, shellAmax;
+    // Pressure and feedback of each shell.
+    std::vector<double> shellP0, shellA0, shellAmax;
     std::vector<int> shellGain;
-    // Windows by spring slot, sorted by onStep; cursor = first window with offStep > step.
-    std::vector<int> windowStart;        // size springs.size()+1
-    std::vector<long long> windowOn, windowOff;
-    std::vector<int> windowCursor;
-    bool anyWindows, searchWindows, windowsReset;
-    long long stepCount, lastStepCount;
+    // The windows of each group of springs (the layout's transitions).
+    std::vector<ShellWindowCursor> windowCursor;
+    long long stepCount;
     // Results of the last evaluation.
     std::vector<double> groupEnergy;     // size numShells+1
     std::vector<double> shellArea, shellPressureUsed;

@@ -9,8 +9,8 @@ using namespace OpenMMShell;
 using namespace OpenMM;
 using namespace std;
 
-void ReferenceCalcShellForceKernel::initialize(const System& /*system*/, const ShellForce& force) {
-    shellForce.initialize(force);
+void ReferenceCalcShellForceKernel::initialize(const System& /*system*/, const ShellForce& force, const ShellLayout& layout) {
+    shellForce.initialize(force, layout);
 }
 
 double ReferenceCalcShellForceKernel::execute(ContextImpl& context, bool includeForces, bool /*includeEnergy*/) {
@@ -24,7 +24,7 @@ double ReferenceCalcShellForceKernel::execute(ContextImpl& context, bool include
 }
 
 void ReferenceCalcShellForceKernel::copyParametersToContext(ContextImpl& /*context*/, const ShellForce& force,
-        const vector<int>& changedSprings, bool windowsChanged) {
+        const ShellLayout& /*layout*/, const vector<int>& changedSprings, bool windowsChanged) {
     shellForce.copyParameters(force, changedSprings, windowsChanged);
 }
 

@@ -7,7 +7,8 @@
  *      blockSums[block] = (sum a_t, sum (r_a - r_origin) . a_t n_t), the block's area and 3V, summed
  *      in a fixed order (a tree in local memory), so that every run gives the same bits;
  *   2. computeShellPressures: one work group per shell: its area A and 3V from its blocks, its
- *      pressure p (constant, or p0 (1 + gain (A - A0)/(Amax - A0))), the energy -p 3V;
+ *      pressure p (p0 at gain 0, else p0 (1 + gain (A - A0)/(Amax - A0)): the feedback law as the host
+ *      kernels' ShellLaws.h writes it), the energy -p 3V;
  *   3. applyShellPressure: one thread per triangle: the force p a_t n_t on each of its three vertices.
  *
  * Work groups in passes 1 and 2 have SHELL_GROUP_SIZE threads (a power of two).
@@ -58,7 +59,7 @@ KERNEL void computeShellBlockSums(int numBlocks, GLOBAL const real4* RESTRICT po
 }
 
 KERNEL void computeShellPressures(int numShells, GLOBAL const int* RESTRICT shellBlockStart, GLOBAL const mixed2* RESTRICT blockSums,
-        GLOBAL const mixed* RESTRICT shellPressure, GLOBAL const mixed4* RESTRICT shellFeedback, GLOBAL mixed* RESTRICT shellArea,
+        GLOBAL const mixed4* RESTRICT shellFeedback, GLOBAL mixed* RESTRICT shellArea,
         GLOBAL mixed* RESTRICT shellPressureUsed, GLOBAL mixed* RESTRICT energyBuffer) {
     LOCAL mixed area[SHELL_GROUP_SIZE];
     LOCAL mixed volume[SHELL_GROUP_SIZE];
@@ -76,7 +77,7 @@ KERNEL void computeShellPressures(int numShells, GLOBAL const int* RESTRICT shel
         shellGroupSum(area, volume);
         if (LOCAL_ID == 0) {
             const mixed4 feedback = shellFeedback[shell]; // (gain, p0, A0, Amax)
-            mixed p = shellPressure[shell];
+            mixed p = feedback.y;
             if (feedback.x != 0)
                 p = feedback.y*(1+feedback.x*(area[0]-feedback.z)/(feedback.w-feedback.z));
             shellArea[shell] = area[0];

@@ -1,9 +1,10 @@
 /**
  * The springs of ShellForce, one thread per spring: the cubic law of Eq. 8,
- * U = K l^2 (r/l - 1)^4 / 4, or the Hookean Eq. 3, U = K (r - l)^2 / 2.
+ * U = K l^2 (r/l - 1)^4 / 4, or the Hookean Eq. 3, U = K (r - l)^2 / 2 (the laws as the host kernels'
+ * ShellLaws.h writes them).
  *
  * Excitation windows: the windows of spring s are windowOn/windowOff[windowStart[s] .. windowStart[s+1]),
- * sorted by onStep; inside one (onStep <= step < offStep) the spring has stiffness excitedStiffness
+ * sorted by onStep (as ShellLayout prepares them); inside one (onStep <= step < offStep) the spring has stiffness excitedStiffness
  * and rest length l*excitedLengthFactor.  windowCursor[s] is the first window of s with offStep > the
  * step of the last evaluation; it moves forward with the step, and is found again by bisection when
  * searchWindows is set (new windows, or the step went back).  Forces go into OpenMM's 64-bit
