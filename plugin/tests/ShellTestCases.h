@@ -199,7 +199,7 @@ inline void testForcesAreTheEnergysGradient(Platform& platform, const Properties
     }
 }
 
-/** Spring 3 has the window [5, 8): excited at steps 5, 6 and 7 only, whichever way the step count got
+/** Spring 3 has the window [5, 8) (added after its later one): excited at steps 5, 6 and 7 only, whichever way the step count got
  * there: the first evaluation of a Context (at the window's off step), steps forward one at a time,
  * setStepCount backwards and forwards again, and a checkpoint loaded at the off step.  Four copies of
  * the shell, the windows in the first and the last (the CPU platform computes copies vectorised). */
@@ -209,8 +209,8 @@ inline void testWindowsAtTheirExactSteps(Platform& platform, const Properties& p
     vector<Vec3> positions = addShells(system, *force, sphereMesh(1, 1.2), 4, 0.2);
     const int last = 3*force->getNumSprings()/4;  // the last copy's first spring
     force->setExcitation(10.0, 0.5);
-    force->addWindow(3, 5, 8);
     force->addWindow(3, 12, 13);
+    force->addWindow(3, 5, 8);
     force->addWindow(7, 0, 6);
     force->addWindow(last+5, 6, 7);
     system.addForce(force);
@@ -304,6 +304,120 @@ inline void testShellCopies(Platform& platform, const Properties& properties, do
     for (size_t i = 0; i < forces[0].size(); i++)
         for (int k = 0; k < 3; k++)
             ASSERT_EQUAL_TOL(forces[0][i][k]/scale, forces[1][i][k]/scale, tolerance);
+}
+
+/** updateParametersInContext on four copies: twice the parameters of two springs (one of them excited, one
+ * with its particles given the other way round), a shell's pressure, another's feedback, the law and the
+ * excitation, then a new window; the energy against the formula after each. */
+inline void testUpdateParameters(Platform& platform, const Properties& properties, double tolerance) {
+    System system;
+    ShellForce* force = new ShellForce();
+    vector<Vec3> positions = addShells(system, *force, sphereMesh(1, 1.2), 4, 0.2);
+    const int spring = force->getNumSprings()/2+3;  // in the third shell
+    force->addWindow(9, 0, 100);
+    system.addForce(force);
+    VerletIntegrator integrator(0.001);
+    Context context(system, integrator, platform, properties);
+    context.setPositions(positions);
+    vector<bool> excited(force->getNumSprings(), false);
+    excited[9] = true;
+    auto check = [&]() {
+        ASSERT_EQUAL_TOL(formulaEnergy(*force, positions, excited), context.getState(State::Energy).getPotentialEnergy(), tolerance);
+    };
+    check();
+    int p1, p2;
+    double stiffness, length;
+    for (int round = 0; round < 2; round++) {  // the first update also copies the windows added before the Context
+        force->getSpringParameters(spring, p1, p2, stiffness, length);
+        force->setSpringParameters(spring, p2, p1, 3*stiffness, 0.8*length);
+        force->getSpringParameters(9, p1, p2, stiffness, length);
+        force->setSpringParameters(9, p1, p2, 2*stiffness, 1.1*length);
+        force->setShellPressure(1, 0.45+0.1*round);
+        force->setShellFeedback(2, 1, 0.15, 12.0+round, 30.0);
+        force->setSpringLaw(round == 0 ? ShellForce::Hookean : ShellForce::Cubic);
+        force->setExcitation(7.0+round, 0.6);
+        force->updateParametersInContext(context);
+        check();
+    }
+    force->addWindow(spring, 0, 50);
+    force->updateParametersInContext(context);
+    excited[spring] = true;
+    check();
+}
+
+/** A mesh's triangles with one edge flipped, in two triangles after the first: (a, b, c) and (b, a, d) become
+ * (c, a, d) and (d, b, c), where c and d are not yet joined, so that the surface stays closed. */
+inline vector<int> flipOneEdge(const vector<int>& triangles) {
+    auto joined = [&](int p, int q) {
+        for (size_t t = 0; t < triangles.size(); t += 3)
+            for (int k = 0; k < 3; k++)
+                if ((triangles[t+k] == p && triangles[t+(k+1)%3] == q) || (triangles[t+k] == q && triangles[t+(k+1)%3] == p))
+                    return true;
+        return false;
+    };
+    for (size_t t1 = 3; t1 < triangles.size(); t1 += 3)
+        for (int k1 = 0; k1 < 3; k1++) {
+            const int a = triangles[t1+k1], b = triangles[t1+(k1+1)%3], c = triangles[t1+(k1+2)%3];
+            for (size_t t2 = 3; t2 < triangles.size(); t2 += 3)
+                for (int k2 = 0; k2 < 3; k2++) {
+                    const int d = triangles[t2+(k2+2)%3];
+                    if (triangles[t2+k2] == b && triangles[t2+(k2+1)%3] == a && !joined(c, d)) {
+                        vector<int> flipped = triangles;
+                        std::copy_n(vector<int>({c, a, d}).begin(), 3, flipped.begin()+t1);
+                        std::copy_n(vector<int>({d, b, c}).begin(), 3, flipped.begin()+t2);
+                        return flipped;
+                    }
+                }
+        }
+    throw OpenMMException("no edge to flip");
+}
+
+/** Four shells of one mesh's size that are not copies of shell 0, so that no platform may compute them as
+ * copies: shells 1-3 have shell 0's springs and one edge of their triangles flipped, or shell 0's triangles
+ * and two of its springs with the same first particle in the other order.  Energy and areas against the
+ * formula. */
+inline void testShellsAlikeButNotCopies(Platform& platform, const Properties& properties, double tolerance) {
+    const Mesh mesh = sphereMesh(1, 1.2);
+    const int n = mesh.positions.size();
+    int first = 0, second = 1;  // two springs with the same first particle
+    while (mesh.edges[first].first != mesh.edges[second].first)
+        if (++second == (int) mesh.edges.size())
+            second = ++first+1;
+    for (bool flip : {true, false}) {
+        const vector<int> triangles = (flip ? flipOneEdge(mesh.triangles) : mesh.triangles);
+        vector<int> order(mesh.edges.size());
+        for (size_t k = 0; k < order.size(); k++)
+            order[k] = k;
+        if (!flip)
+            std::swap(order[first], order[second]);
+        System system;
+        ShellForce* force = new ShellForce();
+        vector<Vec3> positions = addShells(system, *force, mesh, 1, 0.3);
+        for (int s = 1; s < 4; s++) {
+            const int offset = s*n, shell = force->addShell(0.3);
+            for (int i = 0; i < n; i++) {
+                system.addParticle(1.0);
+                positions.push_back(mesh.positions[i]+Vec3(10.0*s, 0, 0));
+            }
+            for (size_t t = 0; t < triangles.size(); t += 3)
+                force->addTriangle(shell, offset+triangles[t], offset+triangles[t+1], offset+triangles[t+2]);
+            for (int k : order)
+                force->addSpring(offset+mesh.edges[k].first, offset+mesh.edges[k].second, 1.0+0.1*k/mesh.edges.size(),
+                                 restLength(mesh, k));
+        }
+        system.addForce(force);
+        VerletIntegrator integrator(0.001);
+        Context context(system, integrator, platform, properties);
+        context.setPositions(positions);
+        vector<double> areas;
+        ASSERT_EQUAL_TOL(formulaEnergy(*force, positions, vector<bool>(), &areas),
+                         context.getState(State::Energy).getPotentialEnergy(), tolerance);
+        vector<double> reported = force->getShellAreas(context);
+        for (int s = 0; s < 4; s++)
+            ASSERT_EQUAL_TOL(areas[s], reported[s], tolerance);
+        if (flip)
+            ASSERT(std::fabs(areas[1]-areas[0]) > 1e-3*areas[0]);  // the flip changed the surface
+    }
 }
 
 /** Three steps of the friction leapfrog (Eqs. 5-6) with unequal masses, none zero, the second with another
@@ -454,6 +568,8 @@ inline int runAll(Platform& platform, const Properties& properties, double toler
         {"windows at their exact steps", testWindowsAtTheirExactSteps},
         {"feedback", testFeedback},
         {"shell copies", testShellCopies},
+        {"shells alike but not copies", testShellsAlikeButNotCopies},
+        {"updateParametersInContext", testUpdateParameters},
         {"integrator steps with unequal masses", testIntegratorStepWithUnequalMasses},
         {"a shell of 8192 triangles against Reference", testLargeShellMatchesReference},
         {"thermal noise: <m v^2> = kT, seeded", testThermalNoise},

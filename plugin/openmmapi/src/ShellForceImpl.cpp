@@ -11,6 +11,7 @@
 #include <map>
 #include <string>
 #include <tuple>
+#include <utility>
 
 using namespace OpenMMShell;
 using namespace OpenMM;

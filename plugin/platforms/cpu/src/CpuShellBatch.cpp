@@ -6,7 +6,6 @@
 #include "CpuShellTargetClones.h"
 #include "internal/ShellLaws.h"
 #include <algorithm>
-#include <climits>
 #include <cmath>
 #include <limits>
 
