@@ -22,9 +22,9 @@ vector<int> startsOf(const vector<int>& counts) {
 
 } // namespace
 
-void ShellLayout::initialize(const ShellForce& force, vector<int> particles) {
+void ShellLayout::initialize(const ShellForce& force, vector<int> shellOfParticle) {
     numShells = force.getNumShells();
-    particleShell = move(particles);
+    particleShell = move(shellOfParticle);
 
     // Each shell's particles, ascending.
 

@@ -27,9 +27,9 @@ namespace OpenMMShell {
 class OPENMM_EXPORT_SHELL ShellLayout {
 public:
     /**
-     * Prepare a ShellForce validated by ShellForceImpl::validate(), which found particleShell.
+     * Prepare a ShellForce validated by ShellForceImpl::validate(), which found the shell of each particle.
      */
-    void initialize(const ShellForce& force, std::vector<int> particleShell);
+    void initialize(const ShellForce& force, std::vector<int> shellOfParticle);
     /**
      * Prepare the windows again (the force's windows changed; validated).
      */
