@@ -192,7 +192,8 @@ MUTANTS: list[tuple[str, str, str, str]] = [
     (CPU_BATCH, "    if (replayed)\n", "    if (false)\n", "lanes not recomputed after a replay"),
     (CPU_BATCH, "        applyExcitation(block, index);\n    });", "    });",
      "a transition walked over not applied to its lane"),
-    (CPU_BATCH, "        cursor.replayNext();\n", "        (void) cursor;\n", "new parameters not applied to the lanes"),
+    (CPU_BATCH, "        cursor.replayNext();\n", "        (void) cursor;\n",
+     "new parameters not applied to the lanes"),
     # CPU fused steps.
     (CPU_STEPS, "v[at+l] = v[at+l]*vs[l]+f[at+l]*fs[l];", "v[at+l] = v[at+l]*vs[l]+f[at+l]*vs[l];",
      "force scaled by the damping factor"),

@@ -32,14 +32,7 @@
 #include <utility>
 #include <vector>
 
-namespace ShellTests {
-
-using namespace OpenMM;
-using namespace OpenMMShell;
-using std::map;
-using std::pair;
-using std::string;
-using std::vector;
+namespace ShellTests {  // with the names ShellTestSystems.h brings into it
 
 /** Energy against its formula and forces against central differences of the energy, for both spring
  * laws, on four shells at constant pressure (four copies: the CPU platform computes them vectorised). */
