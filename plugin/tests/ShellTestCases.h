@@ -14,6 +14,7 @@
  */
 
 #include "FrictionLeapfrogIntegrator.h"
+#include "ShellTestSystems.h"
 #include "ShellForce.h"
 #include "ShellRecorder.h"
 #include "openmm/Context.h"
@@ -32,144 +33,7 @@
 #include <utility>
 #include <vector>
 
-namespace ShellTests {
-
-using namespace OpenMM;
-using namespace OpenMMShell;
-using std::map;
-using std::pair;
-using std::string;
-using std::vector;
-
-/** Platform properties of the platform under test (precision, threads). */
-typedef map<string, string> Properties;
-
-/** A closed triangulated shell: outward counter-clockwise triangles and the springs along their edges. */
-struct Mesh {
-    vector<Vec3> positions;
-    vector<int> triangles;  // three particles each
-    vector<pair<int, int>> edges;
-};
-
-/** The octahedron's triangles subdivided `levels` times (8 * 4^levels triangles) on the sphere of
- * `radius`, every vertex then moved off the sphere by a fixed pattern so that no two springs or
- * triangles are alike. */
-inline Mesh sphereMesh(int levels, double radius) {
-    Mesh mesh;
-    mesh.positions = {Vec3(1, 0, 0), Vec3(-1, 0, 0), Vec3(0, 1, 0), Vec3(0, -1, 0), Vec3(0, 0, 1), Vec3(0, 0, -1)};
-    for (int x = 0; x < 2; x++)
-        for (int y = 2; y < 4; y++)
-            for (int z = 4; z < 6; z++) {
-                const bool outward = ((x == 0) == (y == 2)) == (z == 4);
-                mesh.triangles.insert(mesh.triangles.end(), {x, outward ? y : z, outward ? z : y});
-            }
-    for (int level = 0; level < levels; level++) {
-        map<pair<int, int>, int> middle;
-        auto midpoint = [&](int a, int b) {
-            pair<int, int> key(std::min(a, b), std::max(a, b));
-            auto found = middle.find(key);
-            if (found != middle.end())
-                return found->second;
-            Vec3 m = (mesh.positions[a]+mesh.positions[b])*0.5;
-            mesh.positions.push_back(m/std::sqrt(m.dot(m)));
-            return middle[key] = (int) mesh.positions.size()-1;
-        };
-        vector<int> finer;
-        for (size_t t = 0; t < mesh.triangles.size(); t += 3) {
-            int a = mesh.triangles[t], b = mesh.triangles[t+1], c = mesh.triangles[t+2];
-            int ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
-            finer.insert(finer.end(), {a, ab, ca, ab, b, bc, ca, bc, c, ab, bc, ca});
-        }
-        mesh.triangles = finer;
-    }
-    for (size_t i = 0; i < mesh.positions.size(); i++)
-        mesh.positions[i] = mesh.positions[i]*(radius*(1+0.05*std::sin(1.7*i+0.3)))
-                            + Vec3(0.02*std::cos(1.0*i), 0.015*std::sin(2.0*i), 0.01*std::cos(3.0*i));
-    map<pair<int, int>, bool> seen;
-    for (size_t t = 0; t < mesh.triangles.size(); t += 3)
-        for (int k = 0; k < 3; k++) {
-            int a = mesh.triangles[t+k], b = mesh.triangles[t+(k+1)%3];
-            if (!seen[pair<int, int>(std::min(a, b), std::max(a, b))]) {
-                seen[pair<int, int>(std::min(a, b), std::max(a, b))] = true;
-                mesh.edges.push_back(pair<int, int>(a, b));
-            }
-        }
-    return mesh;
-}
-
-/** The rest length of spring k of a mesh: 0.9 times its length in the mesh, varied by spring. */
-inline double restLength(const Mesh& mesh, int k) {
-    Vec3 d = mesh.positions[mesh.edges[k].first]-mesh.positions[mesh.edges[k].second];
-    return 0.9*std::sqrt(d.dot(d))*(1+0.05*std::sin(2.3*k));
-}
-
-/** Add `copies` shells of the mesh to the force and `copies` * n particles of mass `mass` to the system
- * (copy c shifted by c * 10 nm along x), each shell at `pressure`; returns their positions. */
-inline vector<Vec3> addShells(System& system, ShellForce& force, const Mesh& mesh, int copies, double pressure,
-                              double mass = 1.0) {
-    vector<Vec3> positions;
-    for (int c = 0; c < copies; c++) {
-        const int first = system.getNumParticles(), shell = force.addShell(pressure);
-        for (const Vec3& r : mesh.positions) {
-            system.addParticle(mass);
-            positions.push_back(r+Vec3(10.0*c, 0, 0));
-        }
-        for (size_t t = 0; t < mesh.triangles.size(); t += 3)
-            force.addTriangle(shell, first+mesh.triangles[t], first+mesh.triangles[t+1], first+mesh.triangles[t+2]);
-        for (size_t k = 0; k < mesh.edges.size(); k++)
-            force.addSpring(first+mesh.edges[k].first, first+mesh.edges[k].second, 1.0+0.1*k/mesh.edges.size(),
-                            restLength(mesh, k));
-    }
-    return positions;
-}
-
-/** The energy of a ShellForce at `positions`, from its formula: each spring's K l^2 (r/l - 1)^4 / 4 (cubic,
- * Eq. 8) or K (r - l)^2 / 2 (Hookean, Eq. 3), with its excited K and l where `excited` says so, and
- * -p 3V for each shell, p its constant pressure or the feedback law of its area. */
-inline double formulaEnergy(const ShellForce& force, const vector<Vec3>& positions, const vector<bool>& excited,
-                            vector<double>* areas = NULL) {
-    double energy = 0.0;
-    for (int k = 0; k < force.getNumSprings(); k++) {
-        int p1, p2;
-        double stiffness, rest;
-        force.getSpringParameters(k, p1, p2, stiffness, rest);
-        if (!excited.empty() && excited[k]) {
-            stiffness = force.getExcitedStiffness();
-            rest *= force.getExcitedLengthFactor();
-        }
-        Vec3 d = positions[p1]-positions[p2];
-        double r = std::sqrt(d.dot(d));
-        if (force.getSpringLaw() == ShellForce::Cubic)
-            energy += 0.25*stiffness*rest*rest*std::pow(r/rest-1, 4);
-        else
-            energy += 0.5*stiffness*(r-rest)*(r-rest);
-    }
-    vector<double> area(force.getNumShells(), 0.0), volume(force.getNumShells(), 0.0);
-    for (int t = 0; t < force.getNumTriangles(); t++) {
-        int shell, a, b, c;
-        force.getTriangleParameters(t, shell, a, b, c);
-        Vec3 cross = (positions[b]-positions[a]).cross(positions[c]-positions[a]);
-        area[shell] += 0.5*std::sqrt(cross.dot(cross));
-        volume[shell] += positions[a].dot(positions[b].cross(positions[c]))/6.0;
-    }
-    for (int s = 0; s < force.getNumShells(); s++) {
-        int gain;
-        double p0, A0, Amax;
-        force.getShellFeedback(s, gain, p0, A0, Amax);
-        double p = (gain == 0 ? force.getShellPressure(s) : p0*(1+gain*(area[s]-A0)/(Amax-A0)));
-        energy -= 3*p*volume[s];
-    }
-    if (areas != NULL)
-        *areas = area;
-    return energy;
-}
-
-inline double maxNorm(const vector<Vec3>& v) {
-    double norm = 0.0;
-    for (const Vec3& x : v)
-        norm = std::max(norm, std::sqrt(x.dot(x)));
-    return norm;
-}
+namespace ShellTests {  // with the names ShellTestSystems.h brings into it
 
 /** Energy against its formula and forces against central differences of the energy, for both spring
  * laws, on four shells at constant pressure (four copies: the CPU platform computes them vectorised). */
@@ -200,7 +64,7 @@ inline void testForcesAreTheEnergysGradient(Platform& platform, const Properties
     }
 }
 
-/** Spring 3 has the window [5, 8): excited at steps 5, 6 and 7 only, whichever way the step count got
+/** Spring 3 has the window [5, 8) (added after its later one): excited at steps 5, 6 and 7 only, whichever way the step count got
  * there: the first evaluation of a Context (at the window's off step), steps forward one at a time,
  * setStepCount backwards and forwards again, and a checkpoint loaded at the off step.  Four copies of
  * the shell, the windows in the first and the last (the CPU platform computes copies vectorised). */
@@ -210,8 +74,8 @@ inline void testWindowsAtTheirExactSteps(Platform& platform, const Properties& p
     vector<Vec3> positions = addShells(system, *force, sphereMesh(1, 1.2), 4, 0.2);
     const int last = 3*force->getNumSprings()/4;  // the last copy's first spring
     force->setExcitation(10.0, 0.5);
-    force->addWindow(3, 5, 8);
     force->addWindow(3, 12, 13);
+    force->addWindow(3, 5, 8);
     force->addWindow(7, 0, 6);
     force->addWindow(last+5, 6, 7);
     system.addForce(force);
@@ -305,6 +169,93 @@ inline void testShellCopies(Platform& platform, const Properties& properties, do
     for (size_t i = 0; i < forces[0].size(); i++)
         for (int k = 0; k < 3; k++)
             ASSERT_EQUAL_TOL(forces[0][i][k]/scale, forces[1][i][k]/scale, tolerance);
+}
+
+/** updateParametersInContext on four copies: twice the parameters of two springs (one of them excited, one
+ * with its particles given the other way round), a shell's pressure, another's feedback, the law and the
+ * excitation, then a new window; the energy against the formula after each. */
+inline void testUpdateParameters(Platform& platform, const Properties& properties, double tolerance) {
+    System system;
+    ShellForce* force = new ShellForce();
+    vector<Vec3> positions = addShells(system, *force, sphereMesh(1, 1.2), 4, 0.2);
+    const int spring = force->getNumSprings()/2+3;  // in the third shell
+    force->addWindow(9, 0, 100);
+    system.addForce(force);
+    VerletIntegrator integrator(0.001);
+    Context context(system, integrator, platform, properties);
+    context.setPositions(positions);
+    vector<bool> excited(force->getNumSprings(), false);
+    excited[9] = true;
+    auto check = [&]() {
+        ASSERT_EQUAL_TOL(formulaEnergy(*force, positions, excited), context.getState(State::Energy).getPotentialEnergy(), tolerance);
+    };
+    check();
+    int p1, p2;
+    double stiffness, length;
+    for (int round = 0; round < 2; round++) {  // the first update also copies the windows added before the Context
+        force->getSpringParameters(spring, p1, p2, stiffness, length);
+        force->setSpringParameters(spring, p2, p1, 3*stiffness, 0.8*length);
+        force->getSpringParameters(9, p1, p2, stiffness, length);
+        force->setSpringParameters(9, p1, p2, 2*stiffness, 1.1*length);
+        force->setShellPressure(1, 0.45+0.1*round);
+        force->setShellFeedback(2, 1, 0.15, 12.0+round, 30.0);
+        force->setSpringLaw(round == 0 ? ShellForce::Hookean : ShellForce::Cubic);
+        force->setExcitation(7.0+round, 0.6);
+        force->updateParametersInContext(context);
+        check();
+    }
+    force->addWindow(spring, 0, 50);
+    force->updateParametersInContext(context);
+    excited[spring] = true;
+    check();
+}
+
+/** Four shells of one mesh's size that are not copies of shell 0, so that no platform may compute them as
+ * copies: shells 1-3 have shell 0's springs and one edge of their triangles flipped, or shell 0's triangles
+ * and two of its springs with the same first particle in the other order.  Energy and areas against the
+ * formula. */
+inline void testShellsAlikeButNotCopies(Platform& platform, const Properties& properties, double tolerance) {
+    const Mesh mesh = sphereMesh(1, 1.2);
+    const int n = mesh.positions.size();
+    int first = 0, second = 1;  // two springs with the same first particle
+    while (mesh.edges[first].first != mesh.edges[second].first)
+        if (++second == (int) mesh.edges.size())
+            second = ++first+1;
+    for (bool flip : {true, false}) {
+        const vector<int> triangles = (flip ? flipOneEdge(mesh.triangles) : mesh.triangles);
+        vector<int> order(mesh.edges.size());
+        for (size_t k = 0; k < order.size(); k++)
+            order[k] = k;
+        if (!flip)
+            std::swap(order[first], order[second]);
+        System system;
+        ShellForce* force = new ShellForce();
+        vector<Vec3> positions = addShells(system, *force, mesh, 1, 0.3);
+        for (int s = 1; s < 4; s++) {
+            const int offset = s*n, shell = force->addShell(0.3);
+            for (int i = 0; i < n; i++) {
+                system.addParticle(1.0);
+                positions.push_back(mesh.positions[i]+Vec3(10.0*s, 0, 0));
+            }
+            for (size_t t = 0; t < triangles.size(); t += 3)
+                force->addTriangle(shell, offset+triangles[t], offset+triangles[t+1], offset+triangles[t+2]);
+            for (int k : order)
+                force->addSpring(offset+mesh.edges[k].first, offset+mesh.edges[k].second, 1.0+0.1*k/mesh.edges.size(),
+                                 restLength(mesh, k));
+        }
+        system.addForce(force);
+        VerletIntegrator integrator(0.001);
+        Context context(system, integrator, platform, properties);
+        context.setPositions(positions);
+        vector<double> areas;
+        ASSERT_EQUAL_TOL(formulaEnergy(*force, positions, vector<bool>(), &areas),
+                         context.getState(State::Energy).getPotentialEnergy(), tolerance);
+        vector<double> reported = force->getShellAreas(context);
+        for (int s = 0; s < 4; s++)
+            ASSERT_EQUAL_TOL(areas[s], reported[s], tolerance);
+        if (flip)
+            ASSERT(std::fabs(areas[1]-areas[0]) > 1e-3*areas[0]);  // the flip changed the surface
+    }
 }
 
 /** Three steps of the friction leapfrog (Eqs. 5-6) with unequal masses, none zero, the second with another
@@ -499,15 +450,6 @@ inline void testRecorder(Platform& platform, const Properties& properties, doubl
     ASSERT_EQUAL(2, recorder.getNumRows());
 }
 
-/** Load OpenMM's own platforms (CPU, OpenCL, ... from the wheel's plugin folder) and then the given
- * kernel libraries of the plugin, as openmm_shell.native does in Python (Reference first, so that a
- * platform derived from it gets only the kernels it lacks). */
-inline void loadPlugins(const vector<string>& libraries) {
-    Platform::loadPluginsFromDirectory(OPENMM_PLUGIN_DIR);
-    for (const string& library : libraries)
-        Platform::loadPluginLibrary(library);
-}
-
 /** Run every case on `platform`; prints one line per case; returns the exit status for CTest. */
 inline int runAll(Platform& platform, const Properties& properties, double tolerance) {
     const pair<const char*, void (*)(Platform&, const Properties&, double)> cases[] = {
@@ -515,6 +457,8 @@ inline int runAll(Platform& platform, const Properties& properties, double toler
         {"windows at their exact steps", testWindowsAtTheirExactSteps},
         {"feedback", testFeedback},
         {"shell copies", testShellCopies},
+        {"shells alike but not copies", testShellsAlikeButNotCopies},
+        {"updateParametersInContext", testUpdateParameters},
         {"integrator steps with unequal masses", testIntegratorStepWithUnequalMasses},
         {"a shell of 8192 triangles against Reference", testLargeShellMatchesReference},
         {"thermal noise: <m v^2> = kT, seeded", testThermalNoise},
