@@ -98,11 +98,13 @@ class NativeEngine(Engine):
 
     def positions(self) -> np.ndarray:
         """As :meth:`Engine.positions`; on Reference and CPU the same ``getState`` also evaluates the
-        force, so that a logged row's :meth:`areas` and :meth:`pressures` need no second call (on
-        the CPU platform each call hands work to its threads)."""
+        force unless a row already did at this step, so that :meth:`areas` and :meth:`pressures`
+        need no second call (on the CPU platform each evaluation hands work to its threads)."""
         if self.on_device:  # posq (and its correction in mixed precision)
             copies = 2 if self.precision == "mixed" else 1
             self._count(4 * self.context.getSystem().getNumParticles(), copies * self._real_bytes())
+            return super().positions()
+        if self._evaluated_at == self.step_count:
             return super().positions()
         state = self.context.getState(getPositions=True, getEnergy=True)
         self._evaluated_at = self.step_count
