@@ -218,8 +218,11 @@ def native_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
                  {"triangles": none, "springs": none}, [guard], None)
     request = RowRequest(none, none, guard.min_area, guard.max_area)
 
-    def step(n: int) -> None:
-        log.rows(engine.advance(n, setup.log_interval, request), engine)
+    def step(n: int) -> None:  # as the run loop: the engine stops after a flagged row, one row at a time while tracking
+        end, interval = engine.step_count + n, setup.log_interval
+        while engine.step_count < end:
+            stop = min(end, (engine.step_count // interval + 1) * interval) if guard.tracking else end
+            log.rows(engine.advance(stop - engine.step_count, interval, request), engine)
 
     return _waiting(step, engine.context)
 
