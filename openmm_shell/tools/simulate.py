@@ -24,7 +24,7 @@ from openmm_shell.model.reference import hydrostatic_forces
 from openmm_shell.platforms import PRECISIONS
 from openmm_shell.run.build import openmm_platform, steps_of
 from openmm_shell.run.guards import BlowUpError
-from openmm_shell.tools.bench import CLOCKS, PAPER_EXCITATION, default_guard
+from openmm_shell.tools.bench_engines import CLOCKS, PAPER_EXCITATION, default_guard
 
 
 @dataclass(frozen=True)
