@@ -70,7 +70,8 @@ import openmm
 %typemap(typecheck, precedence=SWIG_TYPECHECK_INT32_ARRAY) const std::vector<int>& {
     $1 = PySequence_Check($input) ? 1 : 0;
 }
-%typemap(doctype) const std::vector<int>& "sequence of int";
+%typemap(doctype) const std::vector<int>& "list of int";
+%typemap(doctype) bool "bool";
 
 /* Several output arguments -> a tuple. */
 %define OUTPUT_TUPLE(method)

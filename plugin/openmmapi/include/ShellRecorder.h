@@ -20,18 +20,18 @@ namespace OpenMMShell {
  *
  * A row is recorded at the Context's current positions: one force evaluation there (the energy's), then
  * the force's getShellAreas() and getShellPressures() and, from the positions, for each chosen triangle
- * |a_i n_i| with a_i n_i = (b - a) x (c - a) / 2, and for each chosen spring |r_1 - r_2|, computed as
- * NumPy computes them (the components of the cross product, then the halving, then
- * sqrt((x*x + y*y) + z*z)), so that a log written from these rows has the bytes of one written from
- * the positions on the host.
+ * the norm of its area vector a_i n_i = (b - a) x (c - a) / 2, and for each chosen spring the distance
+ * between its two particles, computed as NumPy computes them (the components of the cross product,
+ * then the halving, then sqrt((x*x + y*y) + z*z)), so that a log written from these rows has the
+ * bytes of one written from the positions on the host.
  *
  * A shell is flagged in a row when one of its positions, its area or its pressure is not finite, its
  * pressure is negative, its area lies outside [minArea, maxArea], or one of its triangles may point
- * inward: n . (r_a - o) <= 1e-8 |a_i n_i|_1 (|r_a|_1 + |o|_1), with r_a the triangle's first vertex and o
- * the mean position of the shell's vertices.  The margin makes the inward test a superset of the exact
- * one whatever the order in which o is summed, so a shell not flagged is one that every check of its row
- * passes.  step() stops after the first row with a flagged shell, so that the caller can check that row
- * in full with the Context at its positions.
+ * inward: n . (r_a - o) <= 1e-8 N(a_i n_i) (N(r_a) + N(o)), with N the sum of the absolute values of a
+ * vector's components, r_a the triangle's first vertex and o the mean position of the shell's vertices.
+ * The margin makes the inward test a superset of the exact one whatever the order in which o is summed,
+ * so a shell not flagged is one that every check of its row passes.  step() stops after the first row
+ * with a flagged shell, so that the caller can check that row in full with the Context at its positions.
  *
  * The recorder reads the force's triangles and springs when it is created: create it after the shells
  * are complete.
