@@ -14,6 +14,8 @@
 
 namespace OpenMMShell {
 
+class ShellLayout;
+
 /**
  * A network of springs on one or more closed triangulated shells, each swollen by a
  * hydrostatic pressure.
@@ -284,6 +286,11 @@ public:
 protected:
     OpenMM::ForceImpl* createImpl() const;
 private:
+    friend class ShellRecorder;
+    /**
+     * What ShellForceImpl prepared of this force for a Context (ShellRecorder reads its shells).
+     */
+    const ShellLayout& getLayout(OpenMM::Context& context) const;
     class ShellInfo;
     class TriangleInfo;
     class SpringInfo;

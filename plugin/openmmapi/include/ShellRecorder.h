@@ -33,7 +33,8 @@ namespace OpenMMShell {
  * so a shell not flagged is one that every check of its row passes.  step() stops after the first row
  * with a flagged shell, so that the caller can check that row in full with the Context at its positions.
  *
- * The recorder reads the force's triangles and springs when it is created: create it after the shells
+ * The recorder reads the chosen triangles' and springs' particles when it is created, and each shell's
+ * particles and triangles from what the Context prepared for its kernels: create it after the shells
  * are complete.
  */
 class OPENMM_EXPORT_SHELL ShellRecorder {
@@ -91,10 +92,7 @@ private:
     const ShellForce& force;
     int numShells;
     double minArea, maxArea;
-    std::vector<int> triangleParticles;            // 3 per triangle of the force
-    std::vector<int> shellTriangleStart, shellTriangles; // each shell's triangles
-    std::vector<int> shellParticleStart, shellParticles; // each shell's vertices
-    std::vector<int> loggedTriangles, loggedSpringParticles;
+    std::vector<int> loggedTriangleParticles, loggedSpringParticles; // 3 per chosen triangle, 2 per chosen spring
     std::vector<double> rows;
 };
 

@@ -207,6 +207,10 @@ vector<double> ShellForce::getShellAreas(Context& context) const {
     return dynamic_cast<const ShellForceImpl&>(getImplInContext(context)).getShellAreas();
 }
 
+const ShellLayout& ShellForce::getLayout(Context& context) const {
+    return dynamic_cast<const ShellForceImpl&>(getImplInContext(context)).getLayout();
+}
+
 vector<double> ShellForce::getShellPressures(Context& context) const {
     return dynamic_cast<const ShellForceImpl&>(getImplInContext(context)).getShellPressures();
 }

@@ -4,6 +4,7 @@
 
 #include "ShellRecorder.h"
 #include "internal/ShellChecks.h"
+#include "internal/ShellLayout.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/State.h"
 #include <algorithm>
@@ -34,23 +35,6 @@ inline double norm1(const Vec3& x) {
     return fabs(x[0])+fabs(x[1])+fabs(x[2]);
 }
 
-/**
- * Each group's members as a start offset per group and one list (a compressed sparse row).
- */
-void groupMembers(const vector<int>& groupOf, int numGroups, vector<int>& start, vector<int>& members) {
-    start.assign(numGroups+1, 0);
-    for (int g : groupOf)
-        if (g >= 0)
-            start[g+1]++;
-    for (int g = 0; g < numGroups; g++)
-        start[g+1] += start[g];
-    members.resize(start[numGroups]);
-    vector<int> next(start.begin(), start.end()-1);
-    for (int i = 0; i < (int) groupOf.size(); i++)
-        if (groupOf[i] >= 0)
-            members[next[groupOf[i]]++] = i;
-}
-
 } // namespace
 
 ShellRecorder::ShellRecorder(const ShellForce& force, const vector<int>& triangles, const vector<int>& springs,
@@ -59,25 +43,13 @@ ShellRecorder::ShellRecorder(const ShellForce& force, const vector<int>& triangl
     if (std::isnan(minArea) || std::isnan(maxArea) || minArea > maxArea)
         throw OpenMMException("ShellRecorder: minArea and maxArea must not be NaN, with minArea <= maxArea, not "+
                               formatValue(minArea)+" and "+formatValue(maxArea));
-    const int numTriangles = force.getNumTriangles();
-    triangleParticles.resize(3*numTriangles);
-    vector<int> triangleShell(numTriangles), particleShell;
-    for (int t = 0; t < numTriangles; t++) {
-        int* p = &triangleParticles[3*t];
-        force.getTriangleParameters(t, triangleShell[t], p[0], p[1], p[2]);
-        const int largest = max(p[0], max(p[1], p[2]));
-        if (largest >= (int) particleShell.size())
-            particleShell.resize(largest+1, -1);
-        for (int k = 0; k < 3; k++)
-            particleShell[p[k]] = triangleShell[t];
-    }
-    groupMembers(triangleShell, numShells, shellTriangleStart, shellTriangles);
-    groupMembers(particleShell, numShells, shellParticleStart, shellParticles);
     for (int t : triangles) {
-        if (t < 0 || t >= numTriangles)
+        if (t < 0 || t >= force.getNumTriangles())
             throw OpenMMException("ShellRecorder: triangle "+to_string(t)+" is not one of the force's "+
-                                  to_string(numTriangles)+" triangles");
-        loggedTriangles.push_back(t);
+                                  to_string(force.getNumTriangles())+" triangles");
+        int shell, p[3];
+        force.getTriangleParameters(t, shell, p[0], p[1], p[2]);
+        loggedTriangleParticles.insert(loggedTriangleParticles.end(), p, p+3);
     }
     for (int s : springs) {
         if (s < 0 || s >= force.getNumSprings())
@@ -92,14 +64,13 @@ ShellRecorder::ShellRecorder(const ShellForce& force, const vector<int>& triangl
 }
 
 int ShellRecorder::getRowSize() const {
-    return 1+3*numShells+(int) loggedTriangles.size()+(int) loggedSpringParticles.size()/2;
+    return 1+3*numShells+(int) (loggedTriangleParticles.size()/3+loggedSpringParticles.size()/2);
 }
 
 bool ShellRecorder::record(Context& context) {
+    const ShellLayout& layout = force.getLayout(context); // the shells' particles and triangles, as the kernels read them
     const State state = context.getState(State::Positions | State::Energy);
     const vector<Vec3>& x = state.getPositions();
-    if (!shellParticles.empty() && shellParticles.back() >= (int) x.size())
-        throw OpenMMException("ShellRecorder.record: the Context has fewer particles than the force's triangles use");
     const vector<double> areas = force.getShellAreas(context);
     const vector<double> pressures = force.getShellPressures(context);
     rows.push_back((double) context.getStepCount());
@@ -110,16 +81,16 @@ bool ShellRecorder::record(Context& context) {
         bool flagged = !(std::isfinite(areas[shell]) && std::isfinite(pressures[shell])) || pressures[shell] < 0 ||
                        areas[shell] < minArea || areas[shell] > maxArea;
         Vec3 center;
-        for (int i = shellParticleStart[shell]; i < shellParticleStart[shell+1]; i++) {
-            const Vec3& r = x[shellParticles[i]];
+        for (int i = layout.shellParticleStart[shell]; i < layout.shellParticleStart[shell+1]; i++) {
+            const Vec3& r = x[layout.shellParticles[i]];
             flagged |= !(std::isfinite(r[0]) && std::isfinite(r[1]) && std::isfinite(r[2]));
             center += r;
         }
-        const int vertices = shellParticleStart[shell+1]-shellParticleStart[shell];
+        const int vertices = layout.shellParticleStart[shell+1]-layout.shellParticleStart[shell];
         if (vertices > 0)
             center *= 1.0/vertices;
-        for (int i = shellTriangleStart[shell]; i < shellTriangleStart[shell+1] && !flagged; i++) {
-            const int* p = &triangleParticles[3*shellTriangles[i]];
+        for (int t = layout.shellTriangleStart[shell]; t < layout.shellTriangleStart[shell+1] && !flagged; t++) {
+            const int* p = &layout.triangleParticles[3*t];
             const Vec3 vector = areaVector(x[p[0]], x[p[1]], x[p[2]]);
             const double margin = 1e-8*norm1(vector)*(norm1(x[p[0]])+norm1(center));
             flagged = !(vector.dot(x[p[0]]-center) > margin);
@@ -127,8 +98,8 @@ bool ShellRecorder::record(Context& context) {
         rows.push_back(flagged ? 1.0 : 0.0);
         anyFlagged |= flagged;
     }
-    for (int t : loggedTriangles) {
-        const int* p = &triangleParticles[3*t];
+    for (size_t t = 0; t < loggedTriangleParticles.size(); t += 3) {
+        const int* p = &loggedTriangleParticles[t];
         rows.push_back(norm3(areaVector(x[p[0]], x[p[1]], x[p[2]])));
     }
     for (size_t s = 0; s < loggedSpringParticles.size(); s += 2)

@@ -42,6 +42,12 @@ public:
     std::vector<double> getShellAreas() const;
     std::vector<double> getShellPressures() const;
     /**
+     * What was prepared for the kernels (the shells' particles and triangles, the copies, the windows).
+     */
+    const ShellLayout& getLayout() const {
+        return layout;
+    }
+    /**
      * The CalcShellForceKernel of this force (a platform's integrator may step it as a whole).
      */
     OpenMM::Kernel& getKernel() {
