@@ -83,9 +83,20 @@ class NativeEngine(Engine):
         a GPU platform, in the Context's ``Precision``."""
         return super().precision if self.on_device else "double"
 
-    def _count(self, values: int, value_bytes: int) -> None:
-        self.host_traffic["calls"] += 1
-        self.host_traffic["bytes"] += values * value_bytes
+    def _count(self, values: int, value_bytes: int, times: int = 1) -> None:
+        self.host_traffic["calls"] += times
+        self.host_traffic["bytes"] += times * values * value_bytes
+
+    def _count_positions(self, times: int = 1) -> None:
+        """``times`` downloads of posq (x, y, z, charge; with its correction in mixed precision)."""
+        copies = 2 if self.precision == "mixed" else 1
+        self._count(4 * self.context.getSystem().getNumParticles(), copies * self._real_bytes(), times)
+
+    def _count_readout(self, times: int = 1) -> None:
+        """``times`` downloads of one energy, R areas and R pressures (mixed-precision values)."""
+        mixed_bytes = 4 if self.precision == "single" else 8
+        for values in (1, self.replicas, self.replicas):
+            self._count(values, mixed_bytes, times)
 
     def _real_bytes(self) -> int:
         return 8 if self.precision == "double" else 4
@@ -100,27 +111,14 @@ class NativeEngine(Engine):
         """As :meth:`Engine.positions`; on Reference and CPU the same ``getState`` also evaluates the
         force unless a row already did at this step, so that :meth:`areas` and :meth:`pressures`
         need no second call (on the CPU platform each evaluation hands work to its threads)."""
-        if self.on_device:  # posq (and its correction in mixed precision)
-            copies = 2 if self.precision == "mixed" else 1
-            self._count(4 * self.context.getSystem().getNumParticles(), copies * self._real_bytes())
+        if self.on_device:
+            self._count_positions()
             return super().positions()
         if self._evaluated_at == self.step_count:
             return super().positions()
         state = self.context.getState(getPositions=True, getEnergy=True)
         self._evaluated_at = self.step_count
         return self._shells(state.getPositions(asNumpy=True)._value)
-
-    def _count_rows(self, rows: int) -> None:
-        """The downloads of ``rows`` rows recorded by the plugin on a GPU platform: per row the positions
-        (as :meth:`positions`), one energy and R areas and R pressures (as :meth:`_kernel_readout`)."""
-        if self.on_device:
-            copies = 2 if self.precision == "mixed" else 1
-            mixed_bytes = 4 if self.precision == "single" else 8
-            for _ in range(rows):
-                self._count(4 * self.context.getSystem().getNumParticles(), copies * self._real_bytes())
-                self._count(1, mixed_bytes)
-                self._count(self.replicas, mixed_bytes)
-                self._count(self.replicas, mixed_bytes)
 
     def _kernel_readout(self) -> tuple[np.ndarray, np.ndarray]:
         """Each replica's area and pressure at the current positions, as the plugin's kernels computed
@@ -132,10 +130,7 @@ class NativeEngine(Engine):
             areas = np.array(self.force.getShellAreas(self.context))
             pressures = np.array(self.force.getShellPressures(self.context))
             if self.on_device:
-                mixed_bytes = 4 if self.precision == "single" else 8
-                self._count(1, mixed_bytes)
-                self._count(self.replicas, mixed_bytes)
-                self._count(self.replicas, mixed_bytes)
+                self._count_readout()
             self._readout = (self.step_count, areas, pressures)
         return self._readout[1], self._readout[2]
 
@@ -176,7 +171,9 @@ class NativeEngine(Engine):
         """The rows ``recorder`` holds, as :class:`Rows` (then forgotten by the recorder)."""
         values = np.array(recorder.getRows()).reshape(recorder.getNumRows(), recorder.getRowSize())
         recorder.clearRows()
-        self._count_rows(len(values))
+        if self.on_device:  # each row downloads the positions, as positions(), and the readout, as areas()
+            self._count_positions(len(values))
+            self._count_readout(len(values))
         r, kt, ks = self.replicas, len(request.triangles), len(request.springs)
         logged = values[:, 1 + 3 * r:]
         return Rows(values[:, 0].astype(np.int64), values[:, 1:1 + r], values[:, 1 + r:1 + 2 * r],
