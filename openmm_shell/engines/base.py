@@ -162,13 +162,11 @@ class Engine(ABC):
         engine's force applies (read from its Context), not a law of that sum."""
         return self.triangle_areas(area_vectors).sum(axis=1), self.pressures()
 
+    @abstractmethod
     def pressures(self) -> np.ndarray:
         """The pressure of each replica at the current positions, the one the next step's force
-        uses (p, or p(A_r) with feedback): (R,) float64, energy / length^3. Computed on the host
-        from :meth:`areas`; an engine that keeps it on the device reads it from there."""
-        if self.feedback is None:
-            return np.full(self.replicas, self.pressure)
-        return self.feedback.pressure(self.areas())
+        uses (p, or p(A_r) with feedback): (R,) float64, energy / length^3, read from the engine's
+        Context (where its force takes it), not a law evaluated on the host."""
 
     @abstractmethod
     def step(self, n_steps: int) -> None:
