@@ -15,6 +15,7 @@ import pytest
 
 from openmm_shell.analysis.ensembles import ensemble_series, pooled_decay_time
 from openmm_shell.analysis.statistics import decay_time_with_error
+from openmm_shell.engines.window_uploads import plan_chunk, slot_values
 from openmm_shell.engines.windowed import WindowedEngine
 from openmm_shell.model.excitations import RESTORE, Excitation, ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
@@ -121,22 +122,22 @@ def test_excitation_windows_fill_slots_and_end_chunks():
     np.testing.assert_array_equal(windows.off, [100, 260, 120])
     np.testing.assert_array_equal(windows.ordinal, [0, 1, 0])
     nothing = np.zeros(2 * M, np.int64)
-    end, bonds, first = windows.plan(0, 1000, 1, nothing, nothing)
+    end, bonds, first = plan_chunk(windows, 0, 1000, 1, nothing, nothing)
     assert end == 150  # the second window of bond M + 5 cannot share its only slot
     np.testing.assert_array_equal(bonds, [M + 5, M + 9])
-    np.testing.assert_array_equal(windows.slot_values(bonds, first, 1, origin=0), [[0, 100], [20, 120]])
-    end, bonds, first = windows.plan(0, 1000, 2, nothing, nothing)
+    np.testing.assert_array_equal(slot_values(windows, bonds, first, 1, origin=0), [[0, 100], [20, 120]])
+    end, bonds, first = plan_chunk(windows, 0, 1000, 2, nothing, nothing)
     assert end == 1000
-    np.testing.assert_array_equal(windows.slot_values(bonds, first, 2, origin=0), [[0, 100, 150, 260],
+    np.testing.assert_array_equal(slot_values(windows, bonds, first, 2, origin=0), [[0, 100, 150, 260],
                                                                                   [20, 120, -1, -1]])
     held_lo, held_hi = nothing.copy(), nothing.copy()
     held_hi[[M + 5, M + 9]] = 1  # after the first chunk with one slot
-    end, bonds, first = windows.plan(150, 1000, 1, held_lo, held_hi)
+    end, bonds, first = plan_chunk(windows, 150, 1000, 1, held_lo, held_hi)
     np.testing.assert_array_equal(bonds, [M + 5])  # spring 9's window has expired
     assert end == 1150 and first.tolist() == [1]
-    np.testing.assert_array_equal(windows.slot_values(bonds, first, 1, origin=100), [[50, 160]])
+    np.testing.assert_array_equal(slot_values(windows, bonds, first, 1, origin=100), [[50, 160]])
     held_hi[M + 5] = 2  # with two slots, both windows were loaded at once: nothing to reload
-    end, bonds, first = windows.plan(150, 1000, 2, held_lo, held_hi)
+    end, bonds, first = plan_chunk(windows, 150, 1000, 2, held_lo, held_hi)
     assert end == 1150 and len(bonds) == 0
     counts = windows.n_excited(2, M, np.array([0, 19, 20, 100, 119, 120, 150, 259, 260]))
     np.testing.assert_array_equal(counts[:, 0], 0)

@@ -3,7 +3,6 @@
 import subprocess
 import sys
 
-import numpy as np
 import openmm as mm
 import pytest
 
@@ -50,16 +49,26 @@ def test_default_precision_is_what_the_context_reports(name):
     assert "Precision" not in engine.context.getPlatform().getPropertyNames()
 
 
-def test_host_platform_needs_no_wait():
+class _CountingContext:
+    """A Context stand-in on ``platform`` that counts the states asked of it."""
+
+    def __init__(self, platform: str) -> None:
+        self.name, self.states = platform, []
+
+    def getPlatform(self):
+        return type("Named", (), {"getName": lambda _: self.name})()
+
+    def getState(self, **kinds):
+        self.states.append(kinds)
+
+
+@pytest.mark.parametrize("platform", platforms.PLATFORMS)
+def test_host_platform_needs_no_wait(platform):
     """wait_for_device evaluates the energy (one force evaluation) only on a device platform."""
-    system = mm.System()
-    system.addParticle(1.0)
-    force = mm.CustomExternalForce("x")
-    force.addParticle(0, [])
-    system.addForce(force)
-    context = mm.Context(system, mm.VerletIntegrator(0.001), mm.Platform.getPlatformByName("Reference"))
-    context.setPositions(np.zeros((1, 3)))
-    wait_for_device(context)  # no error, no work: the Reference platform has run every step
+    context = _CountingContext(platform)
+    wait_for_device(context)
+    expected = [] if platform in ("Reference", "CPU") else [{"getEnergy": True}]  # OpenCL, CUDA queue their kernels
+    assert context.states == expected
 
 
 def test_windowed_slots_follow_the_table():

@@ -1,7 +1,7 @@
 """Analysis: statistics of the logged series (Eqs. 11, 14), pooled ensemble statistics, figures.
 
 ``from openmm_shell import analysis`` gives the statistics functions (``analysis.pdf``,
-``analysis.autocorrelation``, ...), as before the package was split into layers.
+``analysis.autocorrelation``, ...) of :mod:`openmm_shell.analysis.statistics`.
 """
 
 from openmm_shell.analysis.statistics import (

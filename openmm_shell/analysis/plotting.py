@@ -1,4 +1,4 @@
-"""Plot styling and drawings shared by the figure scripts (``examples/fig*.py``).
+"""Plot styling and drawings shared by the figure scripts (``openmm_shell/analysis/figures/scripts/fig*.py``).
 
 Figures are built with matplotlib's object API (:class:`matplotlib.figure.Figure`, no pyplot
 state and no GUI backend), in one style, with the paper's symbols on the axes and its colour

@@ -1,5 +1,5 @@
 """The windowed multi-replica engine's Context: R shells, device-side feedback and excitation
-windows uploaded chunk by chunk.
+windows uploaded chunk by chunk (:mod:`openmm_shell.engines.window_uploads` plans them).
 
 Checkpoints. OpenMM checkpoints hold no per-bond parameters, so :meth:`WindowedEngine.save_state`
 adds the window bookkeeping (epoch, chunk end, which windows each bond holds) to the Context
@@ -17,6 +17,7 @@ import numpy as np
 import openmm as mm
 
 from openmm_shell.engines.base import Engine
+from openmm_shell.engines.window_uploads import plan_chunk, slot_values
 from openmm_shell.engines.windowed_forces import (
     CLOCK,
     EnsembleIntegrator,
@@ -144,8 +145,8 @@ class WindowedEngine(Engine):
             stale = np.flatnonzero(self._held_hi > 0)
             self._held_lo[stale] = self._held_hi[stale] = 0
             self.epoch = start
-        self.chunk_end, bonds, first = self.windows.plan(start, self.chunk_steps, self.slots, self._held_lo,
-                                                         self._held_hi)
+        self.chunk_end, bonds, first = plan_chunk(self.windows, start, self.chunk_steps, self.slots, self._held_lo,
+                                                  self._held_hi)
         self.chunks += 1
         self._held_lo[bonds] = first
         self._held_hi[bonds] = np.minimum(first + self.slots, self.windows.count(bonds))
@@ -156,7 +157,7 @@ class WindowedEngine(Engine):
     def _write_windows(self, bonds: np.ndarray, first: np.ndarray, emptied: np.ndarray) -> bool:
         """Load windows ``first .. first + slots - 1`` into ``bonds`` (relative to the epoch) and
         the empty window into ``emptied``, then upload them; False if there was nothing to do."""
-        values = np.vstack([self.windows.slot_values(bonds, first, self.slots, self.epoch),
+        values = np.vstack([slot_values(self.windows, bonds, first, self.slots, self.epoch),
                             np.full((len(emptied), 2 * self.slots), -1.0)])
         for bond, row in zip(np.r_[bonds, emptied].tolist(), values.tolist(), strict=True):
             a, b = self._pairs[bond]

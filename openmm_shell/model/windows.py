@@ -1,17 +1,10 @@
 """Excitation windows: each spring's excited intervals [on, off) in steps, for every replica.
 
-Excitations on the device. A spring's constant and rest length switch with step functions of
-the clock ``ensemble_clock`` (a context parameter the integrator advances by one each step)
-between the unexcited K, l_eq and the excited K_ex, f l_eq inside windows [on, off) (steps)
-held in per-bond parameters: ``slots`` windows per bond, its k-th window in slot k % slots.
-The run goes in chunks; at a chunk's start every bond whose windows in the chunk are not all
-held is reloaded with its next ``slots`` windows (one ``setBondParameters``), and one
-``updateParametersInContext`` uploads them, so a bond costs a host call per ``slots``
-excitations, not per event. A chunk ends early at a window its bond cannot hold. The force at
-step n uses the windows active at step n, as
-:class:`~openmm_shell.engines.reporters.ExcitationReporter` does. The clock counts from an epoch
-that restarts every :data:`~openmm_shell.engines.windowed.EPOCH_STEPS`, so that it stays an exact
-integer in single precision.
+The windows come from each replica's excitation timeline
+(:class:`~openmm_shell.model.excitations.ExcitationTimeline`); they answer which springs are
+excited at a step (:meth:`ExcitationWindows.n_excited`) and which windows overlap a stretch of
+steps. How an engine holds them on the device is the engines' concern
+(:mod:`openmm_shell.engines.window_uploads`, the native plugin's windows).
 """
 
 from __future__ import annotations
@@ -88,56 +81,12 @@ class ExcitationWindows:
         """Steps of the longest window (0 without windows)."""
         return int(np.max(self.off - self.on, initial=0))
 
-    def _overlapping(self, first: int, last: int) -> np.ndarray:
-        """Rows of the windows with on <= last and off > first, in (bond, on) order."""
+    def overlapping(self, first: int, last: int) -> np.ndarray:
+        """Rows of the windows that overlap the steps ``first .. last`` (on <= last and off > first):
+        (K',) int64, in (bond, on) order."""
         lo, hi = np.searchsorted(self._on_sorted, [first - self.longest, last], side="right")
         rows = np.sort(self._by_on[lo:hi])
         return rows[self.off[rows] > first]
-
-    def plan(self, start: int, max_steps: int, slots: int, loaded_lo: np.ndarray,
-             loaded_hi: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
-        """What to load for the chunk that starts at step ``start``.
-
-        Each bond has ``slots`` slots; its k-th window lives in slot k % slots, and bond b holds
-        its windows ``loaded_lo[b] <= k < loaded_hi[b]``. A bond whose windows in the chunk are
-        not all held is reloaded with its first unexpired window and the ones after it (up to
-        ``slots``); the chunk ends at ``start + max_steps``, or earlier at the onset of a window
-        that its bond cannot hold.
-
-        Returns
-        -------
-        end : int
-            First step after the chunk.
-        bonds : (B,) int64 array
-            Bonds to reload, sorted.
-        first : (B,) int64 array
-            Their first window to hold (ordinal).
-        """
-        rows = self._overlapping(start, start + max_steps - 1)
-        if len(rows) == 0:
-            return start + max_steps, np.empty(0, np.int64), np.empty(0, np.int64)
-        bonds, k = self.bonds[rows], self.ordinal[rows]
-        starts = np.flatnonzero(np.r_[True, bonds[1:] != bonds[:-1]])  # one group of rows per bond
-        group = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, len(rows)]))
-        missing = (k < loaded_lo[bonds]) | (k >= loaded_hi[bonds])
-        reload = np.add.reduceat(missing, starts) > 0
-        held_hi = np.where(reload[group], k[starts][group] + slots, loaded_hi[bonds])
-        end = int(min(start + max_steps, np.min(self.on[rows][k >= held_hi], initial=start + max_steps)))
-        return end, bonds[starts][reload], k[starts][reload]
-
-    def slot_values(self, bonds: np.ndarray, first: np.ndarray, slots: int, origin: int) -> np.ndarray:
-        """Per-bond parameters holding windows ``first .. first + slots - 1`` of ``bonds``:
-        (B, 2 * slots) float64, (on, off) of slot j at columns 2j, 2j + 1 in steps from
-        ``origin``; a slot without a window holds the empty window (-1, -1)."""
-        values = np.full((len(bonds), 2 * slots), -1.0)
-        start, count = np.searchsorted(self.bonds, bonds), self.count(bonds)
-        for j in range(slots):
-            k = first + j
-            has = k < count
-            row, slot = start[has] + k[has], k[has] % slots
-            values[np.flatnonzero(has), 2 * slot] = self.on[row] - origin
-            values[np.flatnonzero(has), 2 * slot + 1] = self.off[row] - origin
-        return values
 
     def _replica_keys(self, n_springs: int) -> tuple[np.ndarray, np.ndarray]:
         """The windows' on and off steps keyed by replica, each sorted: ``r * KEY_SPAN + step``."""

@@ -41,7 +41,7 @@ from openmm_shell.run.scenes import dump_scene, load_scene, read_scene
 from openmm_shell.run.schema import SCHEMA, SceneError, is_int, is_number, key_name, show
 
 #: Built-in sweep files (``openmm-shell sweep NAME``).
-BUILTIN_SWEEPS = Path(__file__).resolve().parent.parent / "run" / "scenes" / "sweeps"
+BUILTIN_SWEEPS = Path(__file__).resolve().parent / "sweeps"
 #: The keys of ``[sweep]``.
 SWEEP_KEYS = ("scene", "mode", "seeds", "discard", "blocks", "set", "vary")
 #: How ``[vary]`` combines its keys: every combination (``grid``) or their values in step (``zip``).

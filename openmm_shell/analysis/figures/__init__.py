@@ -1,7 +1,8 @@
 """Every figure of the paper regenerated from this package's runs, and the reproduction report.
 
 ``openmm-shell figures [--quick] [--out OUT] [--report PATH]`` runs the figure scripts
-``examples/<name>.py`` (one per figure of the paper and its supplement, see :data:`FIGURES`) and
+``scripts/<name>.py`` installed beside this module (one per figure of the paper and its supplement,
+see :data:`FIGURES`) and
 writes the report ``OUT/REPRODUCTION.md`` (or ``PATH``): each figure with, for every number or
 claim of the paper, the paper's value, this package's value with its uncertainty over independent
 seeds, and a verdict computed from the numbers. Everything is written under ``OUT`` (runs in
@@ -29,9 +30,9 @@ The modules, each importing only modules listed before it:
 from openmm_shell.analysis.figures.cache import RUN_MODULES, RunCache, RunData, code_digest, code_files
 from openmm_shell.analysis.figures.claims import Claim, Estimate, FigureResult, estimate, pm
 from openmm_shell.analysis.figures.command import (
-    EXAMPLES,
     FIGURES,
     HELP,
+    SCRIPTS,
     add_arguments,
     load_script,
     main,
@@ -50,7 +51,7 @@ from openmm_shell.analysis.figures.modes import BURN_IN, ENSEMBLES, MODES, Mode
 from openmm_shell.analysis.figures.report import write_report
 from openmm_shell.analysis.figures.responses import Response, excitation_response
 
-__all__ = ["BURN_IN", "ENSEMBLES", "EXAMPLES", "FIGURES", "HELP", "MODES", "RUN_MODULES", "AreaStatistics", "Claim",
+__all__ = ["BURN_IN", "ENSEMBLES", "FIGURES", "HELP", "MODES", "RUN_MODULES", "SCRIPTS", "AreaStatistics", "Claim",
            "Estimate", "FigureContext", "FigureResult", "Mode", "Response", "RunCache", "RunData", "add_arguments",
            "area_statistics", "code_digest", "code_files", "compare_single_excitations", "estimate",
            "excitation_response", "load_script", "main", "plot_area_comparison", "pm", "run_figure", "run_script",

@@ -1,4 +1,4 @@
-"""``openmm-shell figures`` and the entry point of every figure script (``examples/<name>.py``).
+"""``openmm-shell figures`` and the entry point of every figure script (``scripts/<name>.py`` beside this module).
 
 Both write only under their output directory ``--out``: the PNG and CSV files, the movie, the run
 cache (``OUT/runs`` unless ``--cache`` names another directory) and, for the command, the report
@@ -23,9 +23,10 @@ from openmm_shell.analysis.figures.modes import MODES, Mode
 from openmm_shell.analysis.figures.report import write_report
 
 HELP = "regenerate every figure of the paper and the reproduction report (runs are cached and reused)"
-#: The figure scripts' folder of a source checkout.
-EXAMPLES = Path(__file__).resolve().parents[3] / "examples"
-#: The figure scripts in report order: examples/<name>.py.
+#: The figure scripts' folder, installed with the package (a folder of files, not a subpackage: each
+#: script is loaded by :func:`load_script` or run as ``python -m openmm_shell.analysis.figures.scripts.NAME``).
+SCRIPTS = Path(__file__).resolve().parent / "scripts"
+#: The figure scripts in report order: scripts/<name>.py.
 FIGURES = ("fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "fig7",
            "figS1", "figS2", "figS3", "figS4", "figS5", "figS6", "figS7", "movieM1")
 
@@ -77,7 +78,7 @@ def _context(args: argparse.Namespace, log: Callable[[str], None] = print) -> Fi
 
 
 def run_script(make: Callable[[FigureContext], None], argv: list[str] | None = None) -> int:
-    """Entry point of a figure script: ``python examples/<name>.py [--quick] [--out DIR]``
+    """Entry point of a figure script: ``python -m openmm_shell.analysis.figures.scripts.NAME [--quick] [--out DIR]``
     (default: full mode, minutes to half an hour for the ensemble figures)."""
     module = sys.modules[make.__module__]
     name = Path(module.__file__).stem
@@ -102,11 +103,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def load_script(name: str) -> ModuleType:
-    """The figure script ``examples/<name>.py`` as a module (its ``make(ctx)`` draws the figure,
+    """The figure script ``scripts/<name>.py`` as a module (its ``make(ctx)`` draws the figure,
     its ``main(argv)`` is the script's entry point)."""
-    path = EXAMPLES / f"{name}.py"
+    path = SCRIPTS / f"{name}.py"
     if not path.is_file():
-        raise FileNotFoundError(f"figure script {path} not found (the figures command needs a source checkout)")
+        raise FileNotFoundError(f"figure script {path} not found (the package's installation is incomplete)")
     spec = importlib.util.spec_from_file_location(f"openmm_shell_figure_{name}", path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module
