@@ -49,6 +49,7 @@ REFUSED = [
     (["pressure.feedback=\"sideways\""], "pressure.feedback"),
     (["run.seed=1.5"], "run.seed"),
     (["output.interval=0.001"], "output.interval"),
+    (["run.duration=0.001"], "run.duration"),  # no step of integrator.dt = 0.01
     (["run.duration"], "run.duration"),
     (["integrator.engine=\"no-such-engine\""], "integrator.engine"),
     (["run.replicas=3", "integrator.engine=\"per-event\""], "integrator.engine"),
@@ -182,6 +183,17 @@ def test_defaults_are_the_paper_values():
     assert ex["interval"] == 3.0 and ex["interval_range"] == [0.0, 2.0]
     assert scene["network"]["kind"] == "fullerene" and scene["model"]["spring_law"] == "cubic"
     assert load_scene("single-tr3")["excitations"]["lifetime"] == 3.0
+
+
+@pytest.mark.parametrize(("duration", "dt"), [(0.001, 0.01), (0.009999, 0.01), (0.5, 0.6)])
+def test_a_duration_shorter_than_one_step_is_refused(duration, dt):
+    """Before, it ran 0 steps and reported a completed run (and a sweep of such points completed)."""
+    with pytest.raises(SceneError) as error:
+        load_scene("single-tr1", [f"run.duration={duration}", f"integrator.dt={dt}", f"output.interval={dt}"])
+    assert str(error.value) == (f"run.duration = {duration} is shorter than one step (integrator.dt = {dt}): the run "
+                                "would take no step; lengthen it or lower integrator.dt")
+    assert load_scene("single-tr1", [f"run.duration={dt}", f"integrator.dt={dt}",
+                                     f"output.interval={dt}"])["run"]["duration"] == dt  # one step runs
 
 
 def test_set_parsing():

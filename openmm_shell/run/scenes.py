@@ -261,6 +261,9 @@ def _check_relations(s: dict[str, dict[str, Any]]) -> None:
         raise SceneError("guards.min_area_factor must be < guards.max_area_factor")
     if out["interval"] is None:
         out["interval"] = COARSE_OUTPUT_INTERVAL if replicas >= COARSE_LOGGING_REPLICAS else OUTPUT_INTERVAL
+    if s["run"]["duration"] < integ["dt"]:
+        raise SceneError(f"run.duration = {s['run']['duration']!r} is shorter than one step (integrator.dt = "
+                         f"{integ['dt']!r}): the run would take no step; lengthen it or lower integrator.dt")
     if out["interval"] < integ["dt"]:
         raise SceneError(f"output.interval must be >= integrator.dt ({integ['dt']!r}), got {out['interval']!r}")
     if 0 < out["trajectory_interval"] < integ["dt"]:
