@@ -18,7 +18,7 @@ import pytest
 
 from openmm_shell.cli import main
 from openmm_shell.model.network import ShellNetwork, icosphere
-from openmm_shell.run.files import checksum
+from openmm_shell.run.files import RunError, checksum
 from openmm_shell.run.lock import lock_run
 from openmm_shell.run.scenes import load_scene
 from openmm_shell.run.trajectory import DCDWriter
@@ -313,9 +313,11 @@ def test_edited_mesh_never_changes_a_run(mesh_inputs, tmp_path, monkeypatch):
 
 # --- one process at a time ---------------------------------------------------------------------
 def test_second_process_refused_naming_the_first(tmp_path, capsys):
-    """A run in another process holds its directory (its flock on .lock): resume and run --overwrite
-    here are refused in one line naming its PID, and it runs on undisturbed; once it is killed
-    (SIGKILL, no clean-up), the operating system has released the lock."""
+    """A run in another process holds its directory (its flocks on the directory and on .lock):
+    resume, run --overwrite and lock_run here are refused in one line naming its PID, and still
+    when .lock is deleted or replaced (before, a second writer was let in: area.csv then held NUL
+    bytes and a time going backwards); it runs on undisturbed; once it is killed (SIGKILL, no
+    clean-up), the operating system has released the lock."""
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-m", "openmm_shell.cli", *run_args(out, 1e5)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
@@ -328,6 +330,16 @@ def test_second_process_refused_naming_the_first(tmp_path, capsys):
         one_line(capsys, f"{out} is in use by process {proc.pid}")
         assert main(run_args(out, 1.0) + ["--overwrite"]) == 2
         one_line(capsys, f"{out} is in use by process {proc.pid}")
+        for attack in ("deleted", "replaced by a new file"):  # neither releases the run's lock
+            (out / ".lock").unlink(missing_ok=True)
+            if attack != "deleted":
+                (out / ".lock").write_text("")
+            with pytest.raises(RunError, match=f"{out} is in use by another process"):
+                lock_run(out)
+            assert main(["resume", str(out), "--quiet"]) == 2
+            one_line(capsys, f"{out} is in use by another process")
+            assert main(run_args(out, 1.0) + ["--overwrite"]) == 2
+            one_line(capsys, f"{out} is in use by another process")
         rows = (out / "area.csv").read_bytes().count(b"\n")
         time.sleep(0.5)
         assert proc.poll() is None and (out / "area.csv").read_bytes().count(b"\n") > rows  # still running
