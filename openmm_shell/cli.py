@@ -75,6 +75,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     resume = sub.add_parser("resume", help="continue a run from its last checkpoint")
     resume.add_argument("dir")
+    resume.add_argument("--duration", metavar="T",
+                        help="extend the run to simulated time T (more than its run.duration): a completed run "
+                             "goes on, recorded in scene.toml and summary.json")
     resume.add_argument("--quiet", action="store_true", help="no progress bar")
     sub.add_parser("scenes", help="list the built-in scenes")
     for name, module_name in TOOLS.items():
@@ -97,7 +100,7 @@ def one_line_warning(message: Warning | str, category: type[Warning], *_: object
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
-    from openmm_shell.run.runner import RunError, resumed_run, start_run
+    from openmm_shell.run.runner import CompletedRunError, RunError, resumed_run, start_run
 
     warnings.formatwarning = one_line_warning
     args = _parser().parse_args(argv)
@@ -118,8 +121,11 @@ def main(argv: list[str] | None = None) -> int:
             shell_run = start_run(scene, out, args.overwrite, progress=not args.quiet)
         else:
             out = Path(args.dir)
-            shell_run = resumed_run(out, progress=not args.quiet)
+            shell_run = resumed_run(out, progress=not args.quiet, duration=_number(args.duration))
         summary = shell_run.run()
+    except CompletedRunError as exc:  # nothing to do, as a finished sweep run again
+        print(_one_line(exc))
+        return 0
     except (SceneError, NetworkError, RunError) as exc:
         print(f"openmm-shell: error: {_one_line(exc)}", file=sys.stderr)
         return 2
@@ -143,6 +149,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"steady area A_s = {steady}{final} ({out / 'area.csv'}); {summary['steps_per_second']:,.0f} steps/s on "
           f"{summary['platform']} ({summary['precision']})")
     return 0
+
+
+def _number(text: str | None) -> float | str | None:
+    """An option's number as a float, or the text as typed where it is none (refused naming the option)."""
+    try:
+        return None if text is None else float(text)
+    except ValueError:
+        return text
 
 
 def _one_line(exc: BaseException) -> str:

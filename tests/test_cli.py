@@ -83,7 +83,9 @@ def test_occupied_directory_needs_overwrite(tmp_path, capsys):
     assert (out / "area.csv").read_bytes() == first["area.csv"]  # same scene, same numbers
     capsys.readouterr()
 
-    refused_with_one_line(capsys, ["resume", str(out), "--quiet"], "completed")
+    assert main(["resume", str(out), "--quiet"]) == 0  # nothing to do, said in one line
+    assert capsys.readouterr().out.splitlines() == [f"{out}: the run has already completed (t = 0.1); nothing to "
+                                                    f"do; extend it with `openmm-shell resume {out} --duration T`"]
     refused_with_one_line(capsys, ["resume", str(tmp_path / "empty"), "--quiet"], "no such directory")
 
 

@@ -396,5 +396,5 @@ def test_ensemble_disk_full_trims_rows_and_resumes(tmp_path, capsys, monkeypatch
     for name in KILL_OUTPUTS:
         assert (tmp_path / "full" / name).read_bytes() == (tmp_path / "whole" / name).read_bytes(), name
     capsys.readouterr()
-    assert main(["resume", str(tmp_path / "full")]) == 2
-    assert "already completed" in capsys.readouterr().err
+    assert main(["resume", str(tmp_path / "full")]) == 0
+    assert "already completed (t = 4.0); nothing to do" in capsys.readouterr().out

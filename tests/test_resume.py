@@ -122,20 +122,18 @@ def assert_valid(path: Path) -> None:
 
 
 def test_resume_truncates_partial_records(uninterrupted, tmp_path):
-    """A half-written CSV row and a half-written DCD frame after the checkpoint are dropped."""
+    """A half-written CSV row and a half-written DCD frame after the checkpoint are dropped; a
+    completed run extended with `resume --duration` equals the run of that duration."""
     engine, uninterrupted = uninterrupted
     out = tmp_path / "partial"
     proc = cli(*run_args(out, engine), "--set", "run.duration=60.0")
     proc.communicate(timeout=300)
-    # Pretend the run died mid-write after its checkpoint at t = 56: continue it to 400.
-    scene = (out / "scene.toml").read_text().replace("duration = 60.0", "duration = 400.0")
-    (out / "scene.toml").write_text(scene)
-    (out / "summary.json").unlink()
+    # Pretend the run wrote half a row and half a frame after its last checkpoint: extend it to 400.
     with open(out / "area.csv", "a") as handle:
         handle.write("123.5,651.0")
     with open(out / "trajectory.dcd", "ab") as handle:
         handle.write(b"\x00" * 100)
-    proc = cli("resume", str(out))
+    proc = cli("resume", str(out), "--duration", "400")
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 0, err
     for name in OUTPUTS:
@@ -149,11 +147,9 @@ def test_checkpoint_restores_excited_springs(tmp_path):
             "--set", "excitations.lifetime=3.0", "--set", "run.equilibrate=100.0", "--set", "run.duration=6.0",
             "--set", "output.interval=0.01", "--set", "output.springs=[7]", "--quiet"]
     assert main(["run", "pressure-step", "--out", str(tmp_path / "a")] + args) == 0
-    assert main(["run", "pressure-step", "--out", str(tmp_path / "b"), "--set", "run.duration=1.5"] + args) == 0
-    scene = (tmp_path / "b" / "scene.toml").read_text().replace("duration = 1.5", "duration = 6.0")
-    (tmp_path / "b" / "scene.toml").write_text(scene)
-    (tmp_path / "b" / "summary.json").unlink()
-    assert main(["resume", str(tmp_path / "b"), "--quiet"]) == 0
+    assert main(["run", "pressure-step", "--out", str(tmp_path / "b")] + args + ["--set", "run.duration=1.5"]) == 0
+    assert json.loads((tmp_path / "b" / "checkpoint.json").read_text())["step"] == 150  # the excitation is on
+    assert main(["resume", str(tmp_path / "b"), "--duration", "6", "--quiet"]) == 0
     a = np.genfromtxt(tmp_path / "a" / "area.csv", delimiter=",", names=True)
     b = np.genfromtxt(tmp_path / "b" / "area.csv", delimiter=",", names=True)
     assert a["l_7"].min() < 0.1 * a["l_7"][0]  # the excitation did happen
@@ -173,12 +169,17 @@ def test_no_silent_overwrite(tmp_path, capsys):
     assert main(args + ["--overwrite"]) == 0
 
 
-def test_resume_refuses_completed_and_empty(tmp_path, capsys):
+def test_resume_of_a_completed_run_has_nothing_to_do_and_of_none_is_refused(tmp_path, capsys):
+    """A completed run: one line saying so (and how to extend it), exit 0, nothing written; no run: exit 2."""
     assert main(["run", "pressure-step", "--out", str(tmp_path), "--set", "run.duration=1.0", "--quiet"]) == 0
-    assert main(["resume", str(tmp_path)]) == 2
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    capsys.readouterr()
+    assert main(["resume", str(tmp_path)]) == 0
+    assert capsys.readouterr().out == (f"{tmp_path}: the run has already completed (t = 1.0); nothing to do; "
+                                       f"extend it with `openmm-shell resume {tmp_path} --duration T`\n")
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
     assert main(["resume", str(tmp_path / "nothing")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert "already completed" in err[-2] and "no such directory" in err[-1]
+    assert "no such directory" in capsys.readouterr().err
 
 
 def mount_tmpfs(path: Path, options: str) -> bool:

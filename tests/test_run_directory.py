@@ -1,6 +1,9 @@
 """A run directory that survives: damaged files refused in one line, a copy of the network that
 resume and export read (never the input mesh again), checkpoints that never record more than is
-on disk (lost writes refused, never padded), and one process at a time (Reference platform)."""
+on disk (lost writes refused, never padded), one physical run per directory (a changed scene or
+network refused, naming what changed; `resume --duration` to extend it), a summary written by a
+resume at the very end, and one process at a time, whatever happens to the lock file (Reference
+platform)."""
 
 from __future__ import annotations
 
@@ -15,12 +18,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_behaviours import stopped_after_checkpoints
 
 from openmm_shell.cli import main
 from openmm_shell.model.network import ShellNetwork, icosphere
+from openmm_shell.run import runner
 from openmm_shell.run.files import RunError, checksum
 from openmm_shell.run.lock import lock_run
-from openmm_shell.run.scenes import load_scene
+from openmm_shell.run.scenes import dump_scene, load_scene
 from openmm_shell.run.trajectory import DCDWriter
 
 #: Events, feedback and a trajectory: every file a checkpoint records. Checkpoints every 0.5.
@@ -44,21 +49,19 @@ def one_line(capsys, *needles: str) -> str:
     return lines[0]
 
 
-def unfinish(out: Path, duration: float) -> None:
-    """Make a completed run look like one killed after its last checkpoint, to be continued to ``duration``."""
-    scene = (out / "scene.toml").read_text()
-    (out / "scene.toml").write_text(scene.replace("duration = 1.0\n", f"duration = {duration}\n"))
-    (out / "summary.json").unlink()
+def killed_at_one(scene: dict, out: Path) -> None:
+    """Run ``scene`` (checkpoints every 0.5) into ``out`` and end it as a kill right after its
+    checkpoint at t = 1 would (the second one it runs to, after t = 0.5)."""
+    stopped_after_checkpoints(scene, out, 2)
 
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory) -> tuple[Path, Path]:
-    """(whole, cut): the uninterrupted run to t = 2, and a run to t = 1 left unfinished (its last
-    checkpoint at t = 1, to be continued to 2)."""
+    """(whole, cut): the uninterrupted run to t = 2, and the same run killed after its checkpoint
+    at t = 1."""
     base = tmp_path_factory.mktemp("runs")
     assert main(run_args(base / "whole", 2.0)) == 0
-    assert main(run_args(base / "cut", 1.0)) == 0
-    unfinish(base / "cut", 2.0)
+    killed_at_one(load_scene("pressure-step", [*SCENE, "run.duration=2.0"]), base / "cut")
     return base / "whole", base / "cut"
 
 
@@ -129,7 +132,7 @@ DAMAGE = {
     "size of a foreign file": (edit_checkpoint(lambda c: c["sizes"].update({"../x": 0})), "'../x'"),
     "inverted triangles of another R": (edit_checkpoint(lambda c: c.update(inverted_since=[[], []])),
                                         "cannot be restored"),
-    "network of another vertex count": (other_network, "not the run's network"),
+    "network of another vertex count": (other_network, "differs from the network the run was built from"),
     "network copy truncated": (lambda out: truncate_half(out / "network.npz"), "network.npz"),
 }
 
@@ -161,6 +164,171 @@ def test_write_error_without_a_file_name_names_the_directory(tmp_path, capsys, m
     monkeypatch.setattr(RunLog, "rows", full)
     assert main(run_args(tmp_path / "run", 1.0)) == 1
     one_line(capsys, "No space left on device", f"(a file in {tmp_path / 'run'})")
+
+
+# --- one run directory, one physical run --------------------------------------------------------
+def edit_scene(out: Path, **changes) -> None:
+    """Write ``out/scene.toml`` again with ``changes`` ({"section__key": value}), as an editor would."""
+    scene = load_scene(out / "scene.toml")
+    for name, value in changes.items():
+        section, key = name.split("__")
+        scene[section][key] = value
+    (out / "scene.toml").write_text(dump_scene(scene))
+
+
+def as_previous_version(out: Path) -> None:
+    """Make ``out``'s checkpoint one the previous version wrote: no identity, no last areas, sealed."""
+    checkpoint = checkpoint_of(out)
+    for key in ("identity", "last_areas"):
+        checkpoint.pop(key)
+    checkpoint["sha256"] = checksum(checkpoint)
+    (out / "checkpoint.json").write_text(json.dumps(checkpoint))
+
+
+def test_a_changed_scene_is_refused_naming_each_key(cut, capsys):
+    """Another temperature, pressure and time step in scene.toml make another physical system:
+    resume refuses it in one line that names each key with the run's value and the file's, and
+    changes nothing (before, area.csv went on with the other system)."""
+    edit_scene(cut, integrator__temperature=0.5, pressure__value=0.2, integrator__dt=0.02)
+    before = contents(cut)
+    assert main(["resume", str(cut), "--quiet"]) == 2
+    assert one_line(capsys) == (
+        f"openmm-shell: error: {cut / 'scene.toml'} differs from the run's: integrator.dt 0.01 -> 0.02, "
+        "integrator.temperature 0.0 -> 0.5, pressure.value 0.1 -> 0.2; one run directory is one run: put the "
+        "run's values back, or start the run again with `openmm-shell run ... --overwrite`")
+    assert contents(cut) == before
+
+
+@pytest.mark.parametrize("duration", [0.5, 4.0])
+def test_a_changed_duration_is_refused_pointing_to_resume_duration(cut, capsys, duration):
+    """A duration shortened below the time reached (t = 1), or lengthened, in scene.toml is refused:
+    extending a run is asked for with --duration."""
+    edit_scene(cut, run__duration=duration)
+    assert main(["resume", str(cut), "--quiet"]) == 2
+    one_line(capsys, f"differs from the run's: run.duration 2.0 -> {duration}; ",
+             f"(to extend the run: `openmm-shell resume {cut} --duration T`)")
+
+
+def test_a_changed_network_copy_is_refused(cut, capsys):
+    """network.npz replaced by another shell of the same vertex count (1% larger): refused by its
+    SHA-256 (the trajectory's atom count does not tell)."""
+    copy = ShellNetwork.load(cut / "network.npz")
+    ShellNetwork(copy.positions * 1.01, copy.triangles, copy.springs, copy.rest_lengths,
+                 copy.vertex_kinds).save(cut / "network.npz")
+    before = contents(cut)
+    assert main(["resume", str(cut), "--quiet"]) == 2
+    one_line(capsys, f"{cut / 'network.npz'} differs from the network the run was built from", "--overwrite")
+    assert contents(cut) == before
+
+
+def test_a_checkpoint_of_the_previous_version_resumes(runs, cut):
+    """A checkpoint without an identity (written before they were recorded) resumes to the
+    uninterrupted run's bytes; the checkpoints written since record the scene."""
+    as_previous_version(cut)
+    assert main(["resume", str(cut), "--quiet"]) == 0
+    for name in DATA:
+        assert (cut / name).read_bytes() == (runs[0] / name).read_bytes(), name
+    assert checkpoint_of(cut)["identity"]["scene"] == load_scene(cut / "scene.toml")
+
+
+def test_a_previous_version_checkpoint_past_its_duration_is_refused(cut, capsys):
+    """Without an identity to compare with, a scene.toml whose duration (0.5) is below the checkpoint's
+    time (t = 1) is still refused (before, the run "completed" at t = 1 for a duration of 0.5)."""
+    as_previous_version(cut)
+    edit_scene(cut, run__duration=0.5)
+    assert main(["resume", str(cut), "--quiet"]) == 2
+    one_line(capsys, "checkpoint.json is at t = 1, past the run.duration = 0.5 of its scene.toml", "--overwrite")
+
+
+@pytest.fixture(scope="module")
+def short(tmp_path_factory) -> Path:
+    """The run of `runs`, completed at t = 1."""
+    out = tmp_path_factory.mktemp("short") / "run"
+    assert main(run_args(out, 1.0)) == 0
+    return out
+
+
+def test_resume_duration_extends_a_completed_run_bit_for_bit(runs, short, tmp_path, capsys):
+    """`resume DIR --duration 2` of a run completed at t = 1 gives the files of the run to t = 2,
+    records the extension (summary, checkpoint, scene.toml), and a resume then has nothing to do."""
+    out = Path(shutil.copytree(short, tmp_path / "run"))
+    assert main(["resume", str(out), "--duration", "2", "--quiet"]) == 0
+    for name in DATA:
+        assert (out / name).read_bytes() == (runs[0] / name).read_bytes(), name
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["status"], summary["final_time"]) == ("completed", 2.0)
+    assert summary["extensions"] == [{"time": 1.0, "from": 1.0, "to": 2.0}]
+    identity = checkpoint_of(out)["identity"]
+    assert identity["extensions"] == summary["extensions"] and identity["scene"] == load_scene(out / "scene.toml")
+    assert identity["scene"]["run"]["duration"] == 2.0
+    capsys.readouterr()
+    assert main(["resume", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == "" and captured.out == (f"{out}: the run has already completed (t = 2.0); nothing to do; "
+                                                   f"extend it with `openmm-shell resume {out} --duration T`\n")
+
+
+@pytest.mark.parametrize(("value", "message"), [
+    ("0.5", "--duration 0.5: must be more than the run's run.duration = 1.0 and at least the time it has reached "
+            "(t = 1): a run is extended, never shortened"),
+    ("1.0", "--duration 1.0: must be more than the run's run.duration = 1.0"),
+    ("nan", "--duration must be finite, got nan"),
+    ("-inf", "--duration must be finite, got -inf"),
+    ("-1", "--duration out of range (the simulated time to extend the run to): -1.0"),
+    ("two", "--duration must be int or float (the simulated time to extend the run to), got 'two'"),
+    ("1e300", "--duration 1e+300: run.duration = 1e+300 spans 1e+302 steps of integrator.dt = 0.01, more than 2^53"),
+])
+def test_resume_duration_refused_in_one_line(short, capsys, value, message):
+    before = contents(short)
+    assert main(["resume", str(short), f"--duration={value}", "--quiet"]) == 2
+    one_line(capsys, f"openmm-shell: error: {message}")
+    assert contents(short) == before
+
+
+def test_an_extension_stopped_before_scene_toml_is_completed(runs, short, tmp_path, monkeypatch):
+    """A kill between the extension's checkpoint and its scene.toml leaves the old duration in the
+    file: the next resume recognises the extension cut short, completes it and runs on to t = 2."""
+    from test_behaviours import StopError
+
+    out = Path(shutil.copytree(short, tmp_path / "run"))
+
+    def killed(scene):
+        raise StopError
+
+    monkeypatch.setattr(runner, "dump_scene", killed)
+    with pytest.raises(StopError):
+        runner.Run.resume(out, progress=False, duration=2.0)
+    monkeypatch.undo()
+    assert load_scene(out / "scene.toml")["run"]["duration"] == 1.0 and not (out / "summary.json").exists()
+    assert checkpoint_of(out)["identity"]["scene"]["run"]["duration"] == 2.0
+    assert main(["resume", str(out), "--quiet"]) == 0
+    for name in DATA:
+        assert (out / name).read_bytes() == (runs[0] / name).read_bytes(), name
+    assert load_scene(out / "scene.toml")["run"]["duration"] == 2.0
+
+
+def test_a_resume_at_the_very_end_writes_the_runs_summary(short, tmp_path):
+    """summary.json deleted (as its own damage message advises), or a kill after the last
+    checkpoint (t = 1 of 1) and before the summary: the resume writes the summary of the run, with
+    its final area and a speed (the whole run's: this session ran no step), nothing null that the
+    uninterrupted run's has (before: final_area null, steps_per_second 0.0)."""
+    original = json.loads((short / "summary.json").read_text())
+    deleted = Path(shutil.copytree(short, tmp_path / "deleted"))
+    (deleted / "summary.json").unlink()
+    killed = tmp_path / "killed"
+    killed_at_one(load_scene("pressure-step", [*SCENE, "run.duration=1.0"]), killed)
+    assert checkpoint_of(killed)["step"] == 100 and not (killed / "summary.json").exists()
+    same = ("status", "error", "engine", "replicas", "steady_area", "steady_state", "final_area", "A0", "final_step",
+            "final_time", "replica_steps", "platform", "precision", "scene")
+    for out in (deleted, killed):
+        assert main(["resume", str(out), "--quiet"]) == 0
+        summary = json.loads((out / "summary.json").read_text())
+        assert {k: summary[k] for k in same} == {k: original[k] for k in same}
+        assert isinstance(summary["final_area"], float)
+        assert summary["steps_per_second"] == summary["final_step"] / summary["wall_seconds"] > 0
+        assert [k for k, v in summary.items() if v is None] == [k for k, v in original.items() if v is None]
+        for name in DATA:
+            assert (out / name).read_bytes() == (short / name).read_bytes(), name
 
 
 # --- crash consistency -------------------------------------------------------------------------
@@ -265,8 +433,7 @@ def mesh_inputs(tmp_path, monkeypatch) -> Path:
     inputs = tmp_path / "inputs"
     inputs.mkdir()
     icosphere(2, 5.0).save(inputs / "shell.npz")
-    for name, duration in (("scene.toml", 2.0), ("half.toml", 1.0)):
-        (inputs / name).write_text(MESH_SCENE.format(path="shell.npz", duration=duration))
+    (inputs / "scene.toml").write_text(MESH_SCENE.format(path="shell.npz", duration=2.0))
     (tmp_path / "elsewhere").mkdir()
     monkeypatch.chdir(tmp_path / "elsewhere")
     return inputs
@@ -294,8 +461,7 @@ def test_edited_mesh_never_changes_a_run(mesh_inputs, tmp_path, monkeypatch):
     from openmm_shell.run.export import export_run
 
     assert main(["run", str(mesh_inputs / "scene.toml"), "--out", str(tmp_path / "whole"), "--quiet"]) == 0
-    assert main(["run", str(mesh_inputs / "half.toml"), "--out", str(tmp_path / "cut"), "--quiet"]) == 0
-    unfinish(tmp_path / "cut", 2.0)
+    killed_at_one(load_scene(mesh_inputs / "scene.toml"), tmp_path / "cut")
     original = ShellNetwork.load(mesh_inputs / "shell.npz")
     icosphere(2, 6.0).save(mesh_inputs / "shell.npz")  # same 162 vertices, another radius
     monkeypatch.chdir(tmp_path)
@@ -354,10 +520,9 @@ def test_short_binary_log_is_refused(tmp_path, capsys):
     """A big shell's per-triangle log (triangle_areas.npy, 1280 areas per row) that lost its last
     record's bytes below the checkpoint's size is refused like the CSV logs."""
     out = tmp_path / "run"
-    assert main(["run", "pressure-step", "--out", str(out), "--quiet", "--set", "network.kind=\"icosphere\"",
-                 "--set", "network.subdivisions=3", "--set", "output.triangles=\"all\"", "--set", "run.duration=1.0",
-                 "--set", "run.checkpoint_interval=0.5", "--set", "integrator.platform=\"Reference\""]) == 0
-    unfinish(out, 2.0)
+    killed_at_one(load_scene("pressure-step", [
+        "network.kind=\"icosphere\"", "network.subdivisions=3", "output.triangles=\"all\"", "run.duration=2.0",
+        "run.checkpoint_wall=0.0", "run.checkpoint_interval=0.5", "integrator.platform=\"Reference\""]), out)
     size = checkpoint_of(out)["sizes"]["triangle_areas.npy"]
     assert size == (out / "triangle_areas.npy").stat().st_size == 256 + 11 * 8 * (1 + 1280)  # t = 0, 0.1, .., 1
     with open(out / "triangle_areas.npy", "r+b") as handle:
@@ -367,7 +532,8 @@ def test_short_binary_log_is_refused(tmp_path, capsys):
 
 
 def test_run_directory_without_a_network_copy_resumes_from_its_scene(runs, cut):
-    """A run directory written before network copies were kept builds the network from its scene."""
+    """A run directory written before network copies were kept builds the network from its scene
+    (the same network: its SHA-256 is the one the checkpoint records)."""
     (cut / "network.npz").unlink()
     assert main(["resume", str(cut), "--quiet"]) == 0
     for name in DATA:
@@ -381,11 +547,12 @@ def test_missing_data_file_is_named(cut, capsys):
 
 
 def test_changed_mesh_without_a_network_copy_is_refused(mesh_inputs, tmp_path, capsys):
-    """A run directory written before network copies were kept reads its input mesh again: one that
-    changed its vertex count since (162 -> 642) is refused in one line, not continued."""
+    """A run directory written before network copies were kept (and before checkpoints recorded
+    the network's SHA-256) reads its input mesh again: one that changed its vertex count since
+    (162 -> 642) is refused in one line, not continued."""
     out = tmp_path / "cut"
-    assert main(["run", str(mesh_inputs / "half.toml"), "--out", str(out), "--quiet"]) == 0
-    unfinish(out, 2.0)
+    killed_at_one(load_scene(mesh_inputs / "scene.toml"), out)
+    as_previous_version(out)
     (out / "network.npz").unlink()
     icosphere(3, 5.0).save(mesh_inputs / "shell.npz")
     before = contents(out)

@@ -114,7 +114,7 @@ def test_local_cluster_points_are_ordinary_runs(uninterrupted):
     assert float(table[0]["steady_area"]) == summary["steady_area"]
     assert 0.8 < float(table[2]["mean_A_bar"]) < 1.0 and float(table[2]["tau_c"]) > 1.0
     assert table[0]["steady_area"] != table[2]["steady_area"]  # p0 changed between them
-    assert cli.main(["resume", str(first)]) == 2  # already completed: an ordinary run directory
+    assert cli.main(["resume", str(first)]) == 0  # already completed, nothing to do: an ordinary run directory
     assert sorted(p.name for p in (uninterrupted / "plots").iterdir()) == ["pressure.value.png"]
 
 

@@ -20,6 +20,7 @@ import openmm as mm
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.run.binlog import BINARY_FILES
 from openmm_shell.run.scenes import NETWORK_ERRORS, dump_scene, load_scene, scene_network
+from openmm_shell.run.schema import SceneError, show
 
 #: The copy of the network a run was built from, which resume and export read (never the mesh again).
 NETWORK_COPY = "network.npz"
@@ -29,12 +30,22 @@ RUN_FILES = ("scene.toml", NETWORK_COPY, "area.csv", "events.csv", "summary.json
 #: The keys of checkpoint.json and their JSON types.
 CHECKPOINT_KEYS = {"step": int, "engine": dict, "events_written": int, "sizes": dict, "dcd_frames": int,
                    "info": dict, "inverted_since": list, "wall_used": (int, float)}
+#: Keys of checkpoint.json that a checkpoint of an earlier version lacks, and their JSON types:
+#: ``identity`` (:func:`run_identity`) and ``last_areas`` (each replica's area in the last row logged).
+LATER_CHECKPOINT_KEYS = {"identity": dict, "last_areas": list}
+#: The keys of a checkpoint's ``identity`` and their JSON types.
+IDENTITY_KEYS = {"scene": dict, "scene_sha256": str, "network_sha256": str, "extensions": list}
 #: What to do with a run directory that cannot be resumed.
 START_AGAIN = "start the run again with `openmm-shell run ... --overwrite`"
 
 
 class RunError(RuntimeError):
     """A run that cannot start or continue (occupied directory, nothing to resume, ...)."""
+
+
+class CompletedRunError(RunError):
+    """A resume of a run that has already completed, without ``--duration`` to extend it: nothing
+    to do (the command line says so and exits 0)."""
 
 
 def refuse_occupied(out: Path, files: tuple[str, ...], overwrite: bool) -> None:
@@ -54,10 +65,11 @@ def prepare_directory(out: Path, scene: dict[str, dict[str, Any]], files: tuple[
     write_atomic(out / NETWORK_COPY, network.save)
 
 
-def recorded_scene(out: Path) -> tuple[dict[str, dict[str, Any]], ShellNetwork]:
-    """The scene of the run in ``out`` (``scene.toml``) and the network it was built from: the
-    copy :data:`NETWORK_COPY`, so that an input mesh edited or moved since is never read; a run
-    directory without a copy (written before copies were kept) builds it from the scene.
+def recorded_scene(out: Path, overrides: list[str] | None = None) -> tuple[dict[str, dict[str, Any]], ShellNetwork]:
+    """The scene of the run in ``out`` (``scene.toml``, with ``--set``-style ``overrides``) and the
+    network it was built from: the copy :data:`NETWORK_COPY`, so that an input mesh edited or moved
+    since is never read; a run directory without a copy (written before copies were kept) builds it
+    from the scene.
 
     A scene with ``network.kind = "file"`` is validated against the copy; the scene returned
     still names the original ``network.path``.
@@ -68,7 +80,8 @@ def recorded_scene(out: Path) -> tuple[dict[str, dict[str, Any]], ShellNetwork]:
     except (OSError, ValueError):  # a damaged scene.toml: load_scene names what is wrong with it
         recorded = None
     by_copy = isinstance(recorded, dict) and recorded.get("kind") == "file" and copy.exists()
-    scene = load_scene(out / "scene.toml", [f"network.path={json.dumps(str(copy))}"] if by_copy else [])
+    scene = load_scene(out / "scene.toml",
+                       ([f"network.path={json.dumps(str(copy))}"] if by_copy else []) + (overrides or []))
     if by_copy:
         scene["network"]["path"] = recorded["path"]
     if not copy.exists():
@@ -90,9 +103,10 @@ def read_json(path: Path) -> dict[str, Any]:
     return data
 
 
-def resumable_checkpoint(out: Path) -> dict[str, Any]:
+def resumable_checkpoint(out: Path, extend: bool = False) -> dict[str, Any]:
     """The last ``checkpoint.json`` of the unfinished run in ``out``, its keys checked; RunError
-    if there is none to resume, if the run completed or stopped, or if a file is damaged."""
+    if there is none to resume, if the run stopped, or if a file is damaged, and
+    :class:`CompletedRunError` if the run completed, unless ``extend`` (``resume --duration``)."""
     if not out.is_dir():
         raise RunError(f"{out}: no such directory; resume takes the --out directory of a run "
                        "(`openmm-shell run SCENE --out DIR`)")
@@ -108,8 +122,9 @@ def resumable_checkpoint(out: Path) -> dict[str, Any]:
             status = read_json(summary)
         except RunError as exc:
             raise RunError(f"{exc} (or delete {summary} to resume from the last checkpoint)") from None
-        if status.get("status") == "completed":
-            raise RunError(f"{out}: the run has already completed")
+        if status.get("status") == "completed" and not extend:
+            raise CompletedRunError(f"{out}: the run has already completed (t = {show(status.get('final_time'))}); "
+                                    f"nothing to do; extend it with `openmm-shell resume {out} --duration T`")
         if status.get("status") == "failed":
             raise RunError(f"{out}: the run stopped ({status.get('error')}); a resume would stop again: change "
                            "that setting and start the run again with --overwrite")
@@ -120,11 +135,118 @@ def resumable_checkpoint(out: Path) -> dict[str, Any]:
     if "sha256" in checkpoint and checkpoint["sha256"] != checksum(checkpoint):  # absent: an older checkpoint
         raise RunError(f"{out / 'checkpoint.json'} is damaged (its content does not match its sha256 checksum); "
                        f"{START_AGAIN}")
-    for key, kind in CHECKPOINT_KEYS.items():
-        if not isinstance(checkpoint.get(key), kind) or isinstance(checkpoint[key], bool):
-            raise RunError(f"{out / 'checkpoint.json'} is damaged (key {key!r} missing or not a "
-                           f"{getattr(kind, '__name__', 'number')}); {START_AGAIN}")
+    later = {key: kind for key, kind in LATER_CHECKPOINT_KEYS.items() if key in checkpoint}
+    _check_keys(out / "checkpoint.json", checkpoint, CHECKPOINT_KEYS | later)
+    if "identity" in checkpoint:
+        _check_keys(out / "checkpoint.json", checkpoint["identity"], IDENTITY_KEYS, "identity.")
     return checkpoint
+
+
+def _check_keys(path: Path, data: dict[str, Any], keys: dict[str, Any], prefix: str = "") -> None:
+    """RunError naming ``path`` and the key if ``data`` lacks one of ``keys`` or holds another JSON type."""
+    for key, kind in keys.items():
+        if not isinstance(data.get(key), kind) or isinstance(data[key], bool):
+            raise RunError(f"{path} is damaged (key {prefix + key!r} missing or not a "
+                           f"{getattr(kind, '__name__', 'number')}); {START_AGAIN}")
+
+
+def run_identity(scene: dict[str, dict[str, Any]], network_sha256: str,
+                 extensions: list[dict[str, float]]) -> dict[str, Any]:
+    """What a run was built from, as its checkpoints record it: the resolved scene (every key),
+    its SHA-256 (:func:`scene_digest`), the network's (:func:`network_digest`) and the run's
+    extensions by ``resume --duration`` (each ``{"time": reached, "from": duration, "to": duration}``)."""
+    return {"scene": scene, "scene_sha256": scene_digest(scene), "network_sha256": network_sha256,
+            "extensions": extensions}
+
+
+def scene_digest(scene: dict[str, dict[str, Any]]) -> str:
+    """The SHA-256 of a resolved scene: of its JSON with sorted keys."""
+    return hashlib.sha256(json.dumps(scene, sort_keys=True).encode()).hexdigest()
+
+
+def network_digest(network: ShellNetwork) -> str:
+    """The SHA-256 of a network's arrays (each one's name, type, shape and bytes): the same for the
+    network built from a scene and for its copy :data:`NETWORK_COPY`."""
+    digest = hashlib.sha256()
+    for name in ("positions", "triangles", "springs", "rest_lengths", "vertex_kinds"):
+        array = np.ascontiguousarray(getattr(network, name))
+        digest.update(f"{name} {array.dtype.str} {array.shape}\n".encode())
+        digest.update(array.data)
+    return digest.hexdigest()
+
+
+def check_identity(out: Path, checkpoint: dict[str, Any], scene: dict[str, dict[str, Any]],
+                   network: ShellNetwork) -> list[dict[str, float]]:
+    """Refuse a run directory whose ``scene.toml`` or network is not what its checkpoint records
+    the run was built from (:func:`run_identity`): one run directory is one physical run. Returns
+    the run's extensions (none for a checkpoint of an earlier version, which records no identity).
+
+    A ``scene.toml`` that still holds the duration before the run's last extension (a resume
+    ``--duration`` stopped between its checkpoint and its ``scene.toml``) is completed: written
+    again from the checkpoint, and ``scene`` updated.
+
+    Raises
+    ------
+    RunError
+        One line naming each key that differs (the run's value, then the file's), or the network.
+    """
+    identity = checkpoint.get("identity")
+    if identity is None:
+        return []
+    recorded, extensions = identity["scene"], identity["extensions"]
+    if scene_digest(scene) != identity["scene_sha256"]:
+        changes = scene_changes(recorded, scene)
+        cut_short = (list(changes) == ["run.duration"] and extensions
+                     and scene["run"]["duration"] == extensions[-1].get("from"))
+        if not cut_short:
+            hint = (f" (to extend the run: `openmm-shell resume {out} --duration T`)"
+                    if "run.duration" in changes else "")
+            listed = ", ".join(f"{key} {show(was)} -> {show(now)}" for key, (was, now) in changes.items())
+            raise RunError(f"{out / 'scene.toml'} differs from the run's: {listed}; one run directory is one "
+                           f"run: put the run's values back{hint}, or {START_AGAIN}")
+        write_atomic(out / "scene.toml", dump_scene(recorded))
+        scene["run"]["duration"] = recorded["run"]["duration"]
+    if network_digest(network) != identity["network_sha256"]:
+        source = out / NETWORK_COPY if (out / NETWORK_COPY).exists() else "the network built from its scene"
+        raise RunError(f"{source} differs from the network the run was built from (its SHA-256 changed): one run "
+                       f"directory is one run: put the run's {NETWORK_COPY} back, or {START_AGAIN}")
+    return extensions
+
+
+def scene_changes(recorded: dict[str, dict[str, Any]], scene: dict[str, dict[str, Any]]) -> dict[str, tuple]:
+    """``section.key`` -> (recorded value, value in ``scene``) for each key whose values differ
+    (as JSON: 1 and 1.0 differ; None for a key one of them lacks)."""
+    changes = {}
+    for section in sorted(set(recorded) | set(scene)):
+        was, now = recorded.get(section, {}), scene.get(section, {})
+        for key in sorted(set(was) | set(now)):
+            if json.dumps(was.get(key), sort_keys=True) != json.dumps(now.get(key), sort_keys=True):
+                changes[f"{section}.{key}"] = (was.get(key), now.get(key))
+    return changes
+
+
+def extended_scene(out: Path, scene: dict[str, dict[str, Any]], step: int,
+                   duration: float) -> tuple[dict[str, dict[str, Any]], dict[str, float]]:
+    """The run's ``scene`` with ``run.duration = duration`` (``resume --duration``), validated as a
+    scene, and the record of that extension (``{"time": reached, "from": duration, "to": duration}``).
+
+    Raises
+    ------
+    RunError
+        If ``duration`` is not beyond the run's duration and the time it has reached (one line naming
+        --duration).
+    SceneError
+        If the extended scene is refused (its memory, its steps), naming --duration.
+    """
+    current, reached = scene["run"]["duration"], step * scene["integrator"]["dt"]
+    if not duration > current or duration < reached:
+        raise RunError(f"--duration {duration!r}: must be more than the run's run.duration = {current!r} and at least "
+                       f"the time it has reached (t = {reached:g}): a run is extended, never shortened")
+    try:
+        extended, _ = recorded_scene(out, [f"run.duration={duration!r}"])
+    except SceneError as exc:
+        raise SceneError(f"--duration {duration!r}: {exc}") from None
+    return extended, {"time": reached, "from": current, "to": extended["run"]["duration"]}
 
 
 def checksum(checkpoint: dict[str, Any]) -> str:

@@ -9,6 +9,11 @@ Data flows one way: scene -> network -> engine -> :class:`Run` -> files. A run d
 A checkpoint never records more than is on disk: every data file is flushed and synced (fsync)
 before ``checkpoint.json`` is written (atomically), and a resume refuses files shorter than
 their checkpoint's sizes.
+
+One run directory is one physical run: every checkpoint records what the run was built from (the
+resolved scene and the network's SHA-256, :func:`~openmm_shell.run.files.run_identity`), and a
+resume refuses a ``scene.toml`` or network that differs from it. Running longer is asked for
+explicitly, ``resume --duration T``, and recorded as an extension.
 """
 
 from __future__ import annotations
@@ -18,9 +23,11 @@ import json
 import time
 import weakref
 from collections.abc import Callable
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import openmm as mm
 
 from openmm_shell.engines.records import RowRequest, Rows
@@ -40,13 +47,18 @@ from openmm_shell.run.files import (
     NETWORK_COPY,
     RUN_FILES,
     START_AGAIN,
+    CompletedRunError,
     RunError,
+    check_identity,
     check_sizes,
     checksum,
+    extended_scene,
+    network_digest,
     prepare_directory,
     recorded_scene,
     refuse_occupied,
     resumable_checkpoint,
+    run_identity,
     trim_partial_line,
     versions,
     write_atomic,
@@ -55,11 +67,12 @@ from openmm_shell.run.guards import BlowUpError, divergence_stops
 from openmm_shell.run.lock import lock_run
 from openmm_shell.run.log import RunLog
 from openmm_shell.run.progress import progress_bar
-from openmm_shell.run.scenes import load_scene, scene_network
+from openmm_shell.run.scenes import dump_scene, load_scene, scene_network
+from openmm_shell.run.schema import NUMBER, SCHEMA, check_value
 from openmm_shell.run.steady import steady_state, warn_if_unsettled
 from openmm_shell.run.trajectory import DCDWriter, dcd_atoms, write_topology_pdb
 
-__all__ = ["Run", "RunError", "resume_run", "resumed_run", "run_scene", "start_run"]
+__all__ = ["Run", "CompletedRunError", "RunError", "resume_run", "resumed_run", "run_scene", "start_run"]
 
 #: The longest stretch of steps between two looks at the wall clock (checkpoints, progress).
 MAX_CHUNK = 2000
@@ -87,6 +100,7 @@ class Run:
         self.timelines = timelines(scene, self.network)
         self.guards = [scene_guard(scene, self.network) for _ in range(self.replicas)]
         self.info: dict[str, Any] = {}
+        self.extensions: list[dict[str, float]] = []  # resume --duration's, recorded in the checkpoints
         self.wall_used = 0.0
         self.dcd: DCDWriter | None = None
         self.unlock = lambda: None  # releases the directory's lock once taken
@@ -139,19 +153,52 @@ class Run:
         return self
 
     @classmethod
-    def resume(cls, out_dir: str | Path, progress: bool = True) -> Run:
+    def resume(cls, out_dir: str | Path, progress: bool = True, duration: float | None = None) -> Run:
         """Continue the run in ``out_dir`` from its last checkpoint: the scene's seeds rebuild
         the same schedules, the checkpoint restores the engine, the guards and the logs (cut
-        back to their sizes then)."""
-        out = Path(out_dir)
-        resumable_checkpoint(out)  # refuse what holds no run before taking its lock
+        back to their sizes then).
+
+        Parameters
+        ----------
+        out_dir : str or Path
+            The run directory (``openmm-shell run ... --out DIR``).
+        progress : bool
+            Show a progress bar while running.
+        duration : float, optional
+            Extend the run to this simulated time (``resume --duration``): more than its
+            ``run.duration`` and at least the time it has reached; a completed run then goes on.
+            The new duration is written to ``scene.toml`` and recorded as an extension in the
+            checkpoints and the summary (``extensions``).
+
+        Raises
+        ------
+        CompletedRunError
+            If the run has already completed and ``duration`` is None: nothing to do.
+        RunError
+            If the directory holds no run to resume, if its ``scene.toml`` or network differs from
+            what the run was built from (naming each key that differs), or if a file is damaged.
+        SceneError
+            If ``duration`` is not a finite positive number, or the extended scene is refused.
+        """
+        if duration is not None:  # checked as the scene key it sets, before the directory is read
+            duration = check_value("--duration", duration, NUMBER, SCHEMA["run"]["duration"][2],
+                                   "the simulated time to extend the run to")
+        out, extend = Path(out_dir), duration is not None
+        resumable_checkpoint(out, extend)  # refuse what holds no run before taking its lock
         unlock = lock_run(out)
         try:
-            checkpoint = resumable_checkpoint(out)  # read again, now that no other process writes it
+            checkpoint = resumable_checkpoint(out, extend)  # read again, now that no other process writes it
             scene, network = recorded_scene(out)
+            extensions = check_identity(out, checkpoint, scene, network)
+            if extend:
+                scene, extension = extended_scene(out, scene, checkpoint["step"], duration)
+                extensions = [*extensions, extension]
             self = cls(scene, out, progress, network)
+            self.extensions = extensions
             self._hold(unlock)
             self._restore(checkpoint)
+            if extend:
+                self._extend()
         except BaseException:
             unlock()
             raise
@@ -159,6 +206,10 @@ class Run:
 
     def _restore(self, checkpoint: dict[str, Any]) -> None:
         """The engine, the guards and the logs of ``checkpoint``, checked against the files on disk."""
+        if checkpoint["step"] > self.total_steps:  # a checkpoint of an earlier version records no scene
+            raise RunError(f"{self.out / 'checkpoint.json'} is at t = {checkpoint['step'] * self.dt:g}, past the "
+                           f"run.duration = {self.scene['run']['duration']!r} of its scene.toml: the file was changed "
+                           f"since; put its values back, or {START_AGAIN}")
         sizes = dict(checkpoint["sizes"])
         if self.scene["output"]["trajectory_interval"] > 0:
             sizes["trajectory.dcd"] = DCDWriter.file_bytes(self.network.n_vertices, checkpoint["dcd_frames"])
@@ -170,11 +221,24 @@ class Run:
             self.engine.load_state(checkpoint["engine"])
             for guard, state in zip(self.guards, checkpoint["inverted_since"], strict=True):
                 guard.restore_inverted(state)
+            last_areas = None if "last_areas" not in checkpoint else np.array(checkpoint["last_areas"], dtype=float)
+            if last_areas is not None and last_areas.shape != (self.replicas,):
+                raise ValueError(f"last_areas of {last_areas.shape} replicas")
         except (mm.OpenMMException, binascii.Error, LookupError, TypeError, ValueError) as exc:
             detail = " ".join(str(exc).splitlines()) or type(exc).__name__
             raise RunError(f"{self.out / 'checkpoint.json'}: its state cannot be restored ({detail}); {START_AGAIN}"
                            ) from None
         self._open_outputs(resume=checkpoint)
+        self.log.last_areas = last_areas
+
+    def _extend(self) -> None:
+        """Record an extension (``resume --duration``) before running on: the completed run's
+        summary goes, then a checkpoint records the extended scene, then ``scene.toml`` holds it
+        (:func:`~openmm_shell.run.files.check_identity` completes an extension stopped between the
+        two)."""
+        (self.out / "summary.json").unlink(missing_ok=True)
+        self.checkpoint(0.0)
+        write_atomic(self.out / "scene.toml", dump_scene(self.scene))
 
     def _check_trajectory_atoms(self) -> None:
         """Refuse a trajectory of another atom count than the network (a run directory without a
@@ -188,6 +252,11 @@ class Run:
             raise RunError(f"{path} holds frames of {dcd_atoms(header)} atoms, the network has "
                            f"{self.network.n_vertices} vertices: it is not the run's network ({NETWORK_COPY} "
                            f"or the input mesh changed since the run?); {START_AGAIN}")
+
+    @cached_property
+    def network_sha256(self) -> str:
+        """The SHA-256 of the run's network (:func:`~openmm_shell.run.files.network_digest`)."""
+        return network_digest(self.network)
 
     def _hold(self, release: Callable[[], None]) -> None:
         """Keep the directory's lock until :meth:`run` ends or this Run is dropped unrun."""
@@ -283,8 +352,10 @@ class Run:
         """Write ``checkpoint.json`` atomically (temporary file, then rename): the engine's
         state (:meth:`~openmm_shell.engines.base.Engine.save_state`), the events written, A0
         and the steady area, the guards' inverted triangles (per replica: triangle, since) and
-        the size of every output file, with the SHA-256 of all that (``sha256``). The data files
-        are synced to the disk first, so the checkpoint never records more than is there."""
+        the size of every output file, each replica's area in the last row logged, and what the
+        run was built from (``identity``: :func:`~openmm_shell.run.files.run_identity`), with the
+        SHA-256 of all that (``sha256``). The data files are synced to the disk first, so the
+        checkpoint never records more than is there."""
         self._sync_files()
         payload = {
             "step": self.engine.step_count,
@@ -295,7 +366,10 @@ class Run:
             "info": self.info,
             "inverted_since": [guard.inverted_state() for guard in self.guards],
             "wall_used": self.wall_used + wall_this_session,
+            "identity": run_identity(self.scene, self.network_sha256, self.extensions),
         }
+        if self.log.last_areas is not None:  # none yet: a checkpoint of an earlier version, resumed at its end
+            payload["last_areas"] = self.log.last_areas.tolist()
         payload["sha256"] = checksum(payload)
         write_atomic(self.out / "checkpoint.json", json.dumps(payload))
 
@@ -328,10 +402,14 @@ class Run:
     def _finish(self, status: str, message: str | None, wall: float, first_step: int,
                 steps: int | None = None) -> dict[str, Any]:
         """Close the files and write ``summary.json``; ``steps``: the steps completed, when they
-        differ from the engine's count (a step that raised)."""
+        differ from the engine's count (a step that raised). The speeds are this session's, or the
+        whole run's where the session ran no step (a resume of a run stopped after its last
+        checkpoint)."""
         self._close_files()
         steps, engine = self.engine.step_count if steps is None else steps, self.engine
-        session = steps - first_step
+        session, seconds = steps - first_step, wall
+        if session == 0:
+            session, seconds = steps, self.wall_used + wall
         final = None if self.log.last_areas is None else self.log.last_areas.tolist()
         summary = {
             "status": status,
@@ -348,12 +426,14 @@ class Run:
             **engine.counters(),
             "platform": engine.platform_name,
             "precision": engine.precision,
-            "steps_per_second": session / wall if wall > 0 else None,
-            "replica_steps_per_second": session * self.replicas / wall if wall > 0 else None,
+            "steps_per_second": session / seconds if seconds > 0 else None,
+            "replica_steps_per_second": session * self.replicas / seconds if seconds > 0 else None,
             "wall_seconds": self.wall_used + wall,
             "versions": versions(),
             "scene": self.scene,
         }
+        if self.extensions:
+            summary["extensions"] = self.extensions
         write_atomic(self.out / "summary.json", json.dumps(summary, indent=2))
         return summary
 
@@ -364,9 +444,10 @@ def start_run(scene: dict[str, dict[str, Any]], out_dir: str | Path, overwrite: 
     return Run.start(scene, out_dir, overwrite, progress)
 
 
-def resumed_run(out_dir: str | Path, progress: bool = True) -> Run:
-    """The :class:`Run` in ``out_dir`` resumed from its last checkpoint (see :meth:`Run.resume`)."""
-    return Run.resume(out_dir, progress)
+def resumed_run(out_dir: str | Path, progress: bool = True, duration: float | None = None) -> Run:
+    """The :class:`Run` in ``out_dir`` resumed from its last checkpoint, extended to ``duration``
+    if given (see :meth:`Run.resume`)."""
+    return Run.resume(out_dir, progress, duration)
 
 
 def run_scene(scene: str | Path | dict, out_dir: str | Path, overrides: list[str] | None = None,
@@ -375,6 +456,18 @@ def run_scene(scene: str | Path | dict, out_dir: str | Path, overrides: list[str
     return start_run(load_scene(scene, overrides), out_dir, overwrite, progress).run()
 
 
-def resume_run(out_dir: str | Path, progress: bool = True) -> dict[str, Any]:
-    """Continue the run in ``out_dir`` from its last checkpoint; returns the summary dict."""
-    return resumed_run(out_dir, progress).run()
+def resume_run(out_dir: str | Path, progress: bool = True, duration: float | None = None) -> dict[str, Any]:
+    """Continue the run in ``out_dir`` from its last checkpoint; returns the summary dict.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The run directory.
+    progress : bool
+        Show a progress bar while running.
+    duration : float, optional
+        Extend the run to this simulated time (``openmm-shell resume DIR --duration T``; see
+        :meth:`Run.resume`). Without it, a run that has already completed raises
+        :class:`~openmm_shell.run.files.CompletedRunError`.
+    """
+    return resumed_run(out_dir, progress, duration).run()
