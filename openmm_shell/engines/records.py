@@ -1,5 +1,7 @@
 """The rows an engine records for a run's log: what a row holds (:class:`RowRequest`), a batch of
-rows (:class:`Rows`), and the flag that sends a replica's row to the run's full checks.
+rows (:class:`Rows`), the flag that sends a replica's row to the run's full checks, and the one
+text format of a row of ``area.csv`` (:func:`log_header`, :func:`log_row`), which the run's log and
+:class:`~openmm_shell.engines.reporters.AreaReporter` both write.
 
 An engine records rows while it steps (:meth:`~openmm_shell.engines.base.Engine.advance`): each
 replica's area and pressure as its force applied them, the areas of chosen triangles and the
@@ -12,6 +14,7 @@ can check that row in full with the engine at its positions; every other row is 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -110,3 +113,37 @@ def flagged_replicas(positions: np.ndarray, area_vectors: np.ndarray, areas: np.
     flagged = ~np.isfinite(positions).all(axis=(1, 2)) | ~np.isfinite(areas) | ~np.isfinite(pressures)
     flagged |= (pressures < 0) | (areas > request.max_area) | (areas < request.min_area)
     return flagged | inverted_triangles(positions, area_vectors, triangles).any(axis=1)
+
+
+def log_header(replicated: bool, triangles: Sequence[int] = (), springs: Sequence[int] = ()) -> str:
+    """The header line of ``area.csv``: ``time``, ``replica`` (when ``replicated``, R > 1), ``area``,
+    ``pressure``, ``n_excited``, then ``a_<i>`` per logged triangle and ``l_<j>`` per logged spring.
+
+    >>> log_header(True, [0, 7], [3])
+    'time,replica,area,pressure,n_excited,a_0,a_7,l_3\\n'
+    """
+    columns = ["time", *(["replica"] if replicated else []), "area", "pressure", "n_excited"]
+    return ",".join(columns + [f"a_{i}" for i in triangles] + [f"l_{j}" for j in springs]) + "\n"
+
+
+def log_row(time: float, replica: int | None, values: Sequence[float], n_excited: int) -> str:
+    """One line of ``area.csv`` (columns of :func:`log_header`): floats are written with ``repr``, so
+    that they read back exactly.
+
+    Parameters
+    ----------
+    time : float
+        The row's time (its step times dt), time units.
+    replica : int or None
+        The replica (None: a run of one shell, no replica column).
+    values : sequence of float
+        The area (length^2), the pressure (energy / length^3), then the logged triangles' areas
+        (length^2) and springs' lengths (length).
+    n_excited : int
+        Springs excited at that time.
+
+    >>> log_row(0.5, 2, [650.25, 0.1, 2.0], 3)
+    '0.5,2,650.25,0.1,3,2.0\\n'
+    """
+    return (f"{time!r}," + ("" if replica is None else f"{replica},") + f"{values[0]!r},{values[1]!r},{n_excited}"
+            + "".join(f",{v!r}" for v in values[2:]) + "\n")

@@ -13,6 +13,7 @@ from typing import IO
 import numpy as np
 import openmm as mm
 
+from openmm_shell.engines.records import log_header, log_row
 from openmm_shell.model.excitations import RESTORE, Excitation, ExcitationTimeline
 from openmm_shell.model.geometry import area_magnitudes, spring_lengths, triangle_area_vectors
 from openmm_shell.model.network import ShellNetwork
@@ -23,8 +24,8 @@ class AreaReporter:
     steps, optionally chosen triangle areas and spring lengths, as CSV; checks the state.
 
     Columns: ``time,area,pressure,n_excited`` then ``a_<i>`` per logged triangle and ``l_<j>``
-    per logged spring. Floats are written with ``repr`` (round-trip double), one flushed line
-    per report.
+    per logged spring, as the run's log writes them (:func:`~openmm_shell.engines.records.log_row`:
+    floats with ``repr``, which round-trips), one flushed line per report.
 
     Parameters
     ----------
@@ -56,9 +57,7 @@ class AreaReporter:
         self.springs = np.asarray(springs, dtype=np.int64)
         self.last_area: float | None = None  # the area of the last row written
         if header:
-            columns = ["time", "area", "pressure", "n_excited"]
-            columns += [f"a_{i}" for i in self.triangles] + [f"l_{j}" for j in self.springs]
-            self.file.write(",".join(columns) + "\n")
+            self.file.write(log_header(False, self.triangles, self.springs))
             self.file.flush()
 
     def describeNextReport(self, simulation) -> dict:
@@ -79,11 +78,9 @@ class AreaReporter:
         pressure = float(self.pressure_of(area, state))
         if self.guard is not None:
             self.guard(step, time_, positions, area, pressure, vectors)
-        values = [time_, area, pressure]
-        extra = [float(x) for x in areas[self.triangles]]
-        extra += [float(x) for x in spring_lengths(positions, self.network.springs[self.springs])]
-        self.file.write(",".join(map(repr, values)) + f",{self.n_excited()}"
-                        + "".join("," + repr(x) for x in extra) + "\n")
+        values = [area, pressure, *areas[self.triangles].tolist(),
+                  *spring_lengths(positions, self.network.springs[self.springs]).tolist()]
+        self.file.write(log_row(time_, None, values, self.n_excited()))
         self.file.flush()
         self.last_area = area
 

@@ -4,11 +4,12 @@ first) and ``events.csv`` (the excitation actions in time order).
 With one replica the columns are ``time,area,pressure,n_excited`` and ``time,spring,action``;
 with R > 1 a ``replica`` column follows ``time`` in both. Then come ``a_<i>`` for the logged
 triangles and ``l_<j>`` for the logged springs. Floats are written with ``repr`` (they
-round-trip exactly). Rows are written through the files' buffers and flushed in batches (when a
-buffer fills, and always before :meth:`RunLog.sizes` reports them to a checkpoint), so a killed run
-keeps valid files up to its last complete row on disk and a checkpoint never records more than is
-there. A big shell's run that logs more than
-:data:`~openmm_shell.run.binlog.BINARY_VALUES` areas and lengths per row writes them to
+round-trip exactly), a row by :func:`~openmm_shell.engines.records.log_row`. Rows are written
+through the files' buffers and flushed in batches (when a buffer fills, and always before
+:meth:`RunLog.sizes` reports them to a checkpoint), so a killed run keeps valid files up to its last
+complete row on disk and a checkpoint never records more than is there (a reader keeps the complete
+blocks of R rows: :class:`~openmm_shell.run.directory.RunDirectory`). A big shell's run that logs
+more than :data:`~openmm_shell.run.binlog.BINARY_VALUES` areas and lengths per row writes them to
 ``triangle_areas.npy`` and ``spring_lengths.npy`` instead (:mod:`openmm_shell.run.binlog`).
 """
 
@@ -21,7 +22,7 @@ from typing import IO
 import numpy as np
 
 from openmm_shell.engines.base import Engine
-from openmm_shell.engines.records import Rows
+from openmm_shell.engines.records import Rows, log_header, log_row
 from openmm_shell.model.geometry import triangle_area_vectors
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.run.binlog import BINARY_FILES, BINARY_VALUES, BinaryLog
@@ -71,12 +72,10 @@ class RunLog:
                     handle.truncate(resume["sizes"][name])
             self.files[name] = open(out / name, "a" if resume is not None else "w")
         if resume is None:
-            replica = ["replica"] if self.replica_column else []
-            columns = ["time", *replica, "area", "pressure", "n_excited"]
-            if not self.binary:
-                columns += [f"a_{i}" for i in pick["triangles"]] + [f"l_{j}" for j in pick["springs"]]
-            self._write("area.csv", ",".join(columns) + "\n")
+            logged = {} if self.binary else {"triangles": pick["triangles"], "springs": pick["springs"]}
+            self._write("area.csv", log_header(self.replica_column, **logged))
             if events is not None:
+                replica = ["replica"] if self.replica_column else []
                 self._write("events.csv", ",".join(["time", *replica, "spring", "action"]) + "\n")
 
     def _write(self, name: str, text: str) -> None:
@@ -130,10 +129,8 @@ class RunLog:
         values = np.concatenate(columns, axis=2).tolist()
         excited = np.asarray(n_excited).tolist()
         replica = self.replica_column
-        self._write("area.csv", "".join(
-            f"{t!r}," + (f"{r}," if replica else "") + f"{row[0]!r},{row[1]!r},{excited[i][r]}"
-            + "".join(f",{v!r}" for v in row[2:]) + "\n"
-            for i, t in enumerate(times) for r, row in enumerate(values[i])))
+        self._write("area.csv", "".join(log_row(t, r if replica else None, row, excited[i][r])
+                                        for i, t in enumerate(times) for r, row in enumerate(values[i])))
         self.last_areas = rows.areas[-1]
 
     def events_upto(self, step: int) -> None:
