@@ -18,16 +18,19 @@ from openmm_shell.model.network import NetworkError, ShellNetwork, fullerene, ic
 from openmm_shell.model.topology import shell_topology
 from openmm_shell.version import __version__ as __version__
 
-#: The run's entry points, imported on first use (``openmm_shell.run_scene(...)``, as mdtraj's
-#: ``md.load``), so that ``import openmm_shell`` costs no more than the model.
-RUN_ENTRY_POINTS = ("load_scene", "run_scene", "resume_run", "start_run")
+#: The run's entry points, imported on first use (``openmm_shell.run_scene(...)``,
+#: ``openmm_shell.load_run(DIR)`` as mdtraj's ``md.load``), so that ``import openmm_shell`` costs no
+#: more than the model.
+RUN_ENTRY_POINTS = ("load_run", "load_scene", "run_scene", "resume_run", "start_run")
 
 
 def __getattr__(name: str) -> object:
-    """:func:`~openmm_shell.run.scenes.load_scene`, :func:`~openmm_shell.run.runner.run_scene`,
-    :func:`~openmm_shell.run.runner.resume_run` and :func:`~openmm_shell.run.runner.start_run`,
-    imported when first asked for."""
-    if name == "load_scene":
+    """:func:`~openmm_shell.run.directory.load_run`, :func:`~openmm_shell.run.scenes.load_scene`,
+    :func:`~openmm_shell.run.runner.run_scene`, :func:`~openmm_shell.run.runner.resume_run` and
+    :func:`~openmm_shell.run.runner.start_run`, imported when first asked for."""
+    if name == "load_run":
+        from openmm_shell.run.directory import load_run as value
+    elif name == "load_scene":
         from openmm_shell.run.scenes import load_scene as value
     elif name in RUN_ENTRY_POINTS:
         from openmm_shell.run import runner
@@ -54,6 +57,7 @@ __all__ = [
     "fullerene",
     "hydrostatic_force",
     "icosphere",
+    "load_run",
     "load_scene",
     "resume_run",
     "run_scene",

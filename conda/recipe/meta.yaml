@@ -56,6 +56,7 @@ requirements:
     - distributed
     - scipy >=1.10
     - meshio >=5.3
+    - pandas >=2.0
 
 test:
   imports:

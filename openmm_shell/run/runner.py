@@ -36,6 +36,7 @@ from openmm_shell.run.build import (
     steps_of,
     timelines,
 )
+from openmm_shell.run.directory import RunDirectory, load_run
 from openmm_shell.run.files import (
     NETWORK_COPY,
     RUN_FILES,
@@ -370,11 +371,15 @@ def resumed_run(out_dir: str | Path, progress: bool = True) -> Run:
 
 
 def run_scene(scene: str | Path | dict, out_dir: str | Path, overrides: list[str] | None = None,
-              overwrite: bool = False, progress: bool = True) -> dict[str, Any]:
-    """Load, validate and run a scene into ``out_dir``; returns the summary dict."""
-    return start_run(load_scene(scene, overrides), out_dir, overwrite, progress).run()
+              overwrite: bool = False, progress: bool = True) -> RunDirectory:
+    """Load, validate and run a scene into ``out_dir``; returns the finished run (:func:`load_run`),
+    which also reads as its summary dict (``run["steady_area"]``)."""
+    start_run(load_scene(scene, overrides), out_dir, overwrite, progress).run()
+    return load_run(out_dir)
 
 
-def resume_run(out_dir: str | Path, progress: bool = True) -> dict[str, Any]:
-    """Continue the run in ``out_dir`` from its last checkpoint; returns the summary dict."""
-    return resumed_run(out_dir, progress).run()
+def resume_run(out_dir: str | Path, progress: bool = True) -> RunDirectory:
+    """Continue the run in ``out_dir`` from its last checkpoint; returns the finished run
+    (:func:`load_run`), which also reads as its summary dict."""
+    resumed_run(out_dir, progress).run()
+    return load_run(out_dir)

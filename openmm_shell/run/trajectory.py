@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import struct
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -137,6 +138,20 @@ class DCDWriter:
         self.close()
 
 
+def dcd_steps(path: str | Path) -> np.ndarray:
+    """The step of every frame of a DCD file, from its header: ISTART + k NSAVC for frame k.
+
+    Returns
+    -------
+    numpy.ndarray
+        (frames,) int64, the frames the header counts.
+    """
+    with open(path, "rb") as handle:
+        header = handle.read(20)
+    frames, first_step, interval = struct.unpack("<3i", header[8:20])
+    return first_step + interval * np.arange(frames, dtype=np.int64)
+
+
 def dcd_times(path: str | Path) -> np.ndarray:
     """The time of every frame of a DCD file, from its header (ISTART, NSAVC, DELTA).
 
@@ -148,12 +163,11 @@ def dcd_times(path: str | Path) -> np.ndarray:
     """
     with open(path, "rb") as handle:
         header = handle.read(48)
-    frames, first_step, interval = struct.unpack("<3i", header[8:20])
     (delta,) = struct.unpack("<f", header[44:48])
-    return (first_step + interval * np.arange(frames)) * (float(delta) * AKMA_PS)
+    return dcd_steps(path) * (float(delta) * AKMA_PS)
 
 
-def load_trajectory(run: str | Path):
+def load_trajectory(run: str | Path, dt: float | None = None):
     """A run's ``trajectory.dcd`` with its ``topology.pdb`` as an ``mdtraj.Trajectory`` whose
     ``time`` is the simulated time of each frame (in ps = time units; mdtraj's own DCD reader
     gives the frame index).
@@ -162,15 +176,28 @@ def load_trajectory(run: str | Path):
     ----------
     run : str or Path
         A run directory written with ``output.trajectory_interval`` > 0.
+    dt : float, optional
+        The run's step (``integrator.dt``): frame k is at its step (:func:`dcd_steps`) times
+        ``dt``, exactly the time area.csv gives the same step. Default: the header's DELTA
+        (:func:`dcd_times`, float32).
 
     Returns
     -------
     mdtraj.Trajectory
-        Positions in nm, ``time`` from :func:`dcd_times`.
+        Positions in nm (float32, as the DCD holds them), ``time`` (frames,) float64.
     """
     import mdtraj
 
     run = Path(run)
-    trajectory = mdtraj.load_dcd(str(run / "trajectory.dcd"), top=str(run / "topology.pdb"))
-    trajectory.time = dcd_times(run / "trajectory.dcd")[: trajectory.n_frames]
+    sys.stdout.flush()
+    saved, devnull = os.dup(1), os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)  # mdtraj's DCD plugin prints format notes on the C-level stdout
+    try:
+        trajectory = mdtraj.load_dcd(str(run / "trajectory.dcd"), top=str(run / "topology.pdb"))
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+    times = dcd_times(run / "trajectory.dcd") if dt is None else dcd_steps(run / "trajectory.dcd") * dt
+    trajectory.time = times[: trajectory.n_frames]
     return trajectory
