@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from openmm_shell.run.scenes import dump_scene, load_scene
 from openmm_shell.sweep.results import OBSERVABLES, STEADY_STATE, point_observables, results_table, write_timings
 from openmm_shell.sweep.spec import read_sweep
 
@@ -27,8 +28,10 @@ def ar1(rng, n, tau=TAU, dt=DT):
 
 
 def fake_run(path, areas, excited, replicas=1):
-    """A completed run directory: summary.json and area.csv of (R, S) areas and counts."""
+    """A completed run directory: scene.toml (of R replicas), summary.json and area.csv of (R, S)
+    areas and counts."""
     path.mkdir(parents=True)
+    (path / "scene.toml").write_text(dump_scene(load_scene("pressure-step", [f"run.replicas={replicas}"])))
     (path / "summary.json").write_text(json.dumps({"status": "completed", "steady_area": STEADY}))
     lines = ["time,replica,area,pressure,n_excited" if replicas > 1 else "time,area,pressure,n_excited"]
     for s in range(areas.shape[1]):

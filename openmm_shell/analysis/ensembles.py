@@ -7,16 +7,18 @@ from pathlib import Path
 import numpy as np
 
 from openmm_shell.analysis.statistics import DecayFit, decay_time_with_error
+from openmm_shell.run.directory import load_run
 
 
 # --- pooled statistics -----------------------------------------------------------------------
 def ensemble_series(run_dir: str | Path, column: str = "area", discard: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """One column of an ensemble run's ``area.csv`` as a series per replica.
+    """One column of a run's ``area.csv`` as a series per replica
+    (:meth:`~openmm_shell.run.directory.RunDirectory.column` of :func:`~openmm_shell.run.directory.load_run`).
 
     Parameters
     ----------
     run_dir : path
-        Directory of a run with replicas (:class:`~openmm_shell.run.runner.Run`).
+        Directory of a run (:class:`~openmm_shell.run.runner.Run`), with replicas or one shell.
     column : str
         ``area``, ``pressure``, ``n_excited``, ``a_<i>`` or ``l_<j>``.
     discard : float
@@ -26,19 +28,10 @@ def ensemble_series(run_dir: str | Path, column: str = "area", discard: float = 
     Returns
     -------
     times : (S,) float64 array, time units
-    values : (R, S) float64 array, unit of the column
+    values : (R, S) float64 array, unit of the column (read-only)
     """
-    path = Path(run_dir) / "area.csv"
-    with open(path) as handle:
-        header = handle.readline().strip().split(",")
-    if column not in header:
-        raise ValueError(f"column {column!r} not in {path} (columns: {', '.join(header)})")
-    table = np.loadtxt(path, delimiter=",", skiprows=1, usecols=(0, 1, header.index(column)), ndmin=2)
-    replicas = int(table[:, 1].max()) + 1
-    rows = len(table) // replicas * replicas  # a failed run may end inside a block of rows
-    table = table[:rows].reshape(-1, replicas, 3)
-    keep = table[:, 0, 0] >= discard
-    return table[keep, 0, 0], table[keep, :, 2].T
+    run = load_run(run_dir).since(discard)
+    return run.times, run.column(column)
 
 
 def pooled_decay_time(run_dir: str | Path, column: str = "area", discard: float = 0.0, max_lag: int | None = None,

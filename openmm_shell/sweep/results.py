@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 from collections.abc import Sequence
 from itertools import cycle
 from pathlib import Path
@@ -34,6 +33,7 @@ import numpy as np
 
 from openmm_shell.analysis.plotting import COLORS, new_figure, save, style
 from openmm_shell.analysis.statistics import autocorrelation, decay_time_with_error, fit_decay_time
+from openmm_shell.run.directory import RunDirectory, load_run
 from openmm_shell.run.files import write_atomic
 from openmm_shell.sweep.spec import Sweep, toml_value
 
@@ -52,7 +52,7 @@ TIMING_COLUMNS = ("point", "status", "ran", "from_step", "session_seconds", "wal
                   "worker")
 
 
-def area_series(run_dir: str | Path, discard: float = 0.0) -> tuple[float, np.ndarray, np.ndarray]:
+def area_series(run: RunDirectory, discard: float = 0.0) -> tuple[float, np.ndarray, np.ndarray]:
     """Areas and excitation counts of a run's ``area.csv`` (one shell or an ensemble).
 
     Returns
@@ -64,19 +64,10 @@ def area_series(run_dir: str | Path, discard: float = 0.0) -> tuple[float, np.nd
     n_excited : (R, S) int64 array
         Springs excited at those times.
     """
-    path = Path(run_dir) / "area.csv"
-    with open(path) as handle:
-        header = handle.readline().strip().split(",")
-    columns = [header.index(c) for c in ("time", "area", "n_excited")]
-    replicated = "replica" in header
-    table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2,
-                       usecols=columns + ([header.index("replica")] if replicated else []))
-    replicas = int(table[:, 3].max()) + 1 if replicated else 1
-    table = table[: len(table) // replicas * replicas].reshape(-1, replicas, table.shape[1])
-    times = table[:, 0, 0]
-    keep = times >= discard
+    times = run.times
     interval = float(times[1] - times[0]) if len(times) > 1 else float("nan")
-    return interval, table[keep, :, 1].T, table[keep, :, 2].T.astype(np.int64)
+    kept = run.since(discard)
+    return interval, kept.areas, kept.n_excited
 
 
 def skewness(samples: np.ndarray) -> float:
@@ -109,10 +100,10 @@ def decay_time(series: Sequence[np.ndarray], interval: float, blocks: int) -> tu
 def point_observables(run_dir: str | Path, discard: float, blocks: int) -> dict[str, float | int | str]:
     """The observables of :data:`OBSERVABLES` and :data:`STEADY_STATE` for the completed run in
     ``run_dir`` (module docstring)."""
-    summary = json.loads((Path(run_dir) / "summary.json").read_text())
-    settled = (summary.get("steady_state") or {}).get("settled")
-    steady = summary["steady_area"]
-    interval, areas, excited = area_series(run_dir, discard)
+    run = load_run(run_dir)
+    settled = (run.summary.get("steady_state") or {}).get("settled")
+    steady = run.summary["steady_area"]
+    interval, areas, excited = area_series(run, discard)
     a_bar = areas / (np.nan if steady is None else steady)
     with np.errstate(invalid="ignore", divide="ignore"):
         tau, tau_err = decay_time(list(a_bar), interval, blocks)

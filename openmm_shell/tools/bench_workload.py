@@ -26,6 +26,7 @@ import numpy as np
 from openmm_shell.analysis.ensembles import ensemble_series
 from openmm_shell.analysis.statistics import decay_time_with_error
 from openmm_shell.platforms import NATIVE_PLATFORMS
+from openmm_shell.run.directory import load_run
 from openmm_shell.tools.output import machine_line, markdown_table, positive_int, write_csv
 
 #: The paper's statistics: 9·10^5 time units of one shell (9·10^7 steps at dt = 0.01).
@@ -136,8 +137,7 @@ def long_single_run(out: Path, duration: float, dt: float = 0.01, platform: str 
                     "--set", "run.seed=1000", "--set", f"integrator.platform={platform}",
                     "--set", f"output.interval={log_interval}"], check=True, capture_output=True)
     wall = time.perf_counter() - began
-    table = np.loadtxt(out / "area.csv", delimiter=",", skiprows=1, usecols=(0, 1), ndmin=2)
-    blocks = np.array_split(table[table[:, 0] >= DISCARD, 1], 10)
+    blocks = np.array_split(load_run(out).since(DISCARD).areas[0], 10)
     fit, _ = decay_time_with_error(blocks, log_interval)
     return {"duration": duration, "dt": dt, "wall_seconds": wall, "tau_c": float(fit.tau),
             "tau_c_error": float(fit.stderr)}

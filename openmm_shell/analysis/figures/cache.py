@@ -5,9 +5,6 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
-import json
-import os
-import sys
 from collections.abc import Callable, Sequence
 from functools import cached_property
 from pathlib import Path
@@ -15,24 +12,27 @@ from pathlib import Path
 import numpy as np
 
 from openmm_shell import analysis
+from openmm_shell.model.excitations import RESTORE
+from openmm_shell.run.directory import RunDirectory, load_run
 from openmm_shell.run.guards import BlowUpError
 from openmm_shell.run.runner import resumed_run, start_run
 from openmm_shell.run.scenes import dump_scene, load_scene
 
 
 class RunData:
-    """The files of one run in the cache (finished or stopped by a guard), or of one of its replicas.
+    """The files of one run in the cache (finished or stopped by a guard), or of one of its replicas,
+    read through :func:`~openmm_shell.run.directory.load_run` (its ``run``, a
+    :class:`~openmm_shell.run.directory.RunDirectory`).
 
-    Columns of ``area.csv`` are read on first use; ``bar(name)`` normalises a column by its value
-    at t = 0, the excitation-free steady state (bar-A = A/A_s, bar-a = a/a_s, bar-l = l/l_s). A run
-    with R > 1 replicas (``run.replicas``) holds R timelines: :attr:`replicas` gives one
-    :class:`RunData` per replica, whose columns and onsets are that replica's alone.
+    ``bar(name)`` normalises a column by its value at t = 0, the excitation-free steady state
+    (bar-A = A/A_s, bar-a = a/a_s, bar-l = l/l_s). A run with R > 1 replicas (``run.replicas``)
+    holds R timelines: :attr:`replicas` gives one :class:`RunData` per replica, whose columns and
+    onsets are that replica's alone.
     """
 
-    def __init__(self, directory: Path, replica: int | None = None, run: RunData | None = None) -> None:
-        self.dir, self.replica, self._run = directory, replica, run
-        self.summary = run.summary if run else json.loads((directory / "summary.json").read_text())
-        self.scene = run.scene if run else load_scene(directory / "scene.toml")
+    def __init__(self, run: RunDirectory) -> None:
+        self.run, self.dir, self.replica = run, run.path, run.replica_index
+        self.summary, self.scene = run.summary, run.scene
 
     @property
     def failed(self) -> bool:
@@ -53,24 +53,17 @@ class RunData:
     def replicas(self) -> list[RunData]:
         """One :class:`RunData` per replica of the run (``[self]`` for a run of one shell); the
         replicas share the run's files, read once."""
-        count = self.scene["run"]["replicas"]
-        return [self] if count == 1 else [RunData(self.dir, r, self) for r in range(count)]
+        count = self.run.replicas
+        return [self] if count == 1 else [RunData(self.run.replica(r)) for r in range(count)]
 
     @cached_property
     def table(self) -> dict[str, np.ndarray]:
         """``area.csv`` (of this replica) as column name -> (n_rows,) float64 array; a run of R > 1
         replicas has rows (time, replica, ...) for every replica at each time, and its ``replica``
         column is left out of each replica's table."""
-        if self._run is not None:
-            count = len(self._run.replicas)
-            return {name: column.reshape(-1, count)[:, self.replica] for name, column in self._run.table.items()}
-        path = self.dir / "area.csv"
-        with path.open() as handle:
-            names = handle.readline().strip().split(",")
-        values = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-        count = self.scene["run"]["replicas"]
-        values = values[: len(values) // count * count]  # a stopped run may end inside a block of rows
-        return {name: values[:, k] for k, name in enumerate(names) if name != "replica"}
+        run = self.run
+        return {"time": np.repeat(run.times, run.replicas), **{name: run.column(name).T.reshape(-1)
+                                                               for name in run.columns}}
 
     @property
     def time(self) -> np.ndarray:
@@ -88,43 +81,15 @@ class RunData:
     @cached_property
     def frames(self) -> np.ndarray:
         """(n_frames, N, 3) float64 positions of ``trajectory.dcd``, length units (nm)."""
-        import mdtraj
-
-        sys.stdout.flush()
-        saved, devnull = os.dup(1), os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, 1)  # mdtraj's DCD plugin prints format notes on the C-level stdout
-        try:
-            xyz = mdtraj.load_dcd(str(self.dir / "trajectory.dcd"), top=str(self.dir / "topology.pdb")).xyz
-        finally:
-            os.dup2(saved, 1)
-            os.close(saved)
-            os.close(devnull)
-        return xyz.astype(np.float64)
+        return self.run.frames.xyz.astype(np.float64)
 
     @cached_property
     def onsets(self) -> tuple[np.ndarray, np.ndarray]:
         """Excitation onsets from ``events.csv`` (``excite`` and ``extend`` rows, of this replica):
         (K,) float64 times and (K,) int64 springs; empty when the run had no excitations."""
-        if self._run is not None:
-            times, springs, replicas = self._run._all_onsets
-            mine = replicas == self.replica
-            return times[mine], springs[mine]
-        times, springs, _ = self._all_onsets
-        return times, springs
-
-    @cached_property
-    def _all_onsets(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Onsets of every replica: (K,) float64 times, (K,) int64 springs, (K,) int64 replicas
-        (0 without a ``replica`` column)."""
-        path = self.dir / "events.csv"
-        lines = path.read_text().splitlines() if path.exists() else []
-        rows = [line for line in lines[1:] if not line.endswith(",restore")]
-        if not rows:
-            return np.empty(0), np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
-        names = lines[0].split(",")
-        values = np.loadtxt(rows, delimiter=",", usecols=range(len(names) - 1), ndmin=2)  # all but the action
-        replicas = values[:, names.index("replica")] if "replica" in names else np.zeros(len(values))
-        return values[:, 0], values[:, names.index("spring")].astype(np.int64), replicas.astype(np.int64)
+        events = self.run.events
+        onset = events.actions != RESTORE
+        return events.times[onset], events.springs[onset]
 
 
 #: The packages whose code decides what a run computes: the source of their modules (and the
@@ -197,7 +162,7 @@ class RunCache:
             except BlowUpError as exc:
                 self.log(f"      stopped by a guard: {exc}")
         if directory not in self._loaded:
-            self._loaded[directory] = RunData(directory)
+            self._loaded[directory] = RunData(load_run(directory))
         data = self._loaded[directory]
         self.requested.append(data)
         return data
