@@ -43,6 +43,7 @@ from openmm_shell.run.build import (
     steps_of,
     timelines,
 )
+from openmm_shell.run.directory import RunDirectory, load_run
 from openmm_shell.run.files import (
     NETWORK_COPY,
     RUN_FILES,
@@ -451,13 +452,16 @@ def resumed_run(out_dir: str | Path, progress: bool = True, duration: float | No
 
 
 def run_scene(scene: str | Path | dict, out_dir: str | Path, overrides: list[str] | None = None,
-              overwrite: bool = False, progress: bool = True) -> dict[str, Any]:
-    """Load, validate and run a scene into ``out_dir``; returns the summary dict."""
-    return start_run(load_scene(scene, overrides), out_dir, overwrite, progress).run()
+              overwrite: bool = False, progress: bool = True) -> RunDirectory:
+    """Load, validate and run a scene into ``out_dir``; returns the finished run (:func:`load_run`),
+    which also reads as its summary dict (``run["steady_area"]``)."""
+    start_run(load_scene(scene, overrides), out_dir, overwrite, progress).run()
+    return load_run(out_dir)
 
 
-def resume_run(out_dir: str | Path, progress: bool = True, duration: float | None = None) -> dict[str, Any]:
-    """Continue the run in ``out_dir`` from its last checkpoint; returns the summary dict.
+def resume_run(out_dir: str | Path, progress: bool = True, duration: float | None = None) -> RunDirectory:
+    """Continue the run in ``out_dir`` from its last checkpoint; returns the finished run
+    (:func:`load_run`), which also reads as its summary dict.
 
     Parameters
     ----------
@@ -470,4 +474,5 @@ def resume_run(out_dir: str | Path, progress: bool = True, duration: float | Non
         :meth:`Run.resume`). Without it, a run that has already completed raises
         :class:`~openmm_shell.run.files.CompletedRunError`.
     """
-    return resumed_run(out_dir, progress, duration).run()
+    resumed_run(out_dir, progress, duration).run()
+    return load_run(out_dir)
