@@ -73,6 +73,132 @@ import openmm
 %typemap(doctype) const std::vector<int>& "list of int";
 %typemap(doctype) bool "bool";
 
+/* NumPy arrays -> the flat vectors of ShellForce.addTriangles and addSprings.  Anything numpy.asarray
+   takes is read through the buffer protocol, without a Python object per value, so a shell of 10^6
+   vertices is one call each.  The shape and the type of the values are checked here (one-line
+   ValueError / TypeError naming the argument), the values themselves by the C++ method. */
+%{
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <type_traits>
+
+/* A buffer's shape as Python writes it: "(5, 2)", "(7,)". */
+static std::string shellShape(const Py_buffer& view) {
+    std::string text = "(";
+    for (int i = 0; i < view.ndim; i++)
+        text += (i > 0 ? ", " : "")+std::to_string(view.shape[i]);
+    return text+(view.ndim == 1 ? ",)" : ")");
+}
+
+/* The kind of a buffer's values in the host's byte order: 'i' signed or 'u' unsigned integers, 'f'
+   floating point; 0 for anything else (booleans, complex, another byte order). */
+static char shellKind(const Py_buffer& view) {
+    const uint16_t one = 1;
+    const bool little = (*reinterpret_cast<const char*>(&one) == 1);
+    const char* format = (view.format == NULL ? "B" : view.format);
+    if (*format == '@' || *format == '=' || (*format == '<' && little) || ((*format == '>' || *format == '!') && !little))
+        format++;
+    if (format[0] == 0 || format[1] != 0)
+        return 0;
+    if (std::strchr("bhilqn", format[0]) != NULL)
+        return 'i';
+    if (std::strchr("BHILQN", format[0]) != NULL)
+        return 'u';
+    return (format[0] == 'f' || format[0] == 'd') ? 'f' : 0;
+}
+
+/* One value x of an array stored as a particle index (an integer that fits 32 bits) or as a number;
+   false with a Python exception set otherwise. */
+static bool shellRefuse(PyObject* type, const std::string& message) {
+    PyErr_SetString(type, message.c_str());
+    return false;
+}
+template <class S>
+static bool shellStore(int& out, S x, const std::string& where, Py_ssize_t row, Py_ssize_t column) {
+    if (std::is_floating_point<S>::value)
+        return shellRefuse(PyExc_TypeError, where+" must hold integers (particle indices), not floating-point numbers");
+    if ((std::is_signed<S>::value && (long long) x < INT_MIN) || (x > 0 && (unsigned long long) x > (unsigned long long) INT_MAX))
+        return shellRefuse(PyExc_ValueError, where+"["+std::to_string(row)+", "+std::to_string(column)+"] = "+std::to_string(x)+
+                                             " does not fit a 32-bit index");
+    out = (int) x;
+    return true;
+}
+template <class S>
+static bool shellStore(double& out, S x, const std::string&, Py_ssize_t, Py_ssize_t) {
+    out = (double) x;
+    return true;
+}
+
+/* Copy a buffer of values of type S, `width` a row, into values, row after row. */
+template <class S, class T>
+static bool shellCopy(const Py_buffer& view, Py_ssize_t width, const std::string& where, std::vector<T>& values) {
+    const Py_ssize_t rows = view.shape[0], rowStride = view.strides[0], columnStride = (view.ndim == 2 ? view.strides[1] : 0);
+    const char* data = static_cast<const char*>(view.buf);
+    values.resize(rows*width);
+    for (Py_ssize_t i = 0; i < rows; i++)
+        for (Py_ssize_t j = 0; j < width; j++) {
+            S x;
+            std::memcpy(&x, data+i*rowStride+j*columnStride, sizeof(S));
+            if (!shellStore(values[i*width+j], x, where, i, j))
+                return false;
+        }
+    return true;
+}
+
+/* Read `input` (an array, or anything numpy.asarray takes) of shape (n, columns), or (n,) for columns 0,
+   into `values`, row after row; false with a one-line Python exception set ("<method>: <name> ...") otherwise. */
+template <class T>
+static bool shellReadArray(PyObject* input, const char* method, const char* name, int columns, std::vector<T>& values) {
+    const std::string where = std::string(method)+": "+name;
+    PyObject* numpy = PyImport_ImportModule("numpy");
+    PyObject* array = (numpy == NULL ? NULL : PyObject_CallMethod(numpy, "asarray", "O", input));
+    Py_XDECREF(numpy);
+    Py_buffer view;
+    if (array == NULL || PyObject_GetBuffer(array, &view, PyBUF_RECORDS_RO) != 0) {
+        Py_XDECREF(array);
+        return false;
+    }
+    const Py_ssize_t width = (columns > 0 ? columns : 1);
+    const char kind = shellKind(view);
+    const int size = view.itemsize;
+    bool ok = false, typed = true;
+    if (columns > 0 ? (view.ndim != 2 || view.shape[1] != columns) : view.ndim != 1)
+        shellRefuse(PyExc_ValueError, where+" must have shape "+(columns > 0 ? "(n, "+std::to_string(columns)+")" : std::string("(n,)"))+
+                                      ", not "+shellShape(view));
+    else if (kind == 'i' && size == 8) ok = shellCopy<int64_t>(view, width, where, values);
+    else if (kind == 'i' && size == 4) ok = shellCopy<int32_t>(view, width, where, values);
+    else if (kind == 'i' && size == 2) ok = shellCopy<int16_t>(view, width, where, values);
+    else if (kind == 'i' && size == 1) ok = shellCopy<int8_t>(view, width, where, values);
+    else if (kind == 'u' && size == 8) ok = shellCopy<uint64_t>(view, width, where, values);
+    else if (kind == 'u' && size == 4) ok = shellCopy<uint32_t>(view, width, where, values);
+    else if (kind == 'u' && size == 2) ok = shellCopy<uint16_t>(view, width, where, values);
+    else if (kind == 'u' && size == 1) ok = shellCopy<uint8_t>(view, width, where, values);
+    else if (kind == 'f' && size == 8) ok = shellCopy<double>(view, width, where, values);
+    else if (kind == 'f' && size == 4) ok = shellCopy<float>(view, width, where, values);
+    else
+        typed = false;
+    if (!typed)
+        shellRefuse(PyExc_TypeError, where+" must hold numbers (in the host's byte order), not values of format '"+
+                                     std::string(view.format == NULL ? "B" : view.format)+"'");
+    PyBuffer_Release(&view);
+    Py_DECREF(array);
+    return ok;
+}
+%}
+%define SHELL_ARRAY_ARGUMENT(TYPE, NAME, COLUMNS, METHOD, DOCTYPE)
+%typemap(in) const std::vector<TYPE>& NAME (std::vector<TYPE> values) {
+    if (!shellReadArray<TYPE>($input, METHOD, #NAME, COLUMNS, values))
+        SWIG_fail;
+    $1 = &values;
+}
+%typemap(doctype) const std::vector<TYPE>& NAME DOCTYPE;
+%enddef
+SHELL_ARRAY_ARGUMENT(int, triangleParticles, 3, "ShellForce.addTriangles", "numpy.ndarray of int, shape (T, 3)")
+SHELL_ARRAY_ARGUMENT(int, springParticles, 2, "ShellForce.addSprings", "numpy.ndarray of int, shape (M, 2)")
+SHELL_ARRAY_ARGUMENT(double, stiffness, 0, "ShellForce.addSprings", "numpy.ndarray of float, shape (M,)")
+SHELL_ARRAY_ARGUMENT(double, restLength, 0, "ShellForce.addSprings", "numpy.ndarray of float, shape (M,)")
+
 /* Several output arguments -> a tuple. */
 %define OUTPUT_TUPLE(method)
 %pythonappend method %{
@@ -120,7 +246,40 @@ OUTPUT_TUPLE(OpenMMShell::ShellForce::getWindowParameters)
 %pythonappend OpenMMShell::ShellRecorder::ShellRecorder %{
     self._force = force
 %}
-%rename(NativeFrictionLeapfrogIntegrator) OpenMMShell::FrictionLeapfrogIntegrator;
+
+/* The native integrator under the name and with the signature of the package's CustomIntegrator,
+   openmm_shell.FrictionLeapfrogIntegrator (dt, friction, feedback, temperature, noise_seed, all with
+   its defaults); its former Python name NativeFrictionLeapfrogIntegrator stays an alias (end of file). */
+%{
+#include <memory>
+%}
+%ignore OpenMMShell::FrictionLeapfrogIntegrator::FrictionLeapfrogIntegrator(double, double);
+%feature("kwargs") OpenMMShell::FrictionLeapfrogIntegrator::FrictionLeapfrogIntegrator;
+%typemap(doctype) PyObject* feedback "None";
+%extend OpenMMShell::FrictionLeapfrogIntegrator {
+    /**
+     * Create a FrictionLeapfrogIntegrator.  The arguments are those of openmm_shell.FrictionLeapfrogIntegrator,
+     * the package's CustomIntegrator, except that the area feedback belongs to the force here
+     * (openmm_shell.native.shell_force(..., feedback=...), ShellForce.setShellFeedback()), so feedback must
+     * be None.  NativeFrictionLeapfrogIntegrator is this class under its former name.
+     *
+     * @param dt           the step size (ps), finite and positive
+     * @param friction     the friction coefficient zeta (amu/ps), finite and non-negative
+     * @param feedback     None (any other value is refused)
+     * @param temperature  kT (kJ/mol: an energy, not Kelvin), finite and non-negative; 0 is athermal
+     * @param noise_seed   the seed of the thermal noise (setNoiseSeed())
+     */
+    FrictionLeapfrogIntegrator(double dt = 0.01, double friction = 6.0, PyObject* feedback = NULL,
+                               double temperature = 0.0, long long noise_seed = 0) {
+        if (feedback != NULL && feedback != Py_None)
+            throw OpenMM::OpenMMException("FrictionLeapfrogIntegrator: feedback must be None: on the native path the "
+                                          "feedback is the force's (openmm_shell.native.shell_force(..., feedback=...))");
+        std::unique_ptr<OpenMMShell::FrictionLeapfrogIntegrator> integrator(new OpenMMShell::FrictionLeapfrogIntegrator(dt, friction));
+        integrator->setTemperature(temperature);
+        integrator->setNoiseSeed(noise_seed);
+        return integrator.release();
+    }
+}
 
 %extend OpenMMShell::ShellForce {
     /**
@@ -163,3 +322,8 @@ OUTPUT_TUPLE(OpenMMShell::ShellForce::getWindowParameters)
 %include "ShellForce.h"
 %include "FrictionLeapfrogIntegrator.h"
 %include "ShellRecorder.h"
+
+/* The integrator's former Python name, kept for existing scripts and the documentation's references. */
+%pythoncode %{
+NativeFrictionLeapfrogIntegrator = FrictionLeapfrogIntegrator
+%}

@@ -171,6 +171,88 @@ inline void testShellCopies(Platform& platform, const Properties& properties, do
             ASSERT_EQUAL_TOL(forces[0][i][k]/scale, forces[1][i][k]/scale, tolerance);
 }
 
+/** addTriangles() and addSprings() (arrays) store what addTriangle() and addSpring() (one call each) store, so
+ * four shells made either way give the same energy and forces bit for bit; a refused array call (rows that are
+ * not whole, arrays of different lengths, a negative particle, a NaN stiffness in its last row) names what it
+ * refused and adds nothing. */
+inline void testArrayCalls(Platform& platform, const Properties& properties, double /*tolerance*/) {
+    const Mesh mesh = sphereMesh(1, 1.2);
+    const int n = mesh.positions.size(), springs = mesh.edges.size();
+    System systems[2];
+    ShellForce* forces[2] = {new ShellForce(), new ShellForce()};
+    const vector<Vec3> positions = addShells(systems[0], *forces[0], mesh, 4, 0.3);
+    for (int c = 0; c < 4; c++) {
+        const int shell = forces[1]->addShell(0.3);
+        vector<int> triangles, ends;
+        vector<double> stiffness, lengths;
+        for (int i : mesh.triangles)
+            triangles.push_back(c*n+i);
+        for (int k = 0; k < springs; k++) {
+            ends.insert(ends.end(), {c*n+mesh.edges[k].first, c*n+mesh.edges[k].second});
+            stiffness.push_back(1.0+0.1*k/springs);
+            lengths.push_back(restLength(mesh, k));
+        }
+        for (int i = 0; i < n; i++)
+            systems[1].addParticle(1.0);
+        ASSERT_EQUAL(c*(int) mesh.triangles.size()/3, forces[1]->addTriangles(shell, triangles));
+        ASSERT_EQUAL(c*springs, forces[1]->addSprings(ends, stiffness, lengths));
+    }
+    const ShellForce& loops = *forces[0];
+    ShellForce& arrays = *forces[1];
+    ASSERT_EQUAL(loops.getNumTriangles(), arrays.getNumTriangles());
+    ASSERT_EQUAL(loops.getNumSprings(), arrays.getNumSprings());
+    for (int t = 0; t < loops.getNumTriangles(); t++) {
+        int s1, a1, b1, c1, s2, a2, b2, c2;
+        loops.getTriangleParameters(t, s1, a1, b1, c1);
+        arrays.getTriangleParameters(t, s2, a2, b2, c2);
+        ASSERT(s1 == s2 && a1 == a2 && b1 == b2 && c1 == c2);
+    }
+    for (int k = 0; k < loops.getNumSprings(); k++) {
+        int a1, b1, a2, b2;
+        double k1, l1, k2, l2;
+        loops.getSpringParameters(k, a1, b1, k1, l1);
+        arrays.getSpringParameters(k, a2, b2, k2, l2);
+        ASSERT(a1 == a2 && b1 == b2 && k1 == k2 && l1 == l2);
+    }
+    auto refused = [&](void (*call)(ShellForce&), const string& message) {
+        const int triangles = arrays.getNumTriangles(), springCount = arrays.getNumSprings();
+        try {
+            call(arrays);
+        }
+        catch (const OpenMMException& e) {
+            ASSERT_EQUAL(message, string(e.what()));
+            ASSERT_EQUAL(triangles, arrays.getNumTriangles());
+            ASSERT_EQUAL(springCount, arrays.getNumSprings());
+            return;
+        }
+        throw OpenMMException("not refused: "+message);
+    };
+    refused([](ShellForce& f) { f.addTriangles(0, {0, 1, 2, 3}); },
+            "ShellForce.addTriangles: triangleParticles holds 4 particle indices, not 3 per triangle");
+    refused([](ShellForce& f) { f.addTriangles(0, {0, 1, 2, 3, -4, 5}); }, "ShellForce.addTriangles: particle2 -4 is negative (row 1)");
+    refused([](ShellForce& f) { f.addTriangles(4, {0, 1, 2}); }, "ShellForce: shell index 4 out of range (there are 4)");
+    refused([](ShellForce& f) { f.addSprings({0, 1, 2}, {1.0}, {1.0}); },
+            "ShellForce.addSprings: springParticles holds 3 particle indices, not 2 per spring");
+    refused([](ShellForce& f) { f.addSprings({0, 1, 2, 3}, {1.0, 1.0}, {1.0}); },
+            "ShellForce.addSprings: 2 springs need 2 values of stiffness and of restLength, not 2 and 1");
+    refused([](ShellForce& f) { f.addSprings({0, 1, 2, 3}, {1.0, std::nan("")}, {1.0, 1.0}); },
+            "ShellForce.addSprings: stiffness must be finite and positive, not nan (row 1)");
+    refused([](ShellForce& f) { f.addSprings({0, 1, 3, 3}, {1.0, 1.0}, {1.0, 1.0}); },
+            "ShellForce.addSprings: the spring joins particle 3 to itself (row 1)");
+    State states[2];
+    for (int made = 0; made < 2; made++) {
+        systems[made].addForce(forces[made]);
+        VerletIntegrator integrator(0.001);
+        Context context(systems[made], integrator, platform, properties);
+        context.setPositions(positions);
+        states[made] = context.getState(State::Energy | State::Forces);
+    }
+    ASSERT_EQUAL(states[0].getPotentialEnergy(), states[1].getPotentialEnergy());
+    for (size_t i = 0; i < positions.size(); i++)
+        for (int k = 0; k < 3; k++)
+            ASSERT_EQUAL(states[0].getForces()[i][k], states[1].getForces()[i][k]);
+}
+
 /** updateParametersInContext on four copies: twice the parameters of two springs (one of them excited, one
  * with its particles given the other way round), a shell's pressure, another's feedback, the law and the
  * excitation, then a new window; the energy against the formula after each. */
@@ -457,6 +539,7 @@ inline int runAll(Platform& platform, const Properties& properties, double toler
         {"windows at their exact steps", testWindowsAtTheirExactSteps},
         {"feedback", testFeedback},
         {"shell copies", testShellCopies},
+        {"array calls store what the loop calls store", testArrayCalls},
         {"shells alike but not copies", testShellsAlikeButNotCopies},
         {"updateParametersInContext", testUpdateParameters},
         {"integrator steps with unequal masses", testIntegratorStepWithUnequalMasses},

@@ -141,6 +141,18 @@ public:
      */
     int addTriangle(int shell, int particle1, int particle2, int particle3);
     /**
+     * Add many triangles to a shell in one call: the same as addTriangle() for each triangle in turn,
+     * with the same checks, made for every triangle before any is added (a refused call adds none).
+     * A refusal names the triangle's row.
+     *
+     * @param shell              the index of the shell
+     * @param triangleParticles  the particles of the triangles, three per triangle (a, b, c,
+     *                           counter-clockwise seen from outside), triangle after triangle; from
+     *                           Python an integer array of shape (T, 3)
+     * @return the index of the first triangle added (the number of triangles before the call)
+     */
+    int addTriangles(int shell, const std::vector<int>& triangleParticles);
+    /**
      * Add copies of a shell, as an ensemble's replicas: copy c (c = 1 .. copies) has the shell's
      * pressure and feedback, its triangles, and the springs between its particles (those of its
      * triangles), with every particle index p replaced by p + c*particleStride.  Windows are not
@@ -175,6 +187,19 @@ public:
      * @return the index of the spring
      */
     int addSpring(int particle1, int particle2, double stiffness, double restLength);
+    /**
+     * Add many springs in one call: the same as addSpring() for each spring in turn, with the same
+     * checks, made for every spring before any is added (a refused call adds none).  A refusal names
+     * the spring's row.
+     *
+     * @param springParticles  the particles of the springs, two per spring, spring after spring; from
+     *                         Python an integer array of shape (M, 2)
+     * @param stiffness        K of each spring (kJ/mol/nm^2), finite and positive; M values
+     * @param restLength       l of each spring (nm), finite and positive; M values
+     * @return the index of the first spring added (the number of springs before the call)
+     */
+    int addSprings(const std::vector<int>& springParticles, const std::vector<double>& stiffness,
+                   const std::vector<double>& restLength);
     /**
      * Get the parameters of a spring.
      *

@@ -6,6 +6,7 @@
 #include "internal/ShellChecks.h"
 #include "internal/ShellForceImpl.h"
 #include "openmm/OpenMMException.h"
+#include <algorithm>
 #include <set>
 #include <string>
 #include <vector>
@@ -29,6 +30,41 @@ void checkSpring(const string& where, int particle1, int particle2, double stiff
         throw OpenMMException(where+": the spring joins particle "+to_string(particle1)+" to itself");
     checkValue(stiffness, Sign::Positive, where, "stiffness");
     checkValue(restLength, Sign::Positive, where, "restLength");
+}
+
+/** The particles of a triangle, checked (not negative). */
+void checkTriangle(const string& where, int particle1, int particle2, int particle3) {
+    checkIndex32(particle1, where, "particle1");
+    checkIndex32(particle2, where, "particle2");
+    checkIndex32(particle3, where, "particle3");
+}
+
+/** check(row) for each row of an array call, in order; a refusal ends with the row it was about. */
+template <class Check>
+void checkRows(size_t rows, Check check) {
+    size_t row = 0;
+    try {
+        for (; row < rows; row++)
+            check(row);
+    }
+    catch (const OpenMMException& e) {
+        throw OpenMMException(string(e.what())+" (row "+to_string(row)+")");
+    }
+}
+
+/** The number of rows of an array call's flat `values`, `width` values a row, checked to be whole rows. */
+size_t countRows(const string& where, const char* name, const vector<int>& values, int width, const char* item) {
+    if (values.size()%width != 0)
+        throw OpenMMException(where+": "+name+" holds "+to_string(values.size())+" particle indices, not "+to_string(width)+
+                              " per "+item);
+    return values.size()/width;
+}
+
+/** Room for `extra` more items, growing geometrically (so that many small array calls stay linear in time). */
+template <class Items>
+void reserveMore(Items& items, size_t extra) {
+    if (items.capacity() < items.size()+extra)
+        items.reserve(std::max(items.size()+extra, 2*items.capacity()));
 }
 
 } // namespace
@@ -81,11 +117,23 @@ void ShellForce::getShellFeedback(int shell, int& gain, double& p0, double& A0, 
 
 int ShellForce::addTriangle(int shell, int particle1, int particle2, int particle3) {
     checkIndex(shell, shells.size(), "shell");
-    checkIndex32(particle1, "ShellForce.addTriangle", "particle1");
-    checkIndex32(particle2, "ShellForce.addTriangle", "particle2");
-    checkIndex32(particle3, "ShellForce.addTriangle", "particle3");
+    checkTriangle("ShellForce.addTriangle", particle1, particle2, particle3);
     triangles.push_back(TriangleInfo(shell, particle1, particle2, particle3));
     return triangles.size()-1;
+}
+
+int ShellForce::addTriangles(int shell, const vector<int>& triangleParticles) {
+    checkIndex(shell, shells.size(), "shell");
+    const string where = "ShellForce.addTriangles";
+    const size_t rows = countRows(where, "triangleParticles", triangleParticles, 3, "triangle");
+    checkIndex32(triangles.size()+(long long) rows, where, "the number of triangles");
+    const int* p = triangleParticles.data();
+    checkRows(rows, [&](size_t t) { checkTriangle(where, p[3*t], p[3*t+1], p[3*t+2]); });
+    const int first = triangles.size();
+    reserveMore(triangles, rows);
+    for (size_t t = 0; t < rows; t++)
+        triangles.push_back(TriangleInfo(shell, p[3*t], p[3*t+1], p[3*t+2]));
+    return first;
 }
 
 void ShellForce::getTriangleParameters(int index, int& shell, int& particle1, int& particle2, int& particle3) const {
@@ -143,6 +191,22 @@ int ShellForce::addSpring(int particle1, int particle2, double stiffness, double
     checkSpring("ShellForce.addSpring", particle1, particle2, stiffness, restLength);
     springs.push_back(SpringInfo(particle1, particle2, stiffness, restLength));
     return springs.size()-1;
+}
+
+int ShellForce::addSprings(const vector<int>& springParticles, const vector<double>& stiffness, const vector<double>& restLength) {
+    const string where = "ShellForce.addSprings";
+    const size_t rows = countRows(where, "springParticles", springParticles, 2, "spring");
+    if (stiffness.size() != rows || restLength.size() != rows)
+        throw OpenMMException(where+": "+to_string(rows)+" springs need "+to_string(rows)+" values of stiffness and of restLength, not "+
+                              to_string(stiffness.size())+" and "+to_string(restLength.size()));
+    checkIndex32(springs.size()+(long long) rows, where, "the number of springs");
+    const int* p = springParticles.data();
+    checkRows(rows, [&](size_t k) { checkSpring(where, p[2*k], p[2*k+1], stiffness[k], restLength[k]); });
+    const int first = springs.size();
+    reserveMore(springs, rows);
+    for (size_t k = 0; k < rows; k++)
+        springs.push_back(SpringInfo(p[2*k], p[2*k+1], stiffness[k], restLength[k]));
+    return first;
 }
 
 void ShellForce::getSpringParameters(int index, int& particle1, int& particle2, double& stiffness, double& restLength) const {
