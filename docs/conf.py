@@ -34,6 +34,9 @@ extensions = [
 # libraries are left as literals, since the build reaches no network for their inventories.
 nitpicky = True
 nitpick_ignore_regex = [(r"py:.*", r"(numpy|scipy|matplotlib|openmm|dask|meshio|mdtraj)(\..*)?")]
+# swig -doxygen writes the type of an argument with a default as "float, optional" (numpydoc's words),
+# whose "optional" a :type: field would look up as a class.
+nitpick_ignore = [("py:class", "optional")]
 
 source_suffix = {".md": "myst-nb", ".rst": "restructuredtext"}
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "_templates"]

@@ -194,10 +194,10 @@ static bool shellReadArray(PyObject* input, const char* method, const char* name
 }
 %typemap(doctype) const std::vector<TYPE>& NAME DOCTYPE;
 %enddef
-SHELL_ARRAY_ARGUMENT(int, triangleParticles, 3, "ShellForce.addTriangles", "numpy.ndarray of int, shape (T, 3)")
-SHELL_ARRAY_ARGUMENT(int, springParticles, 2, "ShellForce.addSprings", "numpy.ndarray of int, shape (M, 2)")
-SHELL_ARRAY_ARGUMENT(double, stiffness, 0, "ShellForce.addSprings", "numpy.ndarray of float, shape (M,)")
-SHELL_ARRAY_ARGUMENT(double, restLength, 0, "ShellForce.addSprings", "numpy.ndarray of float, shape (M,)")
+SHELL_ARRAY_ARGUMENT(int, triangleParticles, 3, "ShellForce.addTriangles", "numpy.ndarray of int")
+SHELL_ARRAY_ARGUMENT(int, springParticles, 2, "ShellForce.addSprings", "numpy.ndarray of int")
+SHELL_ARRAY_ARGUMENT(double, stiffness, 0, "ShellForce.addSprings", "numpy.ndarray of float")
+SHELL_ARRAY_ARGUMENT(double, restLength, 0, "ShellForce.addSprings", "numpy.ndarray of float")
 
 /* Several output arguments -> a tuple. */
 %define OUTPUT_TUPLE(method)

@@ -194,8 +194,10 @@ public:
      *
      * @param springParticles  the particles of the springs, two per spring, spring after spring; from
      *                         Python an integer array of shape (M, 2)
-     * @param stiffness        K of each spring (kJ/mol/nm^2), finite and positive; M values
-     * @param restLength       l of each spring (nm), finite and positive; M values
+     * @param stiffness        K of each spring (kJ/mol/nm^2), finite and positive; M values (from Python
+     *                         a float array of shape (M,))
+     * @param restLength       l of each spring (nm), finite and positive; M values (from Python a float
+     *                         array of shape (M,))
      * @return the index of the first spring added (the number of springs before the call)
      */
     int addSprings(const std::vector<int>& springParticles, const std::vector<double>& stiffness,
