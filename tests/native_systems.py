@@ -18,10 +18,8 @@ NETWORKS = {"fullerene": fullerene(), "icosphere": icosphere(1)}
 
 def add_shell(force: ShellForce, network, offset: int, pressure: float, stiffness: float = 1.0) -> int:
     shell = force.addShell(pressure)
-    for a, b, c in (network.triangles + offset).tolist():
-        force.addTriangle(shell, a, b, c)
-    for (a, b), length in zip((network.springs + offset).tolist(), network.rest_lengths.tolist(), strict=True):
-        force.addSpring(a, b, stiffness, length)
+    force.addTriangles(shell, network.triangles + offset)
+    force.addSprings(network.springs + offset, np.full(network.n_springs, stiffness), network.rest_lengths)
     return shell
 
 
@@ -65,7 +63,7 @@ def build(kinds: list[str], law=None, gains: list[int] | None = None, loose_spri
 def run(system, x0, platform_name: str, steps: int, properties: dict[str, str] | None = None, change=None):
     """Positions (nm), energy (kJ/mol), shell areas and pressures after ``steps`` steps of the native
     leapfrog (dt 0.01, zeta 6) on the named platform; ``change(context)`` is called halfway."""
-    integrator = native.NativeFrictionLeapfrogIntegrator(0.01, 6.0)
+    integrator = native.FrictionLeapfrogIntegrator(0.01, 6.0)
     context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform_name), properties or {})
     assert context.getPlatform().getName() == platform_name
     context.setPositions(x0)
@@ -102,7 +100,7 @@ def positions_after(kinds: list[str], platform_name: str, steps: int, properties
     first ``steps`` steps, then setStepCount(0) and the start positions with zero velocities again
     (so that the windows must be found again from the start)."""
     system, x0, _ = build(kinds)
-    integrator = native.NativeFrictionLeapfrogIntegrator(0.01, 6.0)
+    integrator = native.FrictionLeapfrogIntegrator(0.01, 6.0)
     context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform_name), properties or {})
     context.setPositions(x0)
     if go_back:

@@ -21,6 +21,7 @@ import openmm as mm
 
 from openmm_shell.engines.base import Engine
 from openmm_shell.engines.records import RowRequest, Rows
+from openmm_shell.model.forces import particle_system
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.platforms import DEVICE_PLATFORMS
 
@@ -44,30 +45,17 @@ class NativeEngine(Engine):
             raise RuntimeError(f"the native engine has no kernels for the {platform.getName()} platform here: "
                                + native.GPU_UNAVAILABLE.get(platform.getName(), f"use one of {native.PLATFORMS}"))
         super().__init__(network, replicas, platform, properties, **physics)
-        n = network.n_vertices
-        system = mm.System()
-        for _ in range(replicas * n):
-            system.addParticle(self.mass)
-        self.force = native.ShellForce()
-        self.force.setSpringLaw(native.ShellForce.Cubic if self.spring_law == "cubic" else native.ShellForce.Hookean)
-        self.force.setExcitation(self.excitation.stiffness, self.excitation.length_factor)
-        shell = self.force.addShell(self.pressure)
-        if self.feedback is not None:
-            f = self.feedback
-            self.force.setShellFeedback(shell, int(f.gain), f.p0, f.A0, f.Amax)
-        for a, b, c in network.triangles.tolist():
-            self.force.addTriangle(shell, a, b, c)
-        for (a, b), length in zip(network.springs.tolist(), network.rest_lengths.tolist(), strict=True):
-            self.force.addSpring(a, b, self.spring_constant, length)
+        system = particle_system(network, self.mass, replicas)
         # Replica r: shell r, particles r*N .. (r+1)*N - 1, springs r*M .. (r+1)*M - 1 (the windows' numbering).
-        self.force.addShellCopies(shell, replicas - 1, n)
+        self.force = native.shell_force(network, pressure=self.pressure, spring_law=self.spring_law,
+                                        feedback=self.feedback, replicas=replicas,
+                                        spring_constant=self.spring_constant, excitation=self.excitation)
         for bond, on, off in zip(self.windows.bonds.tolist(), self.windows.on.tolist(), self.windows.off.tolist(),
                                  strict=True):
             self.force.addWindow(bond, on, off)
         system.addForce(self.force)
-        self.integrator = native.NativeFrictionLeapfrogIntegrator(self.dt, self.friction)
-        self.integrator.setTemperature(self.temperature)
-        self.integrator.setNoiseSeed(self.noise_seed)
+        self.integrator = native.FrictionLeapfrogIntegrator(self.dt, self.friction, temperature=self.temperature,
+                                                            noise_seed=self.noise_seed)
         self.context = mm.Context(system, self.integrator, platform, properties or {})
         self.on_device = platform.getName() in DEVICE_PLATFORMS
         #: Host <-> device transfers the engine asked for on a GPU platform: calls and bytes.

@@ -133,15 +133,22 @@ def area_force(network: ShellNetwork, group: int = AREA_GROUP) -> mm.CustomCompo
     return force
 
 
+def particle_system(network: ShellNetwork, mass: float = 1.0, replicas: int = 1) -> mm.System:
+    """A ``System`` of ``replicas`` * N particles of ``mass``, one per vertex of each replica
+    (replica r: particles r*N .. (r+1)*N - 1), and no force."""
+    if not mass > 0:
+        raise ValueError(f"mass must be positive, got {mass!r}")
+    system = mm.System()
+    for _ in range(replicas * network.n_vertices):
+        system.addParticle(float(mass))
+    return system
+
+
 def shell_system(network: ShellNetwork, mass: float = 1.0, spring_law: str = "cubic",
                  spring_constant: float = 1.0, pressure: float = 0.0, with_area: bool = False) -> mm.System:
     """A ``System`` of the shell: one particle of ``mass`` per vertex, springs and pressure,
     and the area read-out only when ``with_area`` (feedback needs it; logging does not)."""
-    if not mass > 0:
-        raise ValueError(f"mass must be positive, got {mass!r}")
-    system = mm.System()
-    for _ in range(network.n_vertices):
-        system.addParticle(float(mass))
+    system = particle_system(network, mass)
     system.addForce(spring_force(network, spring_law, spring_constant))
     system.addForce(hydrostatic_force(network, pressure))
     if with_area:

@@ -15,10 +15,17 @@ UNAVAILABLE_REASON : str
 ShellForce : type or None
     ``openmm.Force`` subclass: springs (cubic or Hookean) plus hydrostatic pressure on closed
     triangulated shells, with area feedback and excitation windows.  None when not AVAILABLE.
-NativeFrictionLeapfrogIntegrator : type or None
+FrictionLeapfrogIntegrator : type or None
     ``openmm.Integrator`` subclass: the friction leapfrog of Eqs. 5-6 (the C++
-    ``FrictionLeapfrogIntegrator``, renamed so as not to clash with the package's CustomIntegrator
-    of that name).  None when not AVAILABLE.
+    ``FrictionLeapfrogIntegrator``), with the name and the signature ``(dt, friction, feedback=None,
+    temperature=0.0, noise_seed=0)`` of the package's CustomIntegrator
+    ``openmm_shell.FrictionLeapfrogIntegrator``, except that the feedback is the force's here (the
+    integrator refuses any but None).  None when not AVAILABLE.
+NativeFrictionLeapfrogIntegrator : type or None
+    The same class under its former name, kept so that existing scripts and references still work.
+shell_force : function or None
+    :func:`openmm_shell.native.builders.shell_force`: a network in, a ``ShellForce`` out (its
+    triangles and springs in one array call each).  None when not AVAILABLE.
 ShellRecorder : type or None
     Records a run's rows in C++ while a Context steps (areas, pressures, chosen triangle areas and
     spring lengths, and a flag per shell for the run's checks).  None when not AVAILABLE.
@@ -47,7 +54,7 @@ import openmm
 from openmm_shell.platforms import NATIVE_PLATFORMS, OPTIONAL_NATIVE_PLATFORMS
 
 __all__ = ["AVAILABLE", "UNAVAILABLE_REASON", "LIBRARY_DIR", "PLATFORMS", "GPU_UNAVAILABLE", "ShellForce",
-           "NativeFrictionLeapfrogIntegrator", "ShellRecorder"]
+           "FrictionLeapfrogIntegrator", "NativeFrictionLeapfrogIntegrator", "ShellRecorder", "shell_force"]
 
 #: The kernel libraries built on every machine (one per platform of
 #: :data:`openmm_shell.platforms.NATIVE_PLATFORMS`), and the optional GPU ones by platform: the file
@@ -119,14 +126,18 @@ AVAILABLE: bool = _module is not None
 if _module is not None:
     LIBRARY_DIR: str = os.path.dirname(os.path.abspath(_module.__file__))
     ShellForce = _module.ShellForce
+    FrictionLeapfrogIntegrator = _module.FrictionLeapfrogIntegrator
     NativeFrictionLeapfrogIntegrator = _module.NativeFrictionLeapfrogIntegrator
     ShellRecorder = _module.ShellRecorder
+    from openmm_shell.native.builders import shell_force
     _gpu, GPU_UNAVAILABLE = _load_gpu(LIBRARY_DIR)
     PLATFORMS: tuple[str, ...] = (*NATIVE_PLATFORMS, *_gpu)
 else:
     LIBRARY_DIR = ""
     ShellForce = None
+    FrictionLeapfrogIntegrator = None
     NativeFrictionLeapfrogIntegrator = None
     ShellRecorder = None
+    shell_force = None
     PLATFORMS = ()
     GPU_UNAVAILABLE = dict.fromkeys(GPU_LIBRARIES, UNAVAILABLE_REASON)
