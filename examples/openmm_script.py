@@ -3,6 +3,7 @@ it at p0 = 0.1 and print the area (README's example; tests/test_examples.py runs
 
 import openmm as mm
 import openmm.app as app
+from openmm import unit
 
 import openmm_shell as shell
 
@@ -17,5 +18,5 @@ simulation = app.Simulation(shell.shell_topology(network), system, integrator,
                             mm.Platform.getPlatformByName("Reference"))
 simulation.context.setPositions(network.positions)  # the ground state at p = 0
 simulation.step(10_000)  # 100 time units (1 time unit = 1 ps)
-positions = simulation.context.getState(getPositions=True).getPositions(asNumpy=True)._value
+positions = simulation.context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
 print(f"area after 100 time units at p0 = 0.1: {network.total_area(positions):.4f}")

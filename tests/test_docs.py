@@ -81,12 +81,7 @@ def test_native_force_at_p_is_the_osmotic_force_at_three_p():
         pytest.skip(f"native plugin not built: {native.UNAVAILABLE_REASON}")
     network, p = shell.fullerene(), 0.1
     positions = perturbed(network, seed=8)
-    force = native.ShellForce()
-    outer = force.addShell(p)
-    for a, b, c in network.triangles.tolist():
-        force.addTriangle(outer, a, b, c)
-    for (a, b), rest in zip(network.springs.tolist(), network.rest_lengths.tolist(), strict=True):
-        force.addSpring(a, b, 0.0 + 1e-300, rest)  # springs are required; a vanishing K leaves the pressure alone
+    force = native.shell_force(network, pressure=p, spring_constant=1e-300)  # a vanishing K leaves the pressure alone
     osmotic = 3 * p * volume_gradient(positions, network.triangles)
     got, _ = force_of(force, positions)
     assert np.abs(got - osmotic).max() <= 2e-15 * np.abs(osmotic).max()
@@ -148,7 +143,7 @@ def test_native_by_hand_example_prints_what_the_page_says(capsys):
     NumPy volume), and it prints the numbers the page shows."""
     _native_or_skip()
     text = (ROOT / "docs" / "native-plugin.md").read_text()
-    section = text.split("## Building a ShellForce by hand", 1)[1]
+    section = text.split("## A ShellForce beside OpenMM's own forces", 1)[1]
     code = section.split("```python\n", 1)[1].split("```", 1)[0]
     shown = section.split("```text\n", 1)[1].split("```", 1)[0]
     namespace: dict = {}
@@ -168,7 +163,7 @@ def test_native_recorder_example_prints_what_the_page_says(capsys):
     prints the numbers the page shows, and its last row is the Context's state at step 600."""
     _native_or_skip()
     text = (ROOT / "docs" / "native-plugin.md").read_text()
-    first = text.split("## Building a ShellForce by hand", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    first = text.split("## A ShellForce beside OpenMM's own forces", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
     section = text.split("## Recording rows in C++", 1)[1]
     code = section.split("```python\n", 1)[1].split("```", 1)[0]
     shown = section.split("```text\n", 1)[1].split("```", 1)[0]
@@ -178,7 +173,7 @@ def test_native_recorder_example_prints_what_the_page_says(capsys):
     exec(compile(code, "native-plugin.md", "exec"), namespace)
     assert capsys.readouterr().out == shown
     context, network, last = namespace["context"], namespace["network"], namespace["last"]
-    positions = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+    positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(mm.unit.nanometer)
     assert context.getStepCount() == 600 and last[0] == 600
     assert last[1] == namespace["force"].getShellAreas(context)[0]
     assert last[6] == np.linalg.norm(positions[network.springs[0, 0]] - positions[network.springs[0, 1]])
@@ -186,19 +181,23 @@ def test_native_recorder_example_prints_what_the_page_says(capsys):
 
 def test_native_classes_have_the_headers_docstrings_with_units():
     """swig -doxygen turns the header's comments into __doc__ for every public method of ShellForce
-    and NativeFrictionLeapfrogIntegrator, parameters and units included; the API page lists them."""
+    and FrictionLeapfrogIntegrator, parameters and units included; the API page lists them, and
+    the integrator's former name as an alias."""
     native = _native_or_skip()
     api = _extension("api_pages")
     force_methods = api.native_members(native.ShellForce)
-    assert {"addShell", "addShellCopies", "addWindow", "setShellFeedback", "setExcitation",
-            "getShellAreas", "cast"} <= set(force_methods)
-    for cls in (native.ShellForce, native.NativeFrictionLeapfrogIntegrator):
+    assert {"addShell", "addShellCopies", "addTriangles", "addSprings", "addWindow", "setShellFeedback",
+            "setExcitation", "getShellAreas", "cast"} <= set(force_methods)
+    for cls in (native.ShellForce, native.FrictionLeapfrogIntegrator):
         for name in ["__init__", *api.native_members(cls)]:
             assert (getattr(cls, name).__doc__ or "").strip(), f"{cls.__name__}.{name}"
     assert ":param pressure:  the pressure, in kJ/mol/nm^3" in native.ShellForce.addShell.__doc__
     assert "A0 and Amax in nm^2" in native.ShellForce.getShellFeedback.__doc__
-    integrator_doc = native.NativeFrictionLeapfrogIntegrator.__init__.__doc__
-    assert ":param friction:  the friction coefficient zeta (amu/ps)" in integrator_doc
+    assert ":type triangleParticles: numpy.ndarray of int" in native.ShellForce.addTriangles.__doc__
+    integrator_doc = native.FrictionLeapfrogIntegrator.__init__.__doc__
+    assert ":param friction:     the friction coefficient zeta (amu/ps)" in integrator_doc
     page = api.page("openmm_shell.native")
     assert ".. autoclass:: openmm_shell.native::ShellForce" in page
-    assert "getShellAreas" in page and ".. autoclass:: openmm_shell.native::NativeFrictionLeapfrogIntegrator" in page
+    assert "getShellAreas" in page and ".. autoclass:: openmm_shell.native::FrictionLeapfrogIntegrator" in page
+    assert ".. py:class:: NativeFrictionLeapfrogIntegrator" in page
+    assert ".. autoclass:: openmm_shell.native::NativeFrictionLeapfrogIntegrator" not in page

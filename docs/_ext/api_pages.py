@@ -142,11 +142,17 @@ def native_members(cls: type) -> list[str]:
 
 def _native_classes(module, names: list[str]) -> list[str]:
     """autoclass sections for the plugin's SWIG classes: their docstrings are the C++ header's
-    Doxygen comments, translated by ``swig -doxygen``."""
+    Doxygen comments, translated by ``swig -doxygen``. A class exported under a former name too
+    (``NativeFrictionLeapfrogIntegrator``) gets a short entry under that name, so that references
+    to it still resolve."""
     lines = []
     for name in names:
         value = getattr(module, name)
         if not inspect.isclass(value) or value.__module__ not in SKIP:
+            continue
+        if value.__name__ != name:
+            lines += [f".. py:class:: {name}", f"   :module: {module.__name__}", "",
+                      f"   The former name of :class:`~{module.__name__}.{value.__name__}`, kept as an alias.", ""]
             continue
         lines += [f".. autoclass:: {module.__name__}::{name}", f"   :members: {', '.join(native_members(value))}",
                   "   :special-members: __init__", "   :undoc-members:", ""]
@@ -179,7 +185,7 @@ def missing_docstrings() -> list[str]:
             missing.append(f"module {module_name}")
         if module_name == "openmm_shell.native":  # SWIG classes: their docstrings come from the C++ header
             native = importlib.import_module(module_name)
-            for name in ("ShellForce", "NativeFrictionLeapfrogIntegrator") if native.AVAILABLE else ():
+            for name in ("ShellForce", "FrictionLeapfrogIntegrator") if native.AVAILABLE else ():
                 cls = getattr(native, name)
                 missing += [f"{module_name}.{name}.{attr}" for attr in ["__init__", *native_members(cls)]
                             if not (getattr(cls, attr).__doc__ or "").strip()]

@@ -37,10 +37,8 @@ def build(copies: int):
     positions = []
     for c in range(copies):
         shell = force.addShell(0.1)
-        for a, b, d in net.triangles:
-            force.addTriangle(shell, int(a) + n * c, int(b) + n * c, int(d) + n * c)
-        for (a, b), length in zip(net.springs, net.rest_lengths, strict=True):
-            force.addSpring(int(a) + n * c, int(b) + n * c, 1.0, float(length))
+        force.addTriangles(shell, net.triangles + n * c)
+        force.addSprings(net.springs + n * c, np.ones(net.n_springs), net.rest_lengths)
         positions.append(1.5 * np.asarray(net.positions) + [20.0 * c, 0.0, 0.0])
     for _ in range(copies * n):
         system.addParticle(1.0)
@@ -54,7 +52,7 @@ def make_context(copies: int, platform: str, threads: str | None, min_shells: st
     else:  # read by the CPU kernel when the Context is created
         os.environ["OPENMM_SHELL_CPU_MIN_SHELLS"] = min_shells
     system, x = build(copies)
-    integrator = native.NativeFrictionLeapfrogIntegrator(0.01, 6.0)
+    integrator = native.FrictionLeapfrogIntegrator(0.01, 6.0)
     properties = {"Threads": threads} if threads else {}
     context = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform), properties)
     context.setPositions(x)
