@@ -149,6 +149,8 @@ int ShellForce::addShellCopies(int shell, int copies, int particleStride) {
     checkIndex(shell, shells.size(), "shell");
     if (copies < 0 || particleStride < 1)
         throw OpenMMException("ShellForce: addShellCopies needs copies >= 0 and particleStride >= 1, got "+to_string(copies)+" and "+to_string(particleStride));
+    if (copies == 0)
+        return shells.size();  // nothing to copy: no need to collect the shell's particles and springs
     const string where = "ShellForce.addShellCopies";
     vector<TriangleInfo> shellTriangles;
     set<int> particles;
