@@ -17,6 +17,7 @@ from pathlib import Path
 from openmm_shell.model.network import NetworkError
 from openmm_shell.platforms import PLATFORMS
 from openmm_shell.run.guards import BlowUpError
+from openmm_shell.run.options import CommandParser, OptionError
 from openmm_shell.run.scenes import SceneError, builtin_scenes, load_scene
 
 #: Subcommands that live in their own module: each defines HELP, add_arguments(parser) and
@@ -60,7 +61,7 @@ class _VersionAction(argparse.Action):
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="openmm-shell", description=DESCRIPTION, epilog=EPILOG)
+    parser = CommandParser(prog="openmm-shell", description=DESCRIPTION, epilog=EPILOG)
     parser.add_argument("--version", action=_VersionAction,
                         help="print the versions of openmm-shell and OpenMM and the native plugin's platforms")
     sub = parser.add_subparsers(dest="command", required=True, title="commands", metavar="COMMAND")
@@ -104,7 +105,11 @@ def main(argv: list[str] | None = None) -> int:
     out: Path | None = None
     try:
         if args.command in TOOLS:
-            return args.tool.main(args)
+            try:
+                return args.tool.main(args)
+            except OptionError as exc:  # options that cannot run together, found before any work
+                print(f"openmm-shell {args.command}: error: {exc}", file=sys.stderr)
+                return 2
         if args.command == "scenes":
             for name, description in builtin_scenes().items():
                 print(f"{name:20s} {description}")

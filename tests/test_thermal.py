@@ -295,14 +295,17 @@ def test_fdt_command_writes_its_table_and_refuses_bad_input_in_one_line(tmp_path
     rows = (tmp_path / "fdt.csv").read_text().splitlines()
     assert rows[0].startswith("t,dV,") and len(rows) == 3
     assert (tmp_path / "fdt.png").stat().st_size > 0
-    for extra, message in ((["--dp", "-1"], "dp must be positive"),
+    for extra, message in ((["--dp", "-1"], "--dp = -1: must be a finite number in [1e-9, 1]"),
                            (["--set", "pressure.feedback=\"negative\""], "pressure.feedback"),
-                           (["--replicas", "1"], "run.replicas >= 2"),
+                           (["--replicas", "1"], "--replicas = 1: must be an integer in [2, 1e6]"),
                            (["--set", "integrator.temperature=-1.0"], "integrator.temperature")):
         capsys.readouterr()
-        assert main(args + extra) == 2
+        try:
+            status = main(args + extra)
+        except SystemExit as exc:  # refused by the option's own check, while the arguments are parsed
+            status = exc.code
         err = capsys.readouterr().err
-        assert message in err and err.count("\n") == 1, err
+        assert status == 2 and message in err and err.count("\n") == 1, err
 
 
 @pytest.mark.parametrize(("value", "message"), [("-0.5", "out of range"), ("inf", "must be finite"),

@@ -13,6 +13,10 @@ perturbed copy, so the two see the same noise and the same excitations and their
 the response alone. The unperturbed copy runs on uninterrupted: its volume series gives
 C_VV(0) - C_VV(t) = <(V(s + t) - V(s))^2> / 2 over every time origin s. Errors are jackknife
 standard errors over the replicas (independent shells).
+
+The study stops like a run on a state that is not physical: a volume that is NaN or Inf, or a
+T_eff that is not finite, raises :class:`~openmm_shell.run.guards.BlowUpError` naming what
+tripped and the setting to change.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ import numpy as np
 
 from openmm_shell.engines import Engine
 from openmm_shell.run.build import create_engine, equilibrate, steps_of, timelines
+from openmm_shell.run.guards import BlowUpError, diverged, divergence_stops
 from openmm_shell.run.scenes import scene_network
 
 
@@ -65,6 +70,59 @@ class FDTResult:
         return "\n".join(rows) + "\n"
 
 
+#: The largest study the command line runs: replica-steps of both copies (about an hour on 2 cores),
+#: lags per window, and volume records of the unperturbed series, R (cycles lags + 1): 8 bytes each
+#: in a few arrays, and C_VV(0) - C_VV(t) costs records x lags operations.
+MAX_REPLICA_STEPS, MAX_LAGS, MAX_RECORDS = 10**10, 1000, 10**7
+
+
+@dataclass(frozen=True)
+class StudySize:
+    """The steps and records of a study (:func:`study_size`).
+
+    Attributes
+    ----------
+    every : steps between two volume records (the lag step).
+    lags : records per response window.
+    decorrelation : steps the unperturbed replicas run before the first window.
+    replica_steps : steps of every replica of both copies, in all.
+    records : volumes of the unperturbed series kept, R (cycles lags + 1).
+    """
+
+    every: int
+    lags: int
+    decorrelation: int
+    replica_steps: int
+    records: int
+
+
+def study_size(scene: dict[str, dict[str, Any]], cycles: int, window: float, interval: float,
+               decorrelation: float) -> StudySize:
+    """What :func:`fdt_study` of ``scene`` with these settings (finite times) would run."""
+    dt, replicas = scene["integrator"]["dt"], scene["run"]["replicas"]
+    every, before = steps_of(interval, dt), steps_of(decorrelation, dt)
+    lags = steps_of(window, dt) // max(every, 1)
+    return StudySize(every, lags, before, 2 * replicas * (before + cycles * lags * every),
+                     replicas * (cycles * lags + 1))
+
+
+def check_scene(scene: dict[str, dict[str, Any]]) -> None:
+    """ValueError (one line, naming the key) for a resolved scene the study cannot run: another
+    engine than the native one, pressure feedback, fewer than 2 replicas, or nothing that
+    fluctuates (no thermal noise and no excitations: the response and the correlation are both
+    zero and T_eff is noise)."""
+    integ, replicas = scene["integrator"], scene["run"]["replicas"]
+    if integ["engine"] != "native":
+        raise ValueError(f"the FDT study runs on the native engine, got integrator.engine = {integ['engine']!r}")
+    if scene["pressure"]["feedback"] != "none":
+        raise ValueError("the FDT study needs a constant pressure: pressure.feedback must be \"none\"")
+    if replicas < 2:
+        raise ValueError(f"the FDT study needs run.replicas >= 2 (its error is over replicas), got {replicas}")
+    if integ["temperature"] == 0 and scene["excitations"]["mode"] == "none":
+        raise ValueError("nothing fluctuates in this scene (integrator.temperature = 0 and excitations.mode = "
+                         "\"none\"): the FDT study needs integrator.temperature > 0 or excitations")
+
+
 def volumes(engine: Engine) -> np.ndarray:
     """The enclosed volume V_r of each replica now, (R,) float64, length^3."""
     x = engine.positions()
@@ -79,6 +137,20 @@ def _set_pressure(engine: Engine, pressure: float) -> None:
         engine.force.setShellPressure(shell, pressure)
     engine.force.updateParametersInContext(engine.context)
     engine.pressure = pressure
+
+
+def _checked_volumes(engine: Engine, dt: float, dp: float | None = None) -> np.ndarray:
+    """:func:`volumes` of the unperturbed copy (``dp`` None) or of the perturbed one; BlowUpError
+    where one is NaN or Inf, saying which setting to change."""
+    volume = volumes(engine)
+    if np.all(np.isfinite(volume)):
+        return volume
+    step = engine.step_count
+    if dp is None:
+        raise diverged(step, step * dt)
+    raise BlowUpError(f"step {step} (t = {step * dt:g}): the shells at p0 + dp diverged (volume NaN/Inf) while "
+                      f"those at p0 did not - the pressure step dp = {dp!r} is too large for a linear response; "
+                      "lower dp (--dp)", step)
 
 
 def _copy_state(source: Engine, target: Engine) -> None:
@@ -120,20 +192,28 @@ def fdt_study(scene: dict[str, dict[str, Any]], dp: float, *, cycles: int, windo
     decorrelation : float
         Time the unperturbed replicas run after the scene's equilibration, before the first
         window (the replicas all start from the same equilibrated shell).
+
+    Raises
+    ------
+    ValueError
+        Before any step: a scene :func:`check_scene` refuses, or settings that are not finite or
+        give no record.
+    openmm_shell.run.guards.BlowUpError
+        A volume NaN or Inf (the integration diverged: lower integrator.dt; only the perturbed
+        copy's: lower dp), or a T_eff that is not finite (no response: raise dp).
     """
+    check_scene(scene)
     integ, replicas = scene["integrator"], scene["run"]["replicas"]
-    if integ["engine"] != "native":
-        raise ValueError(f"the FDT study runs on the native engine, got integrator.engine = {integ['engine']!r}")
-    if scene["pressure"]["feedback"] != "none":
-        raise ValueError("the FDT study needs a constant pressure: pressure.feedback must be \"none\"")
-    if replicas < 2:
-        raise ValueError(f"the FDT study needs run.replicas >= 2 (its error is over replicas), got {replicas}")
     if not (np.isfinite(dp) and dp > 0):
         raise ValueError(f"dp must be positive and finite, got {dp!r}")
     if not (isinstance(cycles, int) and cycles >= 1):
         raise ValueError(f"cycles must be an integer >= 1, got {cycles!r}")
+    if not all(np.isfinite(t) and t >= 0 for t in (window, interval, decorrelation)):
+        raise ValueError(f"window, interval and decorrelation must be finite and >= 0, got {window!r}, "
+                         f"{interval!r}, {decorrelation!r}")
     dt = integ["dt"]
-    every, lags = steps_of(interval, dt), steps_of(window, dt) // max(steps_of(interval, dt), 1)
+    size = study_size(scene, cycles, window, interval, decorrelation)
+    every, lags = size.every, size.lags
     if every < 1 or lags < 1:
         raise ValueError(f"need 0 < interval ({interval!r}) <= window ({window!r}), at least one step each")
     network = scene_network(scene)
@@ -143,26 +223,35 @@ def fdt_study(scene: dict[str, dict[str, Any]], dp: float, *, cycles: int, windo
     unperturbed, perturbed = (create_engine(scene, network, network.total_area(x), schedule) for _ in range(2))
     unperturbed.set_state(x, v)
     _set_pressure(perturbed, p0 + dp)
-    unperturbed.step(steps_of(decorrelation, dt))
-    series, response = [volumes(unperturbed)], []
-    for _ in range(cycles):
-        _copy_state(unperturbed, perturbed)
-        window_response = []
-        for _ in range(lags):
-            unperturbed.step(every)
-            perturbed.step(every)
-            volume = volumes(unperturbed)
-            series.append(volume)
-            window_response.append(volumes(perturbed) - volume)
-        response.append(window_response)
+    with divergence_stops(lambda: unperturbed.step_count, dt):
+        unperturbed.step(size.decorrelation)
+        series, response = [_checked_volumes(unperturbed, dt)], []
+        for _ in range(cycles):
+            _copy_state(unperturbed, perturbed)
+            window_response = []
+            for _ in range(lags):
+                unperturbed.step(every)
+                perturbed.step(every)
+                volume = _checked_volumes(unperturbed, dt)
+                series.append(volume)
+                window_response.append(_checked_volumes(perturbed, dt, dp) - volume)
+            response.append(window_response)
     series_array = np.array(series).T  # (R, cycles * lags + 1)
     response_array = np.array(response).mean(axis=0).T  # (R, lags)
     structure = np.array([0.5 * ((series_array[:, k:] - series_array[:, :-k]) ** 2).mean(axis=1)
                           for k in range(1, lags + 1)]).T  # (R, lags)
     dV, dV_error = _jackknife(lambda r: r, response_array)
     S, S_error = _jackknife(lambda s: s, structure)
-    T_eff, T_eff_error = _jackknife(lambda s, r: 3 * dp * s / r, structure, response_array)
-    return FDTResult(lags=np.arange(1, lags + 1) * every * dt, response=dV, response_error=dV_error,
+    with np.errstate(divide="ignore", invalid="ignore"):  # a zero response: the guard below says so
+        T_eff, T_eff_error = _jackknife(lambda s, r: 3 * dp * s / r, structure, response_array)
+    lag_times = np.arange(1, lags + 1) * every * dt
+    finite = np.isfinite(T_eff) & np.isfinite(T_eff_error)
+    if not finite.all():
+        k = int(np.flatnonzero(~finite)[0])
+        raise BlowUpError(f"T_eff at t = {lag_times[k]:g} is not finite: the response d<V(t)> there is "
+                          f"{float(dV[k])!r} (a pressure step dp = {dp!r} too small to move the volume); "
+                          "raise dp (--dp)")
+    return FDTResult(lags=lag_times, response=dV, response_error=dV_error,
                      structure=S, structure_error=S_error, T_eff=T_eff, T_eff_error=T_eff_error,
                      temperature=integ["temperature"], dp=float(dp), replicas=replicas, cycles=cycles,
                      volume_mean=float(series_array.mean()), volume_variance=float(series_array.var()))
