@@ -106,3 +106,91 @@ def test_failed_export_leaves_no_temporary_frame(run_dir, tmp_path, capsys, monk
     for name in frames:
         assert meshio.read(out / "frames" / name).points.shape == (116, 3)
     assert not [p for p in out.rglob("*") if "tmp" in p.name]
+
+
+def exported_times(pvd) -> list[float]:
+    return [float(e.get("timestep")) for e in ET.parse(pvd).getroot().find("Collection").findall("DataSet")]
+
+
+def test_frame_times_start_at_zero_with_a_frame_at_t0(tmp_path):
+    """With output.trajectory_t0 the DCD's first frame is the state at t = 0: the PVD labels it 0 and
+    the last one the run's duration (they were 0.5 and duration + interval), as the DCD header does."""
+    from openmm_shell.run.trajectory import dcd_times
+
+    out = tmp_path / "t0"
+    assert main(["run", "pressure-step", "--out", str(out), "--quiet", "--platform", "Reference", "--set",
+                 "run.equilibrate=0.0", "--set", "run.duration=2.0", "--set", "output.trajectory_interval=0.5",
+                 "--set", "output.trajectory_t0=true"]) == 0
+    assert exported_times(export_run(out)) == [0.0, 0.5, 1.0, 1.5, 2.0]
+    np.testing.assert_allclose(dcd_times(out / "trajectory.dcd"), [0.0, 0.5, 1.0, 1.5, 2.0], rtol=1e-6)
+    first = meshio.read(out / "frames" / "frame_000000.vtu").points
+    np.testing.assert_allclose(first, dcd_positions(out / "trajectory.dcd", 92)[0], rtol=0, atol=1e-12)
+
+
+def set_frame_count(path, count: int) -> None:
+    """Write ``count`` into a DCD header's frame count (bytes 8-12, as DCDWriter keeps it)."""
+    import struct
+
+    with open(path, "r+b") as handle:
+        handle.seek(8)
+        handle.write(struct.pack("<i", count))
+
+
+@pytest.mark.parametrize(("count", "keep", "message"), [
+    (6, 4, "its header counts 6 frames but the file holds 4 whole ones"),
+    (4, 2, "its header counts 4 frames but the file holds 2 whole ones"),
+    (0, 0, "its header counts 0 frames (the file holds 0 whole ones"),
+    (-3, 4, "its header counts -3 frames (the file holds 4 whole ones"),
+])
+def test_a_dcd_that_counts_frames_it_does_not_hold_is_refused(run_dir, tmp_path, capsys, count, keep, message):
+    """A header that counts more frames than the file holds (a copy cut short), or none (a header and
+    no frame), is refused in one line naming the file and both counts, exit 2, nothing written
+    (these were exported with exit 0: the frames the file held, or an empty series)."""
+    out = export_copy(run_dir, tmp_path)
+    dcd = out / "trajectory.dcd"
+    with open(dcd, "r+b") as handle:
+        handle.truncate(DCDWriter.file_bytes(116, keep))
+    set_frame_count(dcd, count)
+    assert main(["export", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err == f"openmm-shell export: error: {dcd}: {message}" + (
+        "; a run stopped before its first frame, or killed while writing it): no frames to export\n" if count < 1
+        else " (cut short after it was written, e.g. a copy that did not finish): nothing exported\n")
+    assert not (out / "trajectory.pvd").exists() and not (out / "frames").exists()
+
+
+def test_a_torn_frame_after_the_counted_ones_is_left_out(run_dir, tmp_path):
+    """Bytes of a frame that a kill cut short after the counted frames (the writer raises the count
+    after each whole frame) are not a frame: the counted frames are exported."""
+    out = export_copy(run_dir, tmp_path)
+    with open(out / "trajectory.dcd", "ab") as handle:
+        handle.write(b"\0" * 100)
+    assert exported_times(export_run(out)) == [0.5, 1.0, 1.5, 2.0]
+
+
+def test_a_sparser_export_removes_the_stale_frames_of_an_earlier_one(run_dir, tmp_path):
+    """--every 2 after a full export: frames/frame_*.vtu holds the two frames it wrote, not the four
+    of the first export (a viewer's file sequence picked up the stale ones); files the export does
+    not name so are left alone."""
+    out = export_copy(run_dir, tmp_path)
+    assert main(["export", str(out)]) == 0
+    assert sorted(p.name for p in out.glob("frames/frame_*.vtu")) == [f"frame_{k:06d}.vtu" for k in range(4)]
+    others = ["notes.txt", "frame_1.vtu", "frame_000001.vtu.bak", "frame_000001.vtk"]
+    for name in others:
+        (out / "frames" / name).write_text("mine")
+    assert main(["export", str(out), "--every", "2"]) == 0
+    assert sorted(p.name for p in out.glob("frames/frame_*.vtu")) == ["frame_000000.vtu", "frame_000002.vtu",
+                                                                       "frame_1.vtu"]
+    assert exported_times(out / "trajectory.pvd") == [0.5, 1.5]
+    assert all((out / "frames" / name).read_text() == "mine" for name in others)
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--every", "0"], "--every = 0: must be an integer in [1, 1e9]"),
+    (["--every", "1e3"], "--every = 1e3: must be an integer in [1, 1e9]"),
+    (["--every", "99999999999"], "--every = 99999999999: must be an integer in [1, 1e9]"),
+])
+def test_every_out_of_its_limits_is_refused_in_one_line(run_dir, capsys, argv, message):
+    with pytest.raises(SystemExit) as exit_:
+        main(["export", str(run_dir), *argv])
+    assert exit_.value.code == 2 and capsys.readouterr().err == f"openmm-shell export: error: {message}\n"

@@ -3,9 +3,12 @@
 :func:`export_run` reads a run directory's ``scene.toml`` (the network) and ``trajectory.dcd``
 and writes, beside them, ``network.vtu`` (the ground state, with each spring's rest length),
 one ``frames/frame_<k>.vtu`` per DCD frame and ``trajectory.pvd``, the collection that gives
-each frame its time. Every file holds the shell's triangles and its springs (as line cells) with
-the fields ``area`` (per triangle, length^2), ``length`` and ``rest_length`` (per spring, length
-units); a field is NaN on the cells it does not describe.
+each frame its time (from t = 0 with ``output.trajectory_t0``, else from one trajectory interval).
+Frames of an earlier export that this one does not write (``--every 2`` after a full export) are
+removed: only files named as the export names its frames, ``frames/frame_<digits>.vtu``, so that a
+viewer's file sequence holds this export's frames alone. Every file holds the shell's triangles
+and its springs (as line cells) with the fields ``area`` (per triangle, length^2), ``length``
+and ``rest_length`` (per spring, length units); a field is NaN on the cells it does not describe.
 
 Why VTU + PVD rather than XDMF: meshio writes XDMF time series with their data in HDF5 (h5py,
 one more dependency) and one file that a killed export leaves half-written; a VTU file per
@@ -18,6 +21,7 @@ VTK XML reader; neither viewer is installed here: the tests read the files back 
 from __future__ import annotations
 
 import os
+import re
 import struct
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
@@ -60,10 +64,20 @@ def _replace_atomic(path: Path, write) -> None:
         tmp.unlink(missing_ok=True)
 
 
+#: The name of an exported frame (``frames/frame_000012.vtu``), by which stale frames are found.
+FRAME_NAME = re.compile(r"frame_\d{6,}\.vtu")
+
+
 def dcd_positions(path: str | Path, n_atoms: int) -> np.ndarray:
-    """Every complete frame of a DCD file written by
-    :class:`~openmm_shell.run.trajectory.DCDWriter` (no unit cell; float32 Angstrom), as
-    (F, N, 3) float64 nm. Frames are those the header counts and the file holds whole."""
+    """The frames of a DCD file written by :class:`~openmm_shell.run.trajectory.DCDWriter` (no unit
+    cell; float32 Angstrom), as (F, N, 3) float64 nm: those its header counts (the writer raises the
+    count after each whole frame, so bytes of a torn frame after them are ignored).
+
+    Raises
+    ------
+    ValueError
+        One line naming the file: a header cut short or not a DCD one, frames of another atom
+        count, a header that counts no frame, or more frames than the file holds."""
     frame_bytes = 3 * (4 + 4 * n_atoms + 4)
     with open(path, "rb") as handle:
         header = handle.read(DCDWriter._HEADER)
@@ -77,8 +91,14 @@ def dcd_positions(path: str | Path, n_atoms: int) -> np.ndarray:
         if atoms != n_atoms:
             raise ValueError(f"{path}: frames of {atoms} atoms, the network has {n_atoms} vertices")
         data = np.fromfile(handle, dtype="<f4")
-    frames = min(counted, data.size * 4 // frame_bytes)
-    blocks = data[: frames * frame_bytes // 4].reshape(frames, 3, n_atoms + 2)[:, :, 1:-1]
+    held = data.size * 4 // frame_bytes
+    if counted < 1:
+        raise ValueError(f"{path}: its header counts {counted} frames (the file holds {held} whole ones; a run stopped "
+                         "before its first frame, or killed while writing it): no frames to export")
+    if counted > held:
+        raise ValueError(f"{path}: its header counts {counted} frames but the file holds {held} whole ones (cut short "
+                         "after it was written, e.g. a copy that did not finish): nothing exported")
+    blocks = data[: counted * frame_bytes // 4].reshape(counted, 3, n_atoms + 2)[:, :, 1:-1]
     return blocks.transpose(0, 2, 1).astype(np.float64) / 10.0
 
 
@@ -97,7 +117,8 @@ def export_run(run_dir: str | Path, every: int = 1) -> Path:
     FileNotFoundError
         If the directory has no scene.toml or no trajectory.dcd (run with output.trajectory_interval > 0).
     ValueError
-        If the DCD is truncated or holds another number of atoms.
+        If the DCD is truncated, counts no frame or more frames than it holds, or holds another
+        number of atoms (:func:`dcd_positions`).
     RunError, SceneError
         If the run directory is damaged (see :func:`~openmm_shell.run.files.recorded_scene`).
 
@@ -113,15 +134,20 @@ def export_run(run_dir: str | Path, every: int = 1) -> Path:
     scene, network = recorded_scene(run)
     _write_atomic(shell_mesh(network, network.positions), run / "network.vtu")
     frames = dcd_positions(run / "trajectory.dcd", network.n_vertices)
-    interval = scene["output"]["trajectory_interval"]
+    interval, first = scene["output"]["trajectory_interval"], 0 if scene["output"]["trajectory_t0"] else 1
     (run / "frames").mkdir(exist_ok=True)
-    entries = []
+    entries, written = [], set()
     for k in range(0, len(frames), every):
-        name = f"frames/frame_{k:06d}.vtu"
-        _write_atomic(shell_mesh(network, frames[k]), run / name)
-        entries.append(f'    <DataSet timestep="{(k + 1) * interval!r}" part="0" file={quoteattr(name)}/>')
+        name = f"frame_{k:06d}.vtu"
+        _write_atomic(shell_mesh(network, frames[k]), run / "frames" / name)
+        written.add(name)
+        entries.append(f'    <DataSet timestep="{(k + first) * interval!r}" part="0" '
+                       f'file={quoteattr("frames/" + name)}/>')
     pvd = run / "trajectory.pvd"
     text = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
             + "".join(e + "\n" for e in entries) + "  </Collection>\n</VTKFile>\n")
     _replace_atomic(pvd, lambda tmp: tmp.write_text(text))
+    for path in (run / "frames").iterdir():  # frames of an earlier export that this one does not list
+        if FRAME_NAME.fullmatch(path.name) and path.name not in written:
+            path.unlink()
     return pvd

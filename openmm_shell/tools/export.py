@@ -7,13 +7,18 @@ from __future__ import annotations
 import argparse
 import sys
 
+from openmm_shell.run.options import Checked, Number, Text
+
 HELP = "write a run's network and trajectory as a VTU time series (trajectory.pvd) for ParaView and OVITO"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``openmm-shell export``."""
-    parser.add_argument("dir", help="run directory (with scene.toml and trajectory.dcd)")
-    parser.add_argument("--every", type=int, default=1, help="export every k-th frame (default 1: all)")
+    parser.add_argument("dir", action=Checked, check=Text(), help="run directory (with scene.toml and trajectory.dcd)")
+    parser.add_argument("--every", action=Checked, check=Number(int, 1, 10**9), default=1,
+                        help="export every k-th frame (default 1: all); frames/frame_*.vtu files of an earlier export "
+                             "that this one does not write are removed, so that a viewer's file sequence holds this "
+                             "export's frames alone")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -23,8 +28,6 @@ def main(args: argparse.Namespace) -> int:
     from openmm_shell.run.files import RunError
     from openmm_shell.run.scenes import SceneError
 
-    if args.every < 1:
-        return _error(f"--every must be >= 1, got {args.every}", 2)
     try:
         pvd = export_run(args.dir, args.every)
     except (FileNotFoundError, ValueError, RunError, SceneError) as exc:
