@@ -87,6 +87,8 @@ class Numbers:
         parts = text.split(",")
         if len(parts) > self.most:
             raise ValueError(f"must be {self} (got {len(parts)} values)")
+        if len(parts) == 1:
+            return [self.item(text)]
         values = []
         for part in parts:
             try:

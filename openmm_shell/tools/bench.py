@@ -34,6 +34,8 @@ from openmm_shell.model.excitations import (
 )
 from openmm_shell.model.network import ShellNetwork, fullerene
 from openmm_shell.platforms import DEVICE_PLATFORMS, HOST_PLATFORMS, NATIVE_PLATFORMS, PLATFORMS, PRECISIONS
+from openmm_shell.run.options import Checked, Number, Numbers, OptionError, Text, bound, refuse_unless_it_fits
+from openmm_shell.run.scenes import load_scene
 from openmm_shell.tools import bench_gpu, bench_sizes, bench_traffic, yardstick
 from openmm_shell.tools.bench_engines import (
     DT,
@@ -52,10 +54,10 @@ from openmm_shell.tools.bench_engines import (
     yardstick_steps,
 )
 from openmm_shell.tools.bench_profile import profile_report
-from openmm_shell.tools.bench_replicas import benchmark_replicas
+from openmm_shell.tools.bench_replicas import benchmark_replicas, replica_scene
 from openmm_shell.tools.bench_report import bench_table, guard_table, plot, replica_table
-from openmm_shell.tools.bench_workload import add_workload_arguments, workload_main
-from openmm_shell.tools.output import machine_line, positive_int, write_csv
+from openmm_shell.tools.bench_workload import add_workload_arguments, check_workload, workload_main
+from openmm_shell.tools.output import machine_line, write_csv
 
 HELP = "steps per second on every OpenMM platform and precision present, beside the NumPy reference"
 
@@ -65,8 +67,19 @@ HELP = "steps per second on every OpenMM platform and precision present, beside 
 RELAX_DT, RELAX_TIME = 0.02, 150.0
 
 
-#: The platforms of ``bench --quick`` (OpenCL's and CUDA's first Context takes seconds).
-QUICK_PLATFORMS = HOST_PLATFORMS
+#: The platforms of ``bench --quick`` (OpenCL's and CUDA's first Context takes seconds), and its
+#: steps per chunk, repeats and warm-up steps.
+QUICK_PLATFORMS, QUICK_STEPS = HOST_PLATFORMS, (300, 2, 50)
+
+#: The limits of the options: steps of a chunk or a warm-up, rows between logged rows, repeats, and
+#: the R of --replicas and --traffic (memory permitting); --sizes in vertices (the icospheres and
+#: Voronoi shells of the build table go to 2.6e6 vertices).
+STEPS, REPEATS = Number(int, 1, 10**6), Number(int, 1, 1000)
+REPLICA_COUNT = Number(int, 1, 10**7)
+SIZES = Number(float, 92, 3e6, unit="vertices")
+#: The most steps one engine takes in one workload (--warmup + --repeats x --steps; the NumPy
+#: reference runs about 10^4 a second), and the most replica-steps of one --replicas row (R x --steps).
+MAX_ENGINE_STEPS, MAX_REPLICA_STEPS = 10**7, 10**10
 
 
 def present_platforms(wanted: list[str] | None = None) -> tuple[list[str], list[str]]:
@@ -157,29 +170,22 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
     return rows, guard
 
 
-def _replica_counts(text: str) -> list[int]:
-    try:
-        counts = [int(x) for x in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--replicas must be comma-separated integers, got {text!r}") from None
-    if not counts or min(counts) < 1:
-        raise argparse.ArgumentTypeError(f"--replicas counts must be >= 1, got {text!r}")
-    return counts
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``openmm-shell bench``."""
-    parser.add_argument("--out", default="bench", help="directory for bench.csv, bench.md, bench.png (default bench)")
-    parser.add_argument("--steps", type=positive_int, default=1500, help="steps per timed chunk (default 1500)")
-    parser.add_argument("--repeats", type=positive_int, default=5,
+    parser.add_argument("--out", default="bench", action=Checked, check=Text(),
+                        help="directory for bench.csv, bench.md, bench.png (default bench)")
+    parser.add_argument("--steps", action=Checked, check=STEPS, default=1500,
+                        help="steps per timed chunk (default 1500)")
+    parser.add_argument("--repeats", action=Checked, check=REPEATS, default=5,
                         help="timed chunks per engine, in turn with the others; the median is reported (default 5)")
-    parser.add_argument("--warmup", type=positive_int, default=200, help="untimed steps first (default 200)")
-    parser.add_argument("--log-interval", type=positive_int, default=10,
+    parser.add_argument("--warmup", action=Checked, check=STEPS, default=200, help="untimed steps first (default 200)")
+    parser.add_argument("--log-interval", action=Checked, check=STEPS, default=10,
                         help="steps between logged rows in the logging workloads (default 10 = 0.1 time units)")
     parser.add_argument("--platforms", nargs="+", choices=PLATFORMS, help="platforms to try (default: all present)")
     parser.add_argument("--quick", action="store_true", help="a first look in about half a minute: the plain and the "
-                        f"full workload, {' and '.join(QUICK_PLATFORMS)} unless --platforms, 300 steps x 2 repeats")
-    parser.add_argument("--replicas", type=_replica_counts, metavar="N,N,...",
+                        f"full workload, {' and '.join(QUICK_PLATFORMS)} unless --platforms, {QUICK_STEPS[0]} steps x "
+                        f"{QUICK_STEPS[1]} repeats")
+    parser.add_argument("--replicas", action=Checked, check=Numbers(REPLICA_COUNT, 16), metavar="N,N,...",
                         help="also time N shells in one Context on every engine (openmm_shell.tools.bench_replicas)")
     parser.add_argument("--engines", nargs="+", choices=sorted(ENGINES), default=sorted(ENGINES),
                         help="engines timed with --replicas (default: all; per-event runs R = 1 only)")
@@ -189,15 +195,52 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "instruction counts where valgrind is installed)")
     parser.add_argument("--gpu", choices=DEVICE_PLATFORMS, help="instead: the GPU check on this platform "
                         "(openmm_shell.tools.bench_gpu; what examples/gpu_check.sh runs)")
-    parser.add_argument("--traffic", type=positive_int, metavar="R",
+    parser.add_argument("--traffic", action=Checked, check=REPLICA_COUNT, metavar="R",
                         help="instead: host <-> device transfers per 1000 steps of R replicas on the native engine's "
                              "GPU platform (openmm_shell.tools.bench_traffic)")
-    parser.add_argument("--sizes", type=float, metavar="N", help="instead: build cost and steps/s of shells of 92 to "
-                        "N vertices on every engine and platform (openmm_shell.tools.bench_sizes)")
+    parser.add_argument("--sizes", action=Checked, check=SIZES, metavar="N", help="instead: build cost and steps/s of "
+                        "shells of 92 to N vertices on every engine and platform (openmm_shell.tools.bench_sizes)")
+    parser.epilog = (f"Together: at most {bound(MAX_ENGINE_STEPS)} steps per engine and workload (--warmup + "
+                     f"--repeats x --steps) and {bound(MAX_REPLICA_STEPS)} replica-steps per --replicas row (N x "
+                     "--steps); the shells of --replicas, --traffic and --sizes must fit in this machine's memory "
+                     "(the estimate by which `openmm-shell run` refuses run.replicas); all checked before any work.")
+
+
+def check_arguments(args: argparse.Namespace) -> None:
+    """:class:`~openmm_shell.run.options.OptionError` naming the options for a bench beyond
+    :data:`MAX_ENGINE_STEPS` or :data:`MAX_REPLICA_STEPS`, or whose shells (--replicas on each engine
+    but per-event, which runs R = 1; --traffic; the largest icosphere of --sizes) would not fit in
+    this machine's memory (:func:`~openmm_shell.run.options.refuse_unless_it_fits`)."""
+    from openmm_shell.tools.bench_sizes import icosphere_subdivisions
+    from openmm_shell.tools.bench_traffic import traffic_scene
+
+    steps = args.warmup + args.repeats * args.steps
+    if steps > MAX_ENGINE_STEPS:
+        raise OptionError(f"--warmup + --repeats x --steps = {args.warmup} + {args.repeats} x {args.steps} = {steps} "
+                          f"steps per engine and workload, more than {bound(MAX_ENGINE_STEPS)}; lower one")
+    if args.replicas:
+        largest = max(args.replicas)
+        if largest * args.steps > MAX_REPLICA_STEPS:
+            raise OptionError(f"--replicas {largest} x --steps {args.steps} = {largest * args.steps:.3g} replica-steps "
+                              f"per row, more than {bound(MAX_REPLICA_STEPS)}; lower one")
+        scene = replica_scene(args.steps)
+        for engine in sorted(set(args.engines) - {"per-event"}):
+            refuse_unless_it_fits("--replicas", largest, {**scene, "integrator": {**scene["integrator"],
+                                                                                  "engine": engine}}, largest)
+    if args.traffic:
+        refuse_unless_it_fits("--traffic", args.traffic, traffic_scene(1), args.traffic)
+    if args.sizes:
+        network = {"kind": "icosphere", "subdivisions": icosphere_subdivisions(args.sizes)}
+        refuse_unless_it_fits("--sizes", args.sizes, {**load_scene({}), "network": network}, 1)
+    if args.workload:
+        check_workload(args)
 
 
 def main(args: argparse.Namespace) -> int:
     """``openmm-shell bench``: time the engines, print the tables, write them under ``--out``."""
+    if args.quick:
+        args.steps, args.repeats, args.warmup = QUICK_STEPS
+    check_arguments(args)
     if args.workload or args.profile:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
@@ -223,7 +266,7 @@ def main(args: argparse.Namespace) -> int:
         for name in [p for p in platforms if not args.platforms and p not in QUICK_PLATFORMS]:
             print(f"{name}: left out by --quick (name it with --platforms)")
         platforms = [p for p in platforms if args.platforms or p in QUICK_PLATFORMS]
-        args.steps, args.repeats, args.warmup, workloads = 300, 2, 50, [WORKLOADS[0], WORKLOADS[-1]]
+        workloads = [WORKLOADS[0], WORKLOADS[-1]]
     rows, guard = benchmark(platforms, args.steps, args.repeats, args.warmup, args.log_interval, workloads,
                             progress=True)
     caption = (f"{machine_line()}; fullerene (92 vertices), dt {DT}, median of {args.repeats} x {args.steps} steps "

@@ -23,6 +23,13 @@ from openmm_shell.tools.yardstick import available as yardstick_available
 from openmm_shell.tools.yardstick import run_yardstick
 
 
+def replica_scene(steps: int, seed: int = 1) -> dict[str, dict[str, Any]]:
+    """The scene of :func:`benchmark_replicas` (one replica): the paper's statistics run, for
+    ``steps`` steps and the warm-up at dt = 0.01."""
+    return load_scene({"pressure": {"feedback": "negative"}, "excitations": {"mode": "nonperiodic"},
+                       "run": {"duration": (steps + 10) * 0.01 + 1.0, "seed": seed}})
+
+
 def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: int, *,
                        engines: tuple[str, ...] = ("windowed",), precision: str | None = None, slots: int | None = 2,
                        seed: int = 1) -> list[dict[str, Any]]:
@@ -75,8 +82,7 @@ def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: i
     if any(not (isinstance(r, int) and r >= 1) for r in replica_counts):
         raise ValueError(f"replica_counts must be integers >= 1, got {replica_counts!r}")
     present = {mm.Platform.getPlatform(i).getName() for i in range(mm.Platform.getNumPlatforms())}
-    scene = load_scene({"pressure": {"feedback": "negative"}, "excitations": {"mode": "nonperiodic"},
-                        "run": {"duration": (steps + 10) * 0.01 + 1.0, "seed": seed}})
+    scene = replica_scene(steps, seed)
     network = fullerene()
     start, _ = equilibrate(scene, network)
     feedback = PressureFeedback("negative", 0.1, network.total_area(start), 1100.0)

@@ -140,13 +140,18 @@ def steps_table(rows: list[dict[str, Any]]) -> str:
                             r["steps_per_second"], r["vertex_steps_per_second"]] for r in rows])
 
 
+def icosphere_subdivisions(max_vertices: float) -> int:
+    """The most subdivisions of an icosphere of at most ``max_vertices`` vertices (10 * 4^s + 2), at least 0."""
+    return max(0, int(math.floor(math.log(max(max_vertices - 2, 10) / 10, 4))))
+
+
 def run(out: Path, max_vertices: float, platforms: list[str], engines: tuple[str, ...] = STEP_ENGINES,
         seconds: float = 2.0) -> int:
     """Both tables for shells up to ``max_vertices``: printed, and written to ``out`` as
     sizes.md, build.csv and steps.csv."""
     build_rows = build_costs(max_vertices=max_vertices)
-    top = max(0, int(math.floor(math.log(max(max_vertices - 2, 10) / 10, 4))))
-    step_rows = step_rates(list(range(2, top + 1)), platforms, tuple(e for e in STEP_ENGINES if e in engines), seconds)
+    step_rows = step_rates(list(range(2, icosphere_subdivisions(max_vertices) + 1)), platforms,
+                           tuple(e for e in STEP_ENGINES if e in engines), seconds)
     text = [f"{machine_line()}; one shell, dt 0.01, friction 6, p0 = 0.1, no excitations or logging", "",
             "Build and validate a network (fresh interpreter each; memory above the loaded package):", "",
             build_table(build_rows), "", "Steps per second against N:", "", steps_table(step_rows)]

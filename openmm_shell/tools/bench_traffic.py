@@ -27,6 +27,15 @@ from openmm_shell.run.schedules import replica_onsets
 
 #: What is read after each chunk, by name.
 READOUTS = ("none", "areas", "records")
+#: Steps between two read-outs, and chunks timed per read-out, of ``bench --traffic``.
+CHUNK_STEPS, CHUNKS = 100, 2
+
+
+def traffic_scene(replicas: int, chunk_steps: int = CHUNK_STEPS, chunks: int = CHUNKS) -> dict[str, dict[str, Any]]:
+    """The scene of :func:`host_traffic`: the paper's ensemble of ``replicas`` shells, long enough for
+    every read-out's chunks."""
+    return load_scene({"pressure": {"feedback": "negative"}, "excitations": {"mode": "nonperiodic"},
+                       "run": {"replicas": replicas, "duration": (chunks * chunk_steps * len(READOUTS) + 20) * 0.01}})
 
 
 def host_traffic(platform: str, replicas: int, chunk_steps: int, chunks: int,
@@ -55,8 +64,7 @@ def host_traffic(platform: str, replicas: int, chunk_steps: int, chunks: int,
         from the "none" row is the cost of the read-out).
     """
     network = fullerene()
-    scene = load_scene({"pressure": {"feedback": "negative"}, "excitations": {"mode": "nonperiodic"},
-                        "run": {"replicas": replicas, "duration": (chunks * chunk_steps * len(READOUTS) + 20) * 0.01}})
+    scene = traffic_scene(replicas, chunk_steps, chunks)
     timelines = [ExcitationTimeline.from_onsets(o, 1.0, 0.01) for o in replica_onsets(scene, network.n_springs)]
     area = network.total_area(network.positions)
     engine = NativeEngine(network, replicas, mm.Platform.getPlatformByName(platform), {"Precision": precision},
@@ -106,7 +114,7 @@ def run(replicas: int, platforms: list[str], out: Path) -> int:
         print("--traffic: the native engine has no GPU platform here: "
               + "; ".join(f"{p}: {why}" for p, why in native.GPU_UNAVAILABLE.items()))
         return 1
-    rows = host_traffic(gpu[0], replicas, chunk_steps=100, chunks=2)
+    rows = host_traffic(gpu[0], replicas, chunk_steps=CHUNK_STEPS, chunks=CHUNKS)
     report = f"{machine_line()}\n\n{traffic_table(rows)}\n"
     (out / "traffic.md").write_text(report)
     print(report + f"\nwrote {out / 'traffic.md'}")

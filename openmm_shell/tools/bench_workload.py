@@ -26,7 +26,8 @@ import numpy as np
 from openmm_shell.analysis.ensembles import ensemble_series
 from openmm_shell.analysis.statistics import decay_time_with_error
 from openmm_shell.platforms import NATIVE_PLATFORMS
-from openmm_shell.tools.output import machine_line, markdown_table, positive_int, write_csv
+from openmm_shell.run.options import Checked, Number, OptionError, bound
+from openmm_shell.tools.output import machine_line, markdown_table, write_csv
 
 #: The paper's statistics: 9·10^5 time units of one shell (9·10^7 steps at dt = 0.01).
 PAPER_REPLICA_TIME = 9.0e5
@@ -36,6 +37,17 @@ DISCARD = 50.0
 TARGET_SECONDS = 60.0
 #: Parts of the wall time, as :mod:`~openmm_shell.tools.bench_timed_run` reports them.
 PARTS = ("start_up", "equilibration", "stepping", "logging")
+#: The time units each replica must run more than: the discarded start and ten rows of logging at
+#: every 1 time unit (:func:`run_workload`); and those the long single run needs at least: ten blocks
+#: of 100 after the discarded start (its decay-time fit needs three lags above 1/e in each block;
+#: blocks of 50 have too few).
+MIN_DURATION, MIN_SINGLE_RUN = DISCARD + 10 * 1.0, DISCARD + 10 * 100.0
+#: The limits of the --workload options: time steps (from 10^3 to 10^5 steps a time unit; at most
+#: 8 of them), replicas, threads, the share of the workload, the long single run's time units.
+WORKLOAD_DT = Number(float, 1e-3, 0.1)
+WORKLOAD_REPLICAS, WORKLOAD_THREADS = Number(int, 1, 10**5), Number(int, 1, 1024)
+WORKLOAD_FRACTION = Number(float, 0.0, 1.0, low_open=True)
+SINGLE_RUN = Number(float, 0.0, PAPER_REPLICA_TIME, unit="time units")
 
 
 def fastest_identical_platform(replicas: int) -> str:
@@ -148,17 +160,35 @@ def add_workload_arguments(parser: argparse.ArgumentParser) -> None:
     workload = parser.add_argument_group("the paper's whole statistics workload (instead of the tables)")
     workload.add_argument("--workload", action="store_true",
                           help="time 9·10^5 replica-time units of feedback-negative as one run")
-    workload.add_argument("--workload-dt", type=float, nargs="+", default=[0.01],
+    workload.add_argument("--workload-dt", action=Checked, check=WORKLOAD_DT, most=8, nargs="+", default=[0.01],
                           help="time steps (default: the paper's 0.01)")
-    workload.add_argument("--workload-replicas", type=positive_int, default=100, help="replicas (default 100)")
+    workload.add_argument("--workload-replicas", action=Checked, check=WORKLOAD_REPLICAS, default=100,
+                          help="replicas (default 100; each runs 9·10^5 x --workload-fraction / replicas time units, "
+                               f"more than {bound(MIN_DURATION)})")
     workload.add_argument("--workload-platform", choices=NATIVE_PLATFORMS, default=None,
                           help="platform (default: the fastest whose results are the Reference platform's)")
-    workload.add_argument("--workload-threads", type=positive_int, default=None,
+    workload.add_argument("--workload-threads", action=Checked, check=WORKLOAD_THREADS, default=None,
                           help="CPU platform threads (default: one per core)")
-    workload.add_argument("--workload-fraction", type=float, default=1.0,
-                          help="share of the workload to run, in (0, 1] (default 1)")
-    workload.add_argument("--single-run", type=float, default=0.0, metavar="DURATION",
-                          help="also run one shell this long, to compare its decay time (default: no)")
+    workload.add_argument("--workload-fraction", action=Checked, check=WORKLOAD_FRACTION, default=1.0,
+                          help="share of the workload to run (default 1)")
+    workload.add_argument("--single-run", action=Checked, check=SINGLE_RUN, default=0.0, metavar="DURATION",
+                          help=f"also run one shell this long (0 or at least {bound(MIN_SINGLE_RUN)}), to compare its "
+                               "decay time (default 0: no)")
+
+
+def check_workload(args: argparse.Namespace) -> None:
+    """:class:`~openmm_shell.run.options.OptionError` naming the options for a workload whose replicas
+    would each run less than :data:`MIN_DURATION`, or a single run shorter than :data:`MIN_SINGLE_RUN`."""
+    duration = round(PAPER_REPLICA_TIME * args.workload_fraction / args.workload_replicas)
+    if duration <= MIN_DURATION:
+        raise OptionError(f"--workload-replicas = {args.workload_replicas} with --workload-fraction = "
+                          f"{args.workload_fraction!r}: each replica would run {duration} time units, not "
+                          f"more than {bound(MIN_DURATION)} (the first {bound(DISCARD)} are discarded); use fewer "
+                          "replicas or a larger fraction")
+    if 0 < args.single_run < MIN_SINGLE_RUN:
+        raise OptionError(f"--single-run = {args.single_run!r}: fewer than {bound(MIN_SINGLE_RUN)} time units "
+                          f"(the first {bound(DISCARD)} are discarded, the rest split into 10 blocks of at least 100); "
+                          "0 runs none")
 
 
 def workload_main(args: argparse.Namespace, out: Path) -> int:

@@ -3,7 +3,6 @@ a headless matplotlib."""
 
 from __future__ import annotations
 
-import argparse
 import csv
 import os
 import platform as host
@@ -62,11 +61,3 @@ def pyplot():
     import matplotlib.pyplot as plt
 
     return plt
-
-
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
-    value = int(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
-    return value
