@@ -1,6 +1,8 @@
 """Sweep files: expansion into points (grid, zip, seeds, ranges) and the one-line refusals of bad
 files before any worker starts. No run happens here; every scene names the Reference platform."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -102,8 +104,10 @@ def test_cli_refuses_a_bad_file_before_any_worker(tmp_path, monkeypatch, capsys)
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "pressure.value = -1.0: pressure.value out of range" in err
     assert not out.exists()
-    assert cli.main(["sweep", str(path), "--out", str(out), "--workers", "0"]) == 2
-    assert "--workers must be >= 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["sweep", str(path), "--out", str(out), "--workers", "0"])
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err == "openmm-shell sweep: error: --workers = 0: must be an integer in [1, 256]\n"
 
 
 def test_directory_of_another_scene_is_refused(tmp_path):
@@ -176,6 +180,11 @@ def test_a_sweep_at_the_point_limit_validates_each_point_with_one_network(tmp_pa
     ("tcp://10.0.0.1", "expected a scheduler file or an address"),
     ("tcp://10.0.0.1:port", "expected a scheduler file or an address"),
     ("tcp://10.0.0.1:99999", "expected a scheduler file or an address"),
+    ("tcp://[::1", "--scheduler tcp://[::1: not an address Dask can connect to (invalid address '[::1'"),
+    ("ucx://1.2.3.4:5", "--scheduler ucx://1.2.3.4:5: protocol 'ucx' cannot reach a scheduler from here; expected "
+                        "[protocol://]host:port with protocol tcp, tls, ws, wss"),
+    ("inproc://10.0.0.1:5", "protocol 'inproc' cannot reach a scheduler from here"),
+    ("udp://10.0.0.1:5", "protocol 'udp' cannot reach a scheduler from here"),
 ])
 def test_a_scheduler_address_without_a_port_is_refused_in_one_line(tmp_path, monkeypatch, capsys, scheduler, message):
     def no_cluster(*args, **kwargs):
@@ -196,6 +205,26 @@ def test_a_file_that_is_not_a_scheduler_file_is_refused_in_one_line(tmp_path, ca
     assert cli.main(["sweep", str(path), "--out", str(tmp_path / "out"), "--scheduler", str(scheduler)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "not a Dask scheduler file" in err
+
+
+@pytest.mark.parametrize(("address", "message"), [
+    ("tcp://[::1", "its address tcp://[::1: not an address Dask can connect to"),
+    ("ucx://1.2.3.4:5", "its address ucx://1.2.3.4:5: protocol 'ucx' cannot reach a scheduler from here"),
+])
+def test_a_scheduler_file_with_an_address_dask_cannot_reach_is_refused_in_one_line(tmp_path, monkeypatch, capsys,
+                                                                                   address, message):
+    """A scheduler file holding a malformed IPv6 address (a ValueError traceback from the client)
+    or a ucx one (a TypeError traceback) is refused before any connection, naming the file."""
+    def no_cluster(*args, **kwargs):
+        raise AssertionError("a cluster was contacted for a bad --scheduler")
+
+    monkeypatch.setattr(executor, "dask_client", no_cluster)
+    scheduler = tmp_path / "scheduler.json"
+    scheduler.write_text(json.dumps({"address": address}))
+    path = write(tmp_path, HEAD + SET + "[sweep.vary]\n\"pressure.value\" = [0.1, 0.2]\n")
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "out"), "--scheduler", str(scheduler)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"openmm-shell: error: --scheduler {scheduler}: {message}"), err
 
 
 def test_a_scheduler_file_and_an_address_with_a_port_are_accepted(tmp_path):

@@ -15,10 +15,18 @@ sweep file or arguments, 1 when the cluster cannot be reached or the output cann
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
+from openmm_shell.run.options import Checked, Number, Text
+
 HELP = "run a parameter sweep (a sweep file or a built-in sweep) on a Dask cluster"
+#: The most local worker processes (each holds an interpreter with OpenMM, about 200 MB).
+WORKERS = Number(int, 1, 256)
+#: The protocols by which a sweep reaches a Dask scheduler: distributed's comm backends that connect
+#: from another process (inproc is within one process; ucx needs distributed-ucxx's connector).
+SCHEDULER_PROTOCOLS = ("tcp", "tls", "ws", "wss")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,11 +34,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("sweep", nargs="?",
                         help="a sweep TOML file, or a built-in sweep name (e.g. pressure-feedback; see --list)")
     parser.add_argument("--list", action="store_true", help="list the built-in sweeps and exit")
-    parser.add_argument("--out", help="sweep directory (default sweeps/<sweep name>)")
+    parser.add_argument("--out", action=Checked, check=Text(), help="sweep directory (default sweeps/<sweep name>)")
     cluster = parser.add_mutually_exclusive_group()
-    cluster.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: one per core)")
+    cluster.add_argument("--workers", action=Checked, check=WORKERS, metavar="N",
+                         help="local worker processes (default: one per core)")
     cluster.add_argument("--scheduler", metavar="ADDRESS",
-                         help="run on an existing Dask cluster, e.g. tcp://10.0.0.1:8786 (or a scheduler file)")
+                         help="run on an existing Dask cluster, e.g. tcp://10.0.0.1:8786 (or a scheduler file): "
+                              f"[protocol://]host:port with protocol {', '.join(SCHEDULER_PROTOCOLS)} (default tcp)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -39,9 +49,31 @@ def _error(message: str, status: int) -> int:
     return status
 
 
+def check_scheduler(scheduler: str) -> None:
+    """ValueError (one line, naming --scheduler) unless ``scheduler`` is an address Dask can connect
+    to from here, or a scheduler file holding one: ``[protocol://]host:port`` with a protocol of
+    :data:`SCHEDULER_PROTOCOLS` and a host and port that ``distributed`` parses (the address is
+    checked before a client connects, where a bad one raised ValueError or TypeError)."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    from openmm_shell.sweep.executor import scheduler_target
+
+    target = scheduler_target(scheduler)  # a scheduler file, or the shape host:port
+    address = target.get("address") or json.loads(Path(scheduler).read_text(encoding="utf-8"))["address"]
+    name = f"--scheduler {scheduler}" + ("" if "address" in target else f": its address {address}")
+    expected = (f"expected [protocol://]host:port with protocol {', '.join(SCHEDULER_PROTOCOLS)}, "
+                "e.g. tcp://10.0.0.1:8786")
+    protocol, location = parse_address(address, strict=False)
+    if protocol not in SCHEDULER_PROTOCOLS:
+        raise ValueError(f"{name}: protocol {protocol!r} cannot reach a scheduler from here; {expected}")
+    try:
+        parse_host_port(location)
+    except ValueError as exc:
+        raise ValueError(f"{name}: not an address Dask can connect to ({exc}); {expected}") from None
+
+
 def main(args: argparse.Namespace) -> int:
     """Run the sweep ``args.sweep`` into ``args.out``; returns the exit status."""
-    from openmm_shell.sweep.executor import scheduler_target
     from openmm_shell.sweep.spec import SweepError, builtin_sweeps, check_directories, read_sweep
 
     if args.list:
@@ -50,11 +82,13 @@ def main(args: argparse.Namespace) -> int:
         return 0
     if args.sweep is None:
         return _error("sweep: give a sweep file or a built-in sweep name (openmm-shell sweep --list)", 2)
-    if args.workers is not None and args.workers < 1:
-        return _error(f"--workers must be >= 1, got {args.workers}", 2)
+    try:
+        import distributed  # noqa: F401 - refused here with one line rather than in a worker
+    except ImportError:
+        return _error("the sweep command needs dask.distributed: pip install 'dask[distributed]'", 2)
     if args.scheduler is not None:
         try:
-            scheduler_target(args.scheduler)
+            check_scheduler(args.scheduler)
         except ValueError as exc:
             return _error(str(exc), 2)
     try:
@@ -63,10 +97,6 @@ def main(args: argparse.Namespace) -> int:
         check_directories(sweep, out)
     except SweepError as exc:
         return _error(str(exc), 2)
-    try:
-        import distributed  # noqa: F401 - refused here with one line rather than in a worker
-    except ImportError:
-        return _error("the sweep command needs dask.distributed: pip install 'dask[distributed]'", 2)
     return run_sweep(sweep, out, args.workers, args.scheduler, progress=not args.quiet)
 
 
