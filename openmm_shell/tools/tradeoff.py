@@ -32,11 +32,13 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from openmm_shell import native
 from openmm_shell.model.network import fullerene
 from openmm_shell.platforms import NATIVE_PLATFORMS, PLATFORMS, PRECISIONS
+from openmm_shell.run.options import Checked, Number, Numbers, Text
 from openmm_shell.tools.bench import present_platforms, relaxed_positions
 from openmm_shell.tools.output import write_csv
 from openmm_shell.tools.simulate import Integration, Physics, stiffest_spring
@@ -61,29 +63,38 @@ HELP = "error against cost of dt, precision, pressure placement and logging; --s
 LADDER = (0.0025, 0.005, 0.01, 0.02, 0.04, 0.08, 0.16)
 
 
-def _dt_list(text: str) -> list[float]:
-    try:
-        values = sorted(float(x) for x in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--dts must be comma-separated numbers, got {text!r}") from None
-    for dt in values:
-        ratio = SAMPLE_TIME / dt if dt > 0 else 0.0
-        if not (dt > 0 and abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1):
-            raise argparse.ArgumentTypeError(f"--dts: {dt!r} must divide the sampling interval {SAMPLE_TIME}")
-    return values
+@dataclass(frozen=True)
+class Ladder(Numbers):
+    """The --dts ladder: :class:`~openmm_shell.run.options.Numbers`, each dividing the sampling
+    interval (every run samples at the same times), sorted."""
+
+    def __str__(self) -> str:
+        return f"{super().__str__()}, dividing {SAMPLE_TIME}"
+
+    def __call__(self, text: str) -> list[float]:
+        values = sorted(super().__call__(text))
+        for dt in values:
+            ratio = SAMPLE_TIME / dt
+            if abs(ratio - round(ratio)) >= 1e-9:
+                raise ValueError(f"{dt!r} must divide the sampling interval {SAMPLE_TIME}")
+        return values
+
+
+#: At most 16 steps from 1e-4 (25 times the gold run's steps) to the sampling interval.
+DTS = Ladder(Number(float, 1e-4, SAMPLE_TIME), 16)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``openmm-shell tradeoff``."""
-    parser.add_argument("--out", default="tradeoff", help="output directory (default tradeoff)")
+    parser.add_argument("--out", default="tradeoff", action=Checked, check=Text(),
+                        help="output directory (default tradeoff)")
     parser.add_argument("--quick", action="store_true",
                         help=f"short runs (a couple of minutes): non-periodic {QUICK.nonperiodic:g} time units, "
                              f"{QUICK.seeds} seeds (default {FULL.nonperiodic:g}, {FULL.seeds})")
     parser.add_argument("--stability", action="store_true", help="the stability map instead of the trade-off")
     parser.add_argument("--platforms", nargs="+", choices=PLATFORMS, help="platforms to try (default: all present)")
-    parser.add_argument("--dts", type=_dt_list, default=list(LADDER),
-                        help=f"comma-separated dt ladder, each dividing {SAMPLE_TIME} (default "
-                             + ",".join(map(str, LADDER)) + ")")
+    parser.add_argument("--dts", action=Checked, check=DTS, default=list(LADDER),
+                        help="the dt ladder (default " + ",".join(map(str, LADDER)) + ")")
 
 
 def main(args: argparse.Namespace) -> int:

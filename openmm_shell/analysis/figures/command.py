@@ -21,6 +21,7 @@ from openmm_shell.analysis.figures.claims import FigureResult
 from openmm_shell.analysis.figures.context import FigureContext
 from openmm_shell.analysis.figures.modes import MODES, Mode
 from openmm_shell.analysis.figures.report import write_report
+from openmm_shell.run.options import Checked, CommandParser, Text
 
 HELP = "regenerate every figure of the paper and the reproduction report (runs are cached and reused)"
 #: The figure scripts' folder of a source checkout.
@@ -61,9 +62,10 @@ def _mode_arguments(parser: argparse.ArgumentParser) -> None:
                        help="short runs, about 4 minutes in all (default: full mode, the paper's 9e5 time units "
                        "per statistics scene, about half an hour on 2 cores)")
     group.add_argument("--smoke", action="store_true", help="tiny runs that only exercise the code (tests)")
-    parser.add_argument("--out", default=DEFAULT_OUT, metavar="OUT",
+    parser.add_argument("--out", default=DEFAULT_OUT, metavar="OUT", action=Checked, check=Text(),
                         help=f"output directory: PNG, CSV and movie files, the run cache (default {DEFAULT_OUT})")
-    parser.add_argument("--cache", metavar="DIR", help=f"run cache directory (default OUT/{CACHE_NAME})")
+    parser.add_argument("--cache", metavar="DIR", action=Checked, check=Text(),
+                        help=f"run cache directory (default OUT/{CACHE_NAME})")
 
 
 def _mode_of(args: argparse.Namespace) -> Mode:
@@ -81,7 +83,7 @@ def run_script(make: Callable[[FigureContext], None], argv: list[str] | None = N
     (default: full mode, minutes to half an hour for the ensemble figures)."""
     module = sys.modules[make.__module__]
     name = Path(module.__file__).stem
-    parser = argparse.ArgumentParser(prog=f"{name}.py", description=(module.__doc__ or "").strip().split("\n\n")[0])
+    parser = CommandParser(prog=f"{name}.py", description=(module.__doc__ or "").strip().split("\n\n")[0])
     _mode_arguments(parser)
     ctx = _context(parser.parse_args(argv))
     result = run_figure(name, make, ctx)
@@ -95,7 +97,7 @@ def run_script(make: Callable[[FigureContext], None], argv: list[str] | None = N
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``openmm-shell figures``."""
     _mode_arguments(parser)
-    parser.add_argument("--report", metavar="PATH",
+    parser.add_argument("--report", metavar="PATH", action=Checked, check=Text(),
                         help=f"write the report here (default OUT/{REPORT_NAME}); its links are relative to it")
     parser.add_argument("--only", nargs="+", choices=FIGURES, metavar="NAME",
                         help=f"only these figures, no report ({', '.join(FIGURES)})")
