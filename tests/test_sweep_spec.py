@@ -185,6 +185,8 @@ def test_a_sweep_at_the_point_limit_validates_each_point_with_one_network(tmp_pa
                         "[protocol://]host:port with protocol tcp, tls, ws, wss"),
     ("inproc://10.0.0.1:5", "protocol 'inproc' cannot reach a scheduler from here"),
     ("udp://10.0.0.1:5", "protocol 'udp' cannot reach a scheduler from here"),
+    ("tcp://a b:8786", "'a b' is neither an IP address nor a host name"),  # the resolver waited 20 s for it
+    ("tcp://\udcff:8786", "'\\udcff' is neither an IP address nor a host name"),  # a UnicodeError traceback
 ])
 def test_a_scheduler_address_without_a_port_is_refused_in_one_line(tmp_path, monkeypatch, capsys, scheduler, message):
     def no_cluster(*args, **kwargs):

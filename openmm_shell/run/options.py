@@ -112,8 +112,9 @@ class Text:
         return text
 
 
-#: An option's text shown bare in a message when it is one token of these characters, else quoted.
-_BARE = re.compile(r"[\w.+-]{1,40}")
+#: An option's text shown bare in a message when it is one token of these characters (a number, a
+#: name, a path or an address), else quoted.
+_BARE = re.compile(r"[\w.+\-:/\[\]@]{1,200}")
 
 
 def shown(text: Any) -> str:

@@ -15,11 +15,14 @@ sweep file or arguments, 1 when the cluster cannot be reached or the output cann
 from __future__ import annotations
 
 import argparse
+import ipaddress
 import json
+import re
 import sys
 from pathlib import Path
 
-from openmm_shell.run.options import Checked, Number, Text
+from openmm_shell.run.options import Checked, Number, Text, shown
+from openmm_shell.run.schema import show
 
 HELP = "run a parameter sweep (a sweep file or a built-in sweep) on a Dask cluster"
 #: The most local worker processes (each holds an interpreter with OpenMM, about 200 MB).
@@ -27,6 +30,8 @@ WORKERS = Number(int, 1, 256)
 #: The protocols by which a sweep reaches a Dask scheduler: distributed's comm backends that connect
 #: from another process (inproc is within one process; ucx needs distributed-ucxx's connector).
 SCHEDULER_PROTOCOLS = ("tcp", "tls", "ws", "wss")
+#: A host name as a resolver takes it (RFC 1123 labels; an internationalised one after IDNA encoding).
+_HOST_NAME = re.compile(r"(?=.{1,253}$)([A-Za-z0-9_]([A-Za-z0-9_-]{0,61}[A-Za-z0-9_])?\.?)+")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -53,23 +58,42 @@ def check_scheduler(scheduler: str) -> None:
     """ValueError (one line, naming --scheduler) unless ``scheduler`` is an address Dask can connect
     to from here, or a scheduler file holding one: ``[protocol://]host:port`` with a protocol of
     :data:`SCHEDULER_PROTOCOLS` and a host and port that ``distributed`` parses (the address is
-    checked before a client connects, where a bad one raised ValueError or TypeError)."""
+    checked before a client connects, where a bad one raised ValueError, TypeError or UnicodeError),
+    with a host that is an IP address or a host name."""
     from distributed.comm.addressing import parse_address, parse_host_port
 
     from openmm_shell.sweep.executor import scheduler_target
 
     target = scheduler_target(scheduler)  # a scheduler file, or the shape host:port
     address = target.get("address") or json.loads(Path(scheduler).read_text(encoding="utf-8"))["address"]
-    name = f"--scheduler {scheduler}" + ("" if "address" in target else f": its address {address}")
+    name = f"--scheduler {shown(scheduler)}" + ("" if "address" in target else f": its address {shown(address)}")
     expected = (f"expected [protocol://]host:port with protocol {', '.join(SCHEDULER_PROTOCOLS)}, "
                 "e.g. tcp://10.0.0.1:8786")
     protocol, location = parse_address(address, strict=False)
     if protocol not in SCHEDULER_PROTOCOLS:
         raise ValueError(f"{name}: protocol {protocol!r} cannot reach a scheduler from here; {expected}")
     try:
-        parse_host_port(location)
+        host, _ = parse_host_port(location)
     except ValueError as exc:
         raise ValueError(f"{name}: not an address Dask can connect to ({exc}); {expected}") from None
+    if not (_is_ip_address(host) or _is_host_name(host)):
+        raise ValueError(f"{name}: {show(host)} is neither an IP address nor a host name; {expected}")
+
+
+def _is_ip_address(host: str) -> bool:
+    try:
+        ipaddress.ip_address(host)
+    except ValueError:
+        return False
+    return True
+
+
+def _is_host_name(host: str) -> bool:
+    try:
+        ascii_name = host.encode("idna").decode("ascii")
+    except UnicodeError:
+        return False
+    return bool(_HOST_NAME.fullmatch(ascii_name))
 
 
 def main(args: argparse.Namespace) -> int:
