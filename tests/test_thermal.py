@@ -308,6 +308,58 @@ def test_fdt_command_writes_its_table_and_refuses_bad_input_in_one_line(tmp_path
         assert status == 2 and message in err and err.count("\n") == 1, err
 
 
+@needs_native
+def test_fdt_command_stops_on_a_diverging_shell_like_a_run(tmp_path, capsys):
+    """Stiff excitations at dt = 0.1 diverge at the first record: the study stops as a run's guard
+    stops it, exit 3, one line naming the step and the setting to change, and writes nothing."""
+    from openmm_shell.cli import main
+
+    out = tmp_path / "fdt"
+    argv = ["fdt", "periodic", "--out", str(out), "--replicas", "2", "--cycles", "1", "--window", "5",
+            "--interval", "1", "--decorrelation", "1"] + [a for o in ("run.equilibrate=1", "integrator.dt=0.1",
+                                                                       "output.interval=1", "excitations.stiffness=1e3")
+                                                           for a in ("--set", o)]
+    assert main(argv) == 3
+    assert capsys.readouterr().err == ("openmm-shell fdt: study stopped: step 10 (t = 1): positions are NaN/Inf - the "
+                                       "integration diverged; lower integrator.dt (stiff excited springs need a "
+                                       "smaller step)\n")
+    assert list(out.iterdir()) == []
+
+
+@needs_native
+@pytest.mark.parametrize(("dp", "message"), [
+    (1e3, r"^step 200 \(t = 2\): the shells at p0 \+ dp diverged \(volume NaN/Inf\) while those at p0 did not - "
+          r"the pressure step dp = 1000.0 is too large for a linear response; lower dp \(--dp\)$"),
+    (1e-300, r"^T_eff at t = 1 is not finite: the response d<V\(t\)> there is 0.0 \(a pressure step dp = 1e-300 too "
+             r"small to move the volume\); raise dp \(--dp\)$"),
+])
+def test_fdt_study_stops_on_a_result_that_is_not_finite(dp, message):
+    """A pressure step that blows the perturbed shells up (dp = 1e300 printed "T_eff from nan +/-
+    nan" with exit 0), or one too small to move the volume (T_eff = 0 / 0): BlowUpError naming what
+    tripped and the setting to change, not a table of NaN."""
+    from openmm_shell.analysis.fdt import fdt_study
+    from openmm_shell.run.guards import BlowUpError
+    from openmm_shell.run.scenes import load_scene
+
+    scene = load_scene("thermal", ["run.replicas=2", "run.equilibrate=1"])
+    with pytest.raises(BlowUpError, match=message):
+        fdt_study(scene, dp, cycles=1, window=2.0, interval=1.0, decorrelation=1.0)
+
+
+@pytest.mark.parametrize("overrides", [[], ["integrator.temperature=0"]])
+def test_fdt_study_refuses_a_scene_where_nothing_fluctuates(overrides):
+    """pressure-step (no noise, no excitations), and thermal at kT = 0: the response and the
+    correlation are deterministic, their ratio (a "T_eff" of 1.47 with exit 0) is noise."""
+    from openmm_shell.analysis.fdt import fdt_study
+    from openmm_shell.run.scenes import load_scene
+
+    scene = load_scene("thermal" if overrides else "pressure-step", overrides + ["run.replicas=2"])
+    with pytest.raises(ValueError, match=r"^nothing fluctuates in this scene \(integrator.temperature = 0 and "
+                                         r"excitations.mode = \"none\"\): the FDT study needs integrator.temperature "
+                                         r"> 0 or excitations$"):
+        fdt_study(scene, 0.002, cycles=1, window=1.0, interval=0.5, decorrelation=1.0)
+
+
 @pytest.mark.parametrize(("value", "message"), [("-0.5", "out of range"), ("inf", "must be finite"),
                                                 ("nan", "must be finite"), ("\"hot\"", "must be")])
 def test_scene_refuses_a_bad_temperature_in_one_line(value, message):

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Any, NoReturn
 
 from openmm_shell.run import resources
-from openmm_shell.run.schema import show
+from openmm_shell.run.schema import encodable, show
 
 
 class OptionError(ValueError):
@@ -100,15 +100,16 @@ class Numbers:
 
 @dataclass(frozen=True)
 class Text:
-    """A path or name: any text but an empty one (which would mean the working directory) or one
-    holding a NUL character (which no file name can)."""
+    """A path or name: any text but an empty one (which would mean the working directory), one
+    holding a NUL character (which no file name can) or one that is not Unicode (bytes undecodable
+    as UTF-8 arrive as lone surrogates, which no message can print)."""
 
     def __str__(self) -> str:
         return ""  # nothing to state in --help
 
     def __call__(self, text: str) -> str:
-        if not text or "\0" in text:
-            raise ValueError("must be a path: not empty, no NUL character")
+        if not text or "\0" in text or not encodable(text):
+            raise ValueError("must be a path: not empty, UTF-8 text without NUL")
         return text
 
 
