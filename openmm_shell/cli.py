@@ -1,7 +1,8 @@
 """The ``openmm-shell`` command line: run, resume, scenes (and the benchmark tools).
 
-Errors on bad input or a failed run print one line and exit non-zero: 2 for bad input (a scene
-refused by :func:`~openmm_shell.run.scenes.load_scene`, a run that cannot start), 3 for a run
+Errors on bad input or a failed run print one line and exit non-zero: 2 for bad input (an option
+outside the limits its help states, :mod:`~openmm_shell.run.options`; a scene refused by
+:func:`~openmm_shell.run.scenes.load_scene`; a run that cannot start), 3 for a run
 stopped by a guard, 1 for an I/O failure (disk full, unwritable directory) or for running out of
 memory.
 """

@@ -4,7 +4,7 @@ every option's limits are declared once, where the command adds the option, stat
 
 A numeric option is added with ``action=Checked, check=Number(...)`` (or :class:`Numbers` for a
 comma-separated list, :class:`Text` for a path): argparse then refuses a value outside the
-limits with ``openmm-shell fdt: error: --window = 1e12: must be a finite number in (0, 1e4] time
+limits with ``openmm-shell fdt: error: --window = 1e12: must be a finite number in (0, 10000] time
 units``, and the option's help ends with the limits. A check that joins several options, or needs
 the scene, raises :class:`OptionError` from the command; the command line prints it the same way.
 :class:`CommandParser` makes every argparse error one line (no usage; ``--help`` shows it).
@@ -39,9 +39,8 @@ class CommandParser(argparse.ArgumentParser):
 
 
 def bound(x: float) -> str:
-    """A limit as ``--help`` and the messages show it: ``2``, ``0.5``, ``1e4``, ``1e-9``."""
-    if x == int(x) and abs(x) < 1e4:
-        return str(int(x))
+    """A limit as ``--help`` and the messages show it (six digits, a short exponent): ``2``,
+    ``0.5``, ``10000``, ``1e6``, ``1e-9``."""
     return f"{x:g}".replace("e+0", "e").replace("e+", "e").replace("e-0", "e-")
 
 
