@@ -114,7 +114,7 @@ def main(args: argparse.Namespace) -> int:
         scene = load_scene(args.scene, overrides)
         check_scene(scene)
         check_study(args, scene)
-    except ValueError as exc:  # SceneError, NetworkError, OptionError
+    except (RuntimeError, ValueError) as exc:  # SceneError, NetworkError, OptionError; RunError: RuntimeError
         return _error(str(exc), 2)
     out = Path(args.out)
     held = [name for name in OUTPUTS if (out / name).exists()]
