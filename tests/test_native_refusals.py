@@ -206,6 +206,52 @@ def test_integrator_xml_goes_through_the_same_checks(name, value, message):
     refused(lambda: mm.XmlSerializer.deserialize(_set_attribute(xml, "Integrator", name, value)), message)
 
 
+#: Damaged text in a numeric attribute: (element, attribute, text, the whole message). OpenMM's own
+#: reading would give kT = 0 for "abc", a seed of 1 for "1e99" and of 2^63 - 1 for an overflowing one.
+DAMAGED_XML = {
+    "temperature not a number": ("Integrator", "temperature", "abc",
+                                 'FrictionLeapfrogIntegratorProxy: temperature="abc" is not a number'),
+    "seed not a number": ("Integrator", "noiseSeed", "abc",
+                          'FrictionLeapfrogIntegratorProxy: noiseSeed="abc" is not an integer'),
+    "seed 1e99": ("Integrator", "noiseSeed", "1e99",
+                  'FrictionLeapfrogIntegratorProxy: noiseSeed="1e99" is not an integer'),
+    "seed 2^63": ("Integrator", "noiseSeed", "9223372036854775808",
+                  'FrictionLeapfrogIntegratorProxy: noiseSeed="9223372036854775808" does not fit a 64-bit integer'),
+    "seed negative": ("Integrator", "noiseSeed", "-1", 'FrictionLeapfrogIntegratorProxy (noiseSeed="-1"): '
+                      "FrictionLeapfrogIntegrator: noiseSeed must be non-negative, not -1"),
+    "groups 2^32": ("Integrator", "integrationForceGroups", "4294967296", "FrictionLeapfrogIntegratorProxy: "
+                    'integrationForceGroups="4294967296" does not fit a 32-bit integer'),
+    "spring particle 1e99": ("Spring", "p1", "1e99", 'ShellForceProxy: Spring 0: p1="1e99" is not an integer'),
+    "spring stiffness with a space": ("Spring", "k", " 1", 'ShellForceProxy: Spring 0: k=" 1" is not a number'),
+    "shell gain 1.0": ("Shell", "gain", "1.0", 'ShellForceProxy: Shell 0: gain="1.0" is not an integer'),
+    "window on overflow": ("Window", "on", "1" + "0" * 20,
+                           f'ShellForceProxy: Window 0: on="1{"0" * 20}" does not fit a 64-bit integer'),
+    "force group 40": ("Force", "forceGroup", "40",
+                       'ShellForceProxy (forceGroup="40"): Force group must be between 0 and 31'),
+    "triangle shell 2^31": ("Triangle", "s", "2147483648",
+                            'ShellForceProxy: Triangle 0: s="2147483648" does not fit a 32-bit integer'),
+}
+
+
+@pytest.mark.parametrize("case", DAMAGED_XML.keys())
+def test_damaged_numbers_in_xml_are_refused_naming_the_attribute(case):
+    node, name, value, message = DAMAGED_XML[case]
+    force = octahedron()
+    force.addWindow(1, 3, 9)
+    integrator = NativeIntegrator(0.01, 6.0)
+    integrator.setTemperature(0.5)
+    xml = mm.XmlSerializer.serialize(integrator if node == "Integrator" else force)
+    assert refused(lambda: mm.XmlSerializer.deserialize(_set_attribute(xml, node, name, value))) == message
+
+
+def test_negative_noise_seed_is_refused():
+    integrator = NativeIntegrator(0.01, 6.0)
+    integrator.setNoiseSeed(2**63 - 1)
+    message = refused(lambda: integrator.setNoiseSeed(-1))
+    assert message == "FrictionLeapfrogIntegrator: noiseSeed must be non-negative, not -1"
+    assert integrator.getNoiseSeed() == 2**63 - 1
+
+
 # ---------------------------------------------------------------- 32-bit particle indices (item 10)
 
 INDEX_CASES = {

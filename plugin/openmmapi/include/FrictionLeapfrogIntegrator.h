@@ -76,11 +76,9 @@ public:
         return noiseSeed;
     }
     /**
-     * Set the seed of the thermal noise (every value, 0 included, gives its own reproducible stream).
+     * Set the seed of the thermal noise, not negative (every value, 0 included, gives its own reproducible stream).
      */
-    void setNoiseSeed(long long seed) {
-        noiseSeed = seed;
-    }
+    void setNoiseSeed(long long seed);
     /**
      * Advance a simulation through time by taking a series of time steps.
      *

@@ -8,7 +8,6 @@
 #include "openmm/Context.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
-#include <cmath>
 #include <string>
 
 using namespace OpenMMShell;
@@ -30,9 +29,13 @@ void FrictionLeapfrogIntegrator::setFriction(double friction) {
 }
 
 void FrictionLeapfrogIntegrator::setTemperature(double temperature) {
-    if (!std::isfinite(temperature) || temperature < 0)
-        throw OpenMMException("FrictionLeapfrogIntegrator: temperature must be finite and not negative");
-    this->temperature = temperature;
+    this->temperature = checkValue(temperature, Sign::NonNegative, "FrictionLeapfrogIntegrator", "temperature");
+}
+
+void FrictionLeapfrogIntegrator::setNoiseSeed(long long seed) {
+    if (seed < 0)
+        throw OpenMMException("FrictionLeapfrogIntegrator: noiseSeed must be non-negative, not "+to_string(seed));
+    noiseSeed = seed;
 }
 
 void FrictionLeapfrogIntegrator::initialize(ContextImpl& contextRef) {

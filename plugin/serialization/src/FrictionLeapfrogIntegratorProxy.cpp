@@ -4,12 +4,16 @@
 
 #include "FrictionLeapfrogIntegratorProxy.h"
 #include "FrictionLeapfrogIntegrator.h"
+#include "StrictProperties.h"
+#include "internal/ShellChecks.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/serialization/SerializationNode.h"
 #include <memory>
+#include <string>
 
 using namespace OpenMMShell;
 using namespace OpenMM;
+using namespace std;
 
 FrictionLeapfrogIntegratorProxy::FrictionLeapfrogIntegratorProxy() : SerializationProxy("FrictionLeapfrogIntegrator") {
 }
@@ -26,16 +30,24 @@ void FrictionLeapfrogIntegratorProxy::serialize(const void* object, Serializatio
 }
 
 void* FrictionLeapfrogIntegratorProxy::deserialize(const SerializationNode& node) const {
-    const int version = node.getIntProperty("version");
+    const StrictProperties xml(node, "FrictionLeapfrogIntegratorProxy");
+    const int version = xml.getInt("version");
     if (version < 1 || version > 2)
-        throw OpenMMException("FrictionLeapfrogIntegratorProxy: unsupported version number");
+        throw OpenMMException("FrictionLeapfrogIntegratorProxy: unsupported version number "+to_string(version));
+    const double stepSize = xml.getDouble("stepSize"), friction = xml.getDouble("friction");
     // Owned here until returned, so that a missing or invalid property later on leaks nothing.
-    std::unique_ptr<FrictionLeapfrogIntegrator> integrator(new FrictionLeapfrogIntegrator(node.getDoubleProperty("stepSize"), node.getDoubleProperty("friction")));
-    integrator->setConstraintTolerance(node.getDoubleProperty("constraintTolerance"));
-    integrator->setIntegrationForceGroups(node.getIntProperty("integrationForceGroups", 0xFFFFFFFF));
+    std::unique_ptr<FrictionLeapfrogIntegrator> integrator;
+    xml.apply({"stepSize", "friction"}, [&] { integrator.reset(new FrictionLeapfrogIntegrator(stepSize, friction)); });
+    const double tolerance = xml.getDouble("constraintTolerance"); // OpenMM's setter takes any value; a tolerance is one > 0
+    xml.apply({"constraintTolerance"}, [&] {
+        integrator->setConstraintTolerance(checkValue(tolerance, Sign::Positive, "FrictionLeapfrogIntegrator", "constraintTolerance"));
+    });
+    integrator->setIntegrationForceGroups(xml.getInt("integrationForceGroups", (int) 0xFFFFFFFF));
     if (version >= 2) {
-        integrator->setTemperature(node.getDoubleProperty("temperature"));
-        integrator->setNoiseSeed(node.getLongProperty("noiseSeed"));
+        const double temperature = xml.getDouble("temperature");
+        xml.apply({"temperature"}, [&] { integrator->setTemperature(temperature); });
+        const long long seed = xml.getLong("noiseSeed");
+        xml.apply({"noiseSeed"}, [&] { integrator->setNoiseSeed(seed); });
     }
     return integrator.release();
 }

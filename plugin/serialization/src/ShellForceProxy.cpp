@@ -4,9 +4,11 @@
 
 #include "ShellForceProxy.h"
 #include "ShellForce.h"
+#include "StrictProperties.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/serialization/SerializationNode.h"
 #include <memory>
+#include <string>
 
 using namespace OpenMMShell;
 using namespace OpenMM;
@@ -55,25 +57,46 @@ void ShellForceProxy::serialize(const void* object, SerializationNode& node) con
 }
 
 void* ShellForceProxy::deserialize(const SerializationNode& node) const {
-    if (node.getIntProperty("version") != 1)
-        throw OpenMMException("ShellForceProxy: unsupported version number");
+    const StrictProperties xml(node, "ShellForceProxy");
+    const int version = xml.getInt("version");
+    if (version != 1)
+        throw OpenMMException("ShellForceProxy: unsupported version number "+to_string(version));
     // Owned here until returned, so that a missing or invalid property later on leaks nothing.
-    std::unique_ptr<ShellForce> force(new ShellForce());
-    force->setForceGroup(node.getIntProperty("forceGroup", 0));
+    unique_ptr<ShellForce> force(new ShellForce());
+    const int group = xml.getInt("forceGroup", 0);
+    xml.apply({"forceGroup"}, [&] { force->setForceGroup(group); });
     force->setName(node.getStringProperty("name", force->getName()));
-    force->setSpringLaw((ShellForce::SpringLaw) node.getIntProperty("springLaw"));
-    force->setExcitation(node.getDoubleProperty("excitedStiffness"), node.getDoubleProperty("excitedLengthFactor"));
+    const int law = xml.getInt("springLaw");
+    xml.apply({"springLaw"}, [&] { force->setSpringLaw((ShellForce::SpringLaw) law); });
+    const double excitedStiffness = xml.getDouble("excitedStiffness"), lengthFactor = xml.getDouble("excitedLengthFactor");
+    xml.apply({"excitedStiffness", "excitedLengthFactor"}, [&] { force->setExcitation(excitedStiffness, lengthFactor); });
+    int index = 0;
     for (const SerializationNode& shell : node.getChildNode("Shells").getChildren()) {
         // The pressure the shell used: "p" at gain 0, "p0" under feedback.
-        const int gain = shell.getIntProperty("gain");
-        const double p = shell.getDoubleProperty("p"), p0 = shell.getDoubleProperty("p0");
-        force->setShellFeedback(force->addShell(p), gain, gain == 0 ? p : p0, shell.getDoubleProperty("A0"), shell.getDoubleProperty("Amax"));
+        const StrictProperties child(shell, "ShellForceProxy: Shell "+to_string(index++));
+        const int gain = child.getInt("gain");
+        const double p = child.getDouble("p"), p0 = child.getDouble("p0"), A0 = child.getDouble("A0"), Amax = child.getDouble("Amax");
+        child.apply({"gain", "p", "p0", "A0", "Amax"}, [&] { force->setShellFeedback(force->addShell(p), gain, gain == 0 ? p : p0, A0, Amax); });
     }
-    for (const SerializationNode& triangle : node.getChildNode("Triangles").getChildren())
-        force->addTriangle(triangle.getIntProperty("s"), triangle.getIntProperty("p1"), triangle.getIntProperty("p2"), triangle.getIntProperty("p3"));
-    for (const SerializationNode& spring : node.getChildNode("Springs").getChildren())
-        force->addSpring(spring.getIntProperty("p1"), spring.getIntProperty("p2"), spring.getDoubleProperty("k"), spring.getDoubleProperty("l"));
-    for (const SerializationNode& window : node.getChildNode("Windows").getChildren())
-        force->addWindow(window.getIntProperty("spring"), window.getLongProperty("on"), window.getLongProperty("off"));
+    index = 0;
+    for (const SerializationNode& triangle : node.getChildNode("Triangles").getChildren()) {
+        const StrictProperties child(triangle, "ShellForceProxy: Triangle "+to_string(index++));
+        const int shell = child.getInt("s"), p1 = child.getInt("p1"), p2 = child.getInt("p2"), p3 = child.getInt("p3");
+        child.apply({"s", "p1", "p2", "p3"}, [&] { force->addTriangle(shell, p1, p2, p3); });
+    }
+    index = 0;
+    for (const SerializationNode& spring : node.getChildNode("Springs").getChildren()) {
+        const StrictProperties child(spring, "ShellForceProxy: Spring "+to_string(index++));
+        const int p1 = child.getInt("p1"), p2 = child.getInt("p2");
+        const double k = child.getDouble("k"), l = child.getDouble("l");
+        child.apply({"p1", "p2", "k", "l"}, [&] { force->addSpring(p1, p2, k, l); });
+    }
+    index = 0;
+    for (const SerializationNode& window : node.getChildNode("Windows").getChildren()) {
+        const StrictProperties child(window, "ShellForceProxy: Window "+to_string(index++));
+        const int spring = child.getInt("spring");
+        const long long on = child.getLong("on"), off = child.getLong("off");
+        child.apply({"spring", "on", "off"}, [&] { force->addWindow(spring, on, off); });
+    }
     return force.release();
 }

@@ -3,8 +3,9 @@
  * -------------------------------------------------------------------------- */
 
 // The serialization proxies: a ShellForce with every kind of parameter and a FrictionLeapfrogIntegrator
-// written to XML and read back give the same objects, getter for getter; XML that lacks a property, or
-// carries an unknown version, is refused with an exception.
+// written to XML and read back give the same objects, getter for getter; XML that lacks a property, carries
+// an unknown version, or a numeric attribute that is damaged (not a number of its type, or refused by its
+// setter), is refused with an exception.
 
 #include "FrictionLeapfrogIntegrator.h"
 #include "ShellForce.h"
@@ -15,6 +16,7 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <tuple>
 
 using namespace OpenMM;
 using namespace OpenMMShell;
@@ -155,12 +157,110 @@ void testSeparatePressuresReadAsTheOneUsed() {
     ASSERT(output.str().find("p=\".25\" p0=\".25\"") != string::npos);
 }
 
+/** xml with attribute name of the first <tag element set to value. */
+string withAttribute(const string& xml, const string& tag, const string& name, const string& value) {
+    const size_t element = xml.find("<"+tag+" ");
+    ASSERT(element != string::npos);
+    const size_t start = xml.find(" "+name+"=\"", element)+name.size()+3;
+    ASSERT(start < xml.find(">", element));
+    return xml.substr(0, start)+value+xml.substr(xml.find('"', start));
+}
+
+/** Each numeric attribute of both proxies, damaged in turn (not a number, not an integer, beyond its type, or
+ * refused by its setter): every deserialization throws one line that names the attribute and holds its text. */
+void testDamagedAttributesAreRefused() {
+    ShellForce force;
+    force.addShell(0.1);
+    force.setShellFeedback(0, 1, 0.1, 10.0, 20.0);
+    force.addTriangle(0, 0, 1, 2);
+    force.addSpring(0, 1, 1.0, 1.0);
+    force.addWindow(0, 1, 2);
+    stringstream forceBuffer;
+    XmlSerializer::serialize<ShellForce>(&force, "ShellForce", forceBuffer);
+    FrictionLeapfrogIntegrator integrator(0.01, 6.0);
+    integrator.setTemperature(0.5);
+    integrator.setNoiseSeed(7);
+    stringstream integratorBuffer;
+    XmlSerializer::serialize<Integrator>(&integrator, "Integrator", integratorBuffer);
+    struct Damage {
+        const char *tag, *name, *value, *why;
+    };
+    const Damage integratorDamage[] = {
+        {"Integrator", "version", "2.0", "is not an integer"},
+        {"Integrator", "stepSize", "abc", "is not a number"},
+        {"Integrator", "stepSize", "-0.01", "stepSize must be finite and positive, not -0.01"},
+        {"Integrator", "friction", "1e999", "does not fit a double"},
+        {"Integrator", "friction", " 6", "is not a number"},
+        {"Integrator", "constraintTolerance", "nan", "constraintTolerance must be finite and positive, not nan"},
+        {"Integrator", "integrationForceGroups", "1.5", "is not an integer"},
+        {"Integrator", "integrationForceGroups", "4294967296", "does not fit a 32-bit integer"},
+        {"Integrator", "temperature", "abc", "is not a number"},
+        {"Integrator", "temperature", "-1", "temperature must be finite and non-negative, not -1"},
+        {"Integrator", "noiseSeed", "abc", "is not an integer"},
+        {"Integrator", "noiseSeed", "1e99", "is not an integer"},
+        {"Integrator", "noiseSeed", "99999999999999999999", "does not fit a 64-bit integer"},
+        {"Integrator", "noiseSeed", "-1", "noiseSeed must be non-negative, not -1"},
+    };
+    const Damage forceDamage[] = {
+        {"ShellForce", "version", "1x", "is not an integer"},
+        {"ShellForce", "forceGroup", "x", "is not an integer"},
+        {"ShellForce", "forceGroup", "40", "Force group must be between 0 and 31"},
+        {"ShellForce", "springLaw", "0.5", "is not an integer"},
+        {"ShellForce", "springLaw", "7", "unknown spring law 7"},
+        {"ShellForce", "excitedStiffness", "abc", "is not a number"},
+        {"ShellForce", "excitedLengthFactor", "-1", "lengthFactor must be finite and positive, not -1"},
+        {"Shell", "gain", "1e99", "is not an integer"},
+        {"Shell", "gain", "2", "gain of shell 0 must be -1, 0 or 1, not 2"},
+        {"Shell", "p", "abc", "is not a number"},
+        {"Shell", "p0", "1e999", "does not fit a double"},
+        {"Shell", "A0", "inf", "A0 must be finite, not inf"},
+        {"Shell", "Amax", "", "is not a number"},
+        {"Triangle", "s", "3000000000", "does not fit a 32-bit integer"},
+        {"Triangle", "p1", "abc", "is not an integer"},
+        {"Triangle", "p2", "-1", "particle2 -1 is negative"},
+        {"Triangle", "p3", "2.0", "is not an integer"},
+        {"Spring", "p1", "+1", "is not an integer"},
+        {"Spring", "p2", "0x1", "is not an integer"},
+        {"Spring", "k", "abc", "is not a number"},
+        {"Spring", "l", "-1", "restLength must be finite and positive, not -1"},
+        {"Window", "spring", "abc", "is not an integer"},
+        {"Window", "on", "1e99", "is not an integer"},
+        {"Window", "off", "99999999999999999999", "does not fit a 64-bit integer"},
+        {"Window", "off", "0", "offStep 0 <= onStep 1"},
+    };
+    int refused = 0, cases = 0;
+    for (const auto& [xml, damages, count] : {make_tuple(integratorBuffer.str(), integratorDamage, size(integratorDamage)),
+                                              make_tuple(forceBuffer.str(), forceDamage, size(forceDamage))}) {
+        for (size_t i = 0; i < count; i++, cases++) {
+            const Damage& damage = damages[i];
+            stringstream input(withAttribute(xml, damage.tag, damage.name, damage.value));
+            try {
+                if (damages == integratorDamage)
+                    delete XmlSerializer::deserialize<Integrator>(input);
+                else
+                    delete XmlSerializer::deserialize<ShellForce>(input);
+                cout << "accepted: " << damage.tag << " " << damage.name << "=\"" << damage.value << "\"" << endl;
+            }
+            catch (const OpenMMException& e) {
+                const string message = e.what();
+                const string quoted = string(damage.name)+"=\""+damage.value+"\"";
+                if (message.find(quoted) == string::npos || message.find(damage.why) == string::npos || message.find('\n') != string::npos)
+                    cout << "message of " << quoted << ": " << message << endl;
+                else
+                    refused++;
+            }
+        }
+    }
+    ASSERT_EQUAL(cases, refused);
+}
+
 int main() {
     try {
         testShellForceRoundTrip();
         testIntegratorRoundTrip();
         testIncompleteXmlIsRefused();
         testSeparatePressuresReadAsTheOneUsed();
+        testDamagedAttributesAreRefused();
         cout << "serialization: round trips and refused XML: passed" << endl;
         return 0;
     }
