@@ -33,9 +33,12 @@ GPU_UNAVAILABLE : dict of str to str
 
 Use ``ShellForce.cast(system.getForce(i))`` and ``NativeFrictionLeapfrogIntegrator.cast(integrator)``
 to get the native class back from a plain ``openmm.Force`` / ``openmm.Integrator`` (e.g. after
-``XmlSerializer.deserialize``).  The cast object refers to the same C++ object; if the argument owned
-it (a deserialized object) the cast object takes the ownership over, so
-``ShellForce.cast(openmm.XmlSerializer.deserialize(xml))`` is safe to keep and to add to a System.
+``XmlSerializer.deserialize`` or ``Context.getIntegrator()``).  The cast object is a view of the same
+C++ object: it keeps its argument alive and never owns the object itself; its ``thisown`` is its
+argument's (through a cast of a cast too). So a cast dropped at once frees nothing
+(``NativeFrictionLeapfrogIntegrator.cast(context.getIntegrator()).setTemperature(kT)``), and
+``system.addForce(ShellForce.cast(openmm.XmlSerializer.deserialize(xml)))`` moves the deserialized
+object's ownership to the System. ``copy.copy`` of either class is an independent object.
 """
 
 from __future__ import annotations

@@ -85,21 +85,47 @@ OUTPUT_TUPLE(OpenMMShell::ShellForce::getTriangleParameters)
 OUTPUT_TUPLE(OpenMMShell::ShellForce::getSpringParameters)
 OUTPUT_TUPLE(OpenMMShell::ShellForce::getWindowParameters)
 
-/* cast(): the result refers to the same C++ object.  If the argument owned it (e.g. the result of
-   XmlSerializer.deserialize), the result takes the ownership over, so ShellForce.cast(XmlSerializer.deserialize(xml))
-   is safe; the result also keeps the argument alive. */
+/* cast() returns a view: a proxy of the same C++ object that never owns it.  It keeps its argument
+   (_cast_source) alive, and its thisown is its source's (through any cast of a cast), so that whoever
+   owns the object (the argument, e.g. a deserialized Force, or OpenMM: a System, a Context's integrator)
+   keeps owning it: System.addForce(ShellForce.cast(XmlSerializer.deserialize(xml))) moves the ownership
+   of the source to the System, and a view that goes away frees nothing. */
 %pythonappend OpenMMShell::ShellForce::cast %{
-    if force.thisown:
-        force.thisown = False
-        val.thisown = True
     val._cast_source = force
 %}
 %pythonappend OpenMMShell::FrictionLeapfrogIntegrator::cast %{
-    if integrator.thisown:
-        integrator.thisown = False
-        val.thisown = True
     val._cast_source = integrator
 %}
+%pythoncode %{
+def _view_thisown(self):
+    """Whether Python owns the C++ object: for a view returned by cast(), whether its source does."""
+    source = self.__dict__.get("_cast_source")
+    return self.this.own() if source is None else source.thisown
+
+
+def _set_view_thisown(self, value):
+    source = self.__dict__.get("_cast_source")
+    if source is None:
+        self.this.own(value)
+    else:
+        source.thisown = value
+
+
+def _view_copy(self, memo=None):
+    """An independent object with the same parameters: a view of an owned clone (XmlSerializer.clone),
+    which the copy owns through it."""
+    return type(self).cast(openmm.XmlSerializer.clone(self))
+%}
+%define CAST_VIEW(cls)
+%extend cls {
+%pythoncode %{
+    thisown = property(_view_thisown, _set_view_thisown, doc="Whether Python owns the C++ object (a cast view: its source)")
+    __copy__ = __deepcopy__ = _view_copy
+%}
+}
+%enddef
+CAST_VIEW(OpenMMShell::ShellForce)
+CAST_VIEW(OpenMMShell::FrictionLeapfrogIntegrator)
 
 /* The classes come from the headers themselves, so their Doxygen comments become the Python
    docstrings (swig -doxygen, plugin/CMakeLists.txt).  The output arguments of the get...Parameters
@@ -125,7 +151,8 @@ OUTPUT_TUPLE(OpenMMShell::ShellForce::getWindowParameters)
 %extend OpenMMShell::ShellForce {
     /**
      * Get the ShellForce that an openmm.Force (e.g. from System.getForce()) is; raises
-     * OpenMMException if it is not one.
+     * OpenMMException if it is not one.  The result is a view of the same C++ object: it keeps the
+     * argument alive and owns the object exactly when the argument does (thisown is the argument's).
      */
     static OpenMMShell::ShellForce& cast(OpenMM::Force& force) {
         OpenMMShell::ShellForce* result = dynamic_cast<OpenMMShell::ShellForce*>(&force);
@@ -143,8 +170,9 @@ OUTPUT_TUPLE(OpenMMShell::ShellForce::getWindowParameters)
 
 %extend OpenMMShell::FrictionLeapfrogIntegrator {
     /**
-     * Get the FrictionLeapfrogIntegrator that an openmm.Integrator is; raises OpenMMException
-     * if it is not one.
+     * Get the FrictionLeapfrogIntegrator that an openmm.Integrator (e.g. from Context.getIntegrator())
+     * is; raises OpenMMException if it is not one.  The result is a view of the same C++ object: it keeps
+     * the argument alive and owns the object exactly when the argument does (thisown is the argument's).
      */
     static OpenMMShell::FrictionLeapfrogIntegrator& cast(OpenMM::Integrator& integrator) {
         OpenMMShell::FrictionLeapfrogIntegrator* result = dynamic_cast<OpenMMShell::FrictionLeapfrogIntegrator*>(&integrator);
