@@ -16,7 +16,13 @@ import pytest
 
 from openmm_shell import native
 from openmm_shell.engines import ENGINES
-from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, openmm_seed
+from openmm_shell.model.integrator import (
+    NATIVE_SEED_LIMIT,
+    OPENMM_SEED_LIMIT,
+    FrictionLeapfrogIntegrator,
+    largest_noise_seed,
+    openmm_seed,
+)
 from openmm_shell.model.network import icosphere
 
 needs_native = pytest.mark.skipif(not native.AVAILABLE, reason=f"native plugin not built: {native.UNAVAILABLE_REASON}")
@@ -104,11 +110,107 @@ def test_velocity_variance_on_every_platform(form, platform, props):
 
 
 def test_noise_seed_of_the_custom_integrator_is_never_openmms_random_zero():
-    assert openmm_seed(0) == 1 and openmm_seed(0, stream=1) == 2 and openmm_seed(2**31 - 2) >= 1
+    assert openmm_seed(0) == 1 and openmm_seed(0, stream=1) == 2 and openmm_seed(2**30 - 2, stream=1) == 2**31 - 2
     with pytest.raises(ValueError, match="noise_seed"):
         openmm_seed(-1)
     with pytest.raises(ValueError, match="temperature"):
         FrictionLeapfrogIntegrator(0.01, 6.0, temperature=float("nan"))
+
+
+def test_generator_seeds_are_one_to_one_and_never_folded():
+    """2 seed + stream + 1 for every seed the engines take, and a refusal beyond (a modulus made 0 and
+    2^31 - 1 give the same noise)."""
+    seeds = [0, 1, 2**29, 2**30 - 3, 2**30 - 2]
+    values = [openmm_seed(seed, stream) for seed in seeds for stream in (0, 1)]
+    assert values == [2 * seed + stream + 1 for seed in seeds for stream in (0, 1)] and max(values) == 2**31 - 2
+    assert largest_noise_seed() == 2**30 - 2 and largest_noise_seed(NATIVE_SEED_LIMIT) == 2**62 - 2
+    assert openmm_seed(2**62 - 2, stream=1, limit=NATIVE_SEED_LIMIT) == 2**63 - 2
+    for seed, limit, largest in ((2**30 - 1, OPENMM_SEED_LIMIT, 2**30 - 2), (2**31 - 1, OPENMM_SEED_LIMIT, 2**30 - 2),
+                                 (2**62 - 1, NATIVE_SEED_LIMIT, 2**62 - 2)):
+        with pytest.raises(ValueError) as caught:
+            openmm_seed(seed, limit=limit)
+        assert str(caught.value) == f"noise_seed must be an integer in 0..{largest}, got {seed}"
+    with pytest.raises(ValueError, match=r"noise_seed must be an integer in 0\.\.1073741822, got 2147483647"):
+        FrictionLeapfrogIntegrator(0.01, 6.0, temperature=0.1, noise_seed=2**31 - 1)
+
+
+CUSTOM_REFUSAL = ("the {engine} engine gives its own noise to seeds up to 1073741822 (OpenMM's 32-bit random seed, "
+                  "for the run and its equilibration); choose a smaller seed, or integrator.engine = \"native\" "
+                  "(seeds up to 4611686018427387902)")
+
+
+@pytest.mark.parametrize(("overrides", "message"), [
+    (["integrator.engine=\"windowed\"", "integrator.noise_seed=2147483647"],
+     "integrator.noise_seed = 2147483647: " + CUSTOM_REFUSAL.format(engine="windowed")),
+    (["integrator.engine=\"per-event\"", "integrator.noise_seed=9223372036854775807"],
+     "integrator.noise_seed = 9223372036854775807: " + CUSTOM_REFUSAL.format(engine="per-event")),
+    (["integrator.engine=\"per-event\"", "run.seed=1073741823"],
+     "integrator.noise_seed (from run.seed) = 1073741823: " + CUSTOM_REFUSAL.format(engine="per-event")),
+    (["integrator.engine=\"native\"", "integrator.noise_seed=4611686018427387903"],
+     "integrator.noise_seed = 4611686018427387903: the native engine gives its own noise to seeds up to "
+     "4611686018427387902 (its 64-bit seed, for the run and its equilibration); choose a smaller seed"),
+])
+def test_scene_refuses_a_noise_seed_its_engine_cannot_keep_apart(overrides, message):
+    """At kT > 0 a seed beyond the engine's generator is refused when the scene loads, in one line."""
+    from openmm_shell.run.scenes import SceneError, load_scene
+
+    if "integrator.engine=\"native\"" in overrides and not native.AVAILABLE:
+        pytest.skip(f"native plugin not built: {native.UNAVAILABLE_REASON}")
+    with pytest.raises(SceneError) as caught:
+        load_scene("thermal", ["run.replicas=1", *overrides])
+    assert str(caught.value) == message
+
+
+def test_scene_takes_the_largest_seeds_and_any_seed_at_kT_zero():
+    from openmm_shell.run.scenes import load_scene
+
+    for engine, seed in (("per-event", 2**30 - 2), ("windowed", 2**30 - 2), ("native", 2**62 - 2)):
+        if engine != "native" or native.AVAILABLE:
+            scene = load_scene("thermal", [f"integrator.engine=\"{engine}\"", f"integrator.noise_seed={seed}"])
+            assert scene["integrator"]["noise_seed"] == seed
+    athermal = load_scene("periodic", ["integrator.engine=\"per-event\"", f"run.seed={2**63 - 1}"])
+    assert athermal["run"]["seed"] == 2**63 - 1 and athermal["integrator"]["temperature"] == 0.0
+
+
+@pytest.mark.parametrize("engine", ["per-event", "windowed"])
+def test_custom_engines_give_the_extreme_seeds_their_own_noise(engine):
+    """Seeds 0, 1 and the largest, 2^30 - 2: three different trajectories (0 and 2^31 - 1 gave one)."""
+    ends = []
+    for seed in (0, 1, 2**30 - 2):
+        shells = ENGINES[engine](icosphere(1), 1, mm.Platform.getPlatformByName("Reference"), pressure=0.1,
+                                 temperature=0.05, noise_seed=seed)
+        shells.step(5)
+        ends.append(shells.positions())
+    assert all(np.abs(a - b).min() > 0 for i, a in enumerate(ends) for b in ends[i + 1:])
+
+
+@needs_native
+def test_native_noise_of_seeds_that_a_modulus_would_fold_differs():
+    """The native integrator's seeds 0, 2^31 - 1 and 2^63 - 1 (and 2^31): four different draws."""
+    velocities = []
+    for seed in (0, 2**31 - 1, 2**31, 2**63 - 1):
+        context, integrator = free_particles("native", "Reference", {}, 50, 0.01, seed=seed)
+        integrator.step(1)
+        velocities.append(context.getState(getVelocities=True).getVelocities(asNumpy=True)._value)
+    assert all(np.abs(a - b).min() > 0 for i, a in enumerate(velocities) for b in velocities[i + 1:])
+
+
+@pytest.mark.parametrize("engine", ["native", "per-event"])
+def test_equilibrations_of_seeds_a_modulus_folded_differ(engine):
+    """The equilibration's stream (openmm_seed stream 1) of seeds 0 and 2^30 - 2 on the Custom* forces,
+    and of 0, 2^31 - 1 (folded onto 0 before) and 2^62 - 2 on the native engine: different relaxed shells."""
+    from openmm_shell.run.build import equilibrate
+    from openmm_shell.run.scenes import load_scene, scene_network
+
+    if engine == "native" and not native.AVAILABLE:
+        pytest.skip(f"native plugin not built: {native.UNAVAILABLE_REASON}")
+    seeds = (0, 2**31 - 1, 2**62 - 2) if engine == "native" else (0, 2**30 - 2)
+    ends = []
+    for seed in seeds:
+        scene = load_scene("thermal", [f"integrator.engine=\"{engine}\"", "run.equilibrate=0.05",
+                                       f"integrator.noise_seed={seed}"])
+        ends.append(equilibrate(scene, scene_network(scene))[0])
+    assert all(np.abs(a - b).min() > 0 for i, a in enumerate(ends) for b in ends[i + 1:])
 
 
 @needs_native

@@ -54,13 +54,26 @@ class PressureFeedback:
         return self.p0 * (1.0 + self.gain * (area - self.A0) / (self.Amax - self.A0))
 
 
-def openmm_seed(noise_seed: int, stream: int = 0) -> int:
-    """The ``setRandomNumberSeed`` value of a noise seed >= 0 and a stream (0: the run, 1: its
-    equilibration, so that the run does not replay the noise it was equilibrated with): in
-    [1, 2^31 - 1] (OpenMM draws a seed of its own for 0), distinct for seeds below 2^30 - 1."""
-    if not (isinstance(noise_seed, int) and noise_seed >= 0):
-        raise ValueError(f"noise_seed must be an integer >= 0, got {noise_seed!r}")
-    return (2 * noise_seed + stream) % (2**31 - 1) + 1
+#: The largest seed a noise generator takes: OpenMM's ``setRandomNumberSeed`` a 32-bit int (0 draws
+#: a seed of its own, so the seeds given start at 1), the native integrator's ``setNoiseSeed`` a 64-bit one.
+OPENMM_SEED_LIMIT, NATIVE_SEED_LIMIT = 2**31 - 1, 2**63 - 1
+
+
+def largest_noise_seed(limit: int = OPENMM_SEED_LIMIT) -> int:
+    """The largest noise seed that :func:`openmm_seed` maps to a generator seed of at most ``limit`` on
+    both streams: 2^30 - 2 for OpenMM's generators, 2^62 - 2 for the native integrator's."""
+    return (limit - 2) // 2
+
+
+def openmm_seed(noise_seed: int, stream: int = 0, limit: int = OPENMM_SEED_LIMIT) -> int:
+    """The generator seed of a noise seed and a stream (0: the run, 1: its equilibration, so that the run
+    does not replay the noise it was equilibrated with): 2 noise_seed + stream + 1, one to one, in
+    [1, ``limit``] for noise seeds 0 .. :func:`largest_noise_seed` (``limit``). A larger noise seed is
+    refused: folding it into the range would give two seeds the same noise."""
+    largest = largest_noise_seed(limit)
+    if not (isinstance(noise_seed, int) and 0 <= noise_seed <= largest):
+        raise ValueError(f"noise_seed must be an integer in 0..{largest}, got {noise_seed!r}")
+    return 2 * noise_seed + stream + 1
 
 
 class FrictionLeapfrogIntegrator(mm.CustomIntegrator):

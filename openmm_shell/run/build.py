@@ -13,7 +13,7 @@ import openmm as mm
 from openmm_shell.engines import ENGINES, Engine, equilibrated_shell, relaxed_on
 from openmm_shell.engines.windowed import platform_slots
 from openmm_shell.model.excitations import Excitation, ExcitationTimeline
-from openmm_shell.model.integrator import PressureFeedback, openmm_seed
+from openmm_shell.model.integrator import NATIVE_SEED_LIMIT, PressureFeedback, openmm_seed
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.run.files import RunError
 from openmm_shell.run.guards import ShellGuard
@@ -123,7 +123,8 @@ def _relaxation(scene: dict[str, dict[str, Any]],
     keywords = physics(scene)
     if scene["integrator"]["engine"] != "native":
         return partial(equilibrated_shell, network, platform=platform, properties=properties, **keywords)
-    keywords["noise_seed"] = openmm_seed(keywords["noise_seed"], stream=1)
+    if keywords["temperature"] > 0:  # the equilibration's own noise (the seed is unused at kT = 0)
+        keywords["noise_seed"] = openmm_seed(keywords["noise_seed"], stream=1, limit=NATIVE_SEED_LIMIT)
     return partial(relaxed_on, ENGINES["native"](network, 1, platform, properties, **keywords))
 
 

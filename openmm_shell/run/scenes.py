@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import tomli_w
 
+from openmm_shell.model.integrator import NATIVE_SEED_LIMIT, OPENMM_SEED_LIMIT, largest_noise_seed
 from openmm_shell.model.meshes import read_mesh
 from openmm_shell.model.network import ShellNetwork, fullerene, icosphere
 from openmm_shell.model.voronoi import voronoi_shell
@@ -220,6 +221,24 @@ def _check_native_platform(engine: str, platform: str) -> None:
                          f"or \"per-event\", or one of {', '.join(native.PLATFORMS)}")
 
 
+def _check_noise_seed(s: dict[str, dict[str, Any]]) -> None:
+    """At kT > 0, the noise seed (integrator.noise_seed, else run.seed) must be one that the engine gives
+    noise of its own, on the run's stream and its equilibration's
+    (:func:`~openmm_shell.model.integrator.largest_noise_seed`)."""
+    integ = s["integrator"]
+    seed = s["run"]["seed"] if integ["noise_seed"] is None else integ["noise_seed"]
+    native_largest = largest_noise_seed(NATIVE_SEED_LIMIT)
+    if integ["engine"] == "native":
+        largest, generator, alternative = native_largest, "its 64-bit seed", ""
+    else:
+        largest, generator = largest_noise_seed(OPENMM_SEED_LIMIT), "OpenMM's 32-bit random seed"
+        alternative = f", or integrator.engine = \"native\" (seeds up to {native_largest})"
+    if integ["temperature"] > 0 and seed > largest:
+        key = "integrator.noise_seed" + (" (from run.seed)" if integ["noise_seed"] is None else "")
+        raise SceneError(f"{key} = {seed}: the {integ['engine']} engine gives its own noise to seeds up to {largest} "
+                         f"({generator}, for the run and its equilibration); choose a smaller seed{alternative}")
+
+
 def _check_relations(s: dict[str, dict[str, Any]]) -> None:
     """Checks between keys, those of list elements, memory, and those that need the network."""
     net, integ, p, ex, out = s["network"], s["integrator"], s["pressure"], s["excitations"], s["output"]
@@ -246,6 +265,7 @@ def _check_relations(s: dict[str, dict[str, Any]]) -> None:
     if integ["engine"] == "per-event" and replicas > 1:
         raise SceneError(f"integrator.engine = \"per-event\" runs one shell: it needs run.replicas = 1, got "
                          f"run.replicas = {replicas} (choose \"windowed\" or leave integrator.engine out)")
+    _check_noise_seed(s)
     if out["trajectory_interval"] > 0 and replicas > 1:
         raise SceneError(f"output.trajectory_interval: trajectories are written for run.replicas = 1 only, got "
                          f"run.replicas = {replicas} (set output.trajectory_interval = 0)")
