@@ -232,7 +232,7 @@ def test_native_integrator_has_the_custom_integrators_name_and_signature():
             "FrictionLeapfrogIntegrator: feedback must be None: on the native path the feedback is the force's "
             "(openmm_shell.native.shell_force(..., feedback=...))")
     refused(lambda: native.FrictionLeapfrogIntegrator(temperature=-1.0),
-            "FrictionLeapfrogIntegrator: temperature must be finite and not negative")
+            "FrictionLeapfrogIntegrator: temperature must be finite and non-negative, not -1")
 
 
 # ---------------------------------------------------------------- shell_setup
