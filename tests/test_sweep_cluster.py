@@ -5,6 +5,9 @@ workers through the command line, and a cluster that is not local (a ``dask sche
 Each point must be an ordinary run: its logs equal those of the same scene run directly, byte for
 byte, whether or not its worker was killed; a rerun runs nothing; results.csv equals that of the
 uninterrupted sweep byte for byte.
+
+The executor's bounds, on an in-process cluster and a stub point: the points in flight never
+exceed the window, each finished task is released at once.
 """
 
 import csv
@@ -201,3 +204,71 @@ def test_failed_point_is_recorded_and_others_go_on(loopback_cluster, tmp_path, c
     assert bad["status"] == "failed" and "while equilibrating" in bad["reason"] and "\n" not in bad["reason"]
     assert bad["tau_c"] == "" and float(ok["steady_area"]) > 1.2 * 149.5
     assert "2 points: 1 completed, 1 failed" in capsys.readouterr().out
+
+
+def stub_point(directory, scene, discard, blocks):
+    """A point that ends at once: completed, or raising for seeds 7, 14 and 21 (a task that fails on
+    its worker); it writes nothing."""
+    if Path(directory).name.endswith(("=7", "=14", "=21")):
+        raise RuntimeError(f"stub failure in {Path(directory).name}")
+    return {"status": "completed", "reason": None, "observables": None, "ran": "yes"}
+
+
+def test_points_in_flight_stay_within_the_window(tmp_path, monkeypatch):
+    """300 points of a stub on 2 worker threads: never more than the window (3 per thread) submitted
+    and not yet finished, the window filled, every point submitted once; each finished task released
+    before its point is counted; per point a bounded number of looks at futures (hash, done, status:
+    no walk over all those pending); a task that raises is its point's failure."""
+    from distributed.client import Future
+
+    from openmm_shell.sweep import executor
+
+    path = tmp_path / "stub.toml"
+    path.write_text(f'[sweep]\nscene = "nonperiodic"\nseeds = {list(range(1, 301))}\n')
+    sweep = read_sweep(path)
+    monkeypatch.setattr(executor, "run_point", stub_point)
+    monkeypatch.setattr(executor, "TASKS_PER_THREAD", 3)
+    monkeypatch.setattr(executor, "MIN_TASKS", 1)
+    submitted, finished, released, in_flight = [], [], set(), []
+    looks = {"n": 0}
+    finish, release = executor.SweepProgress.finish, Future.release
+
+    def counting_finish(bar, status):
+        finish(bar, status)
+        finished.append(status)
+        assert len(released) >= len(finished)  # released when fetched, before it is counted
+
+    def counting_release(future):
+        released.add(future.key)
+        release(future)
+
+    def looked(original):
+        def wrapper(*args):
+            looks["n"] += 1
+            return original(*args)
+        return wrapper
+
+    monkeypatch.setattr(executor.SweepProgress, "finish", counting_finish)
+    monkeypatch.setattr(Future, "release", counting_release)
+    for name in ("__hash__", "done"):
+        monkeypatch.setattr(Future, name, looked(getattr(Future, name)))
+    monkeypatch.setattr(Future, "status", property(looked(Future.status.fget)))
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        submit = client.submit
+
+        def counting_submit(*args, **kwargs):
+            future = submit(*args, **kwargs)
+            submitted.append(future.key)
+            in_flight.append(len(submitted) - len(finished))
+            return future
+
+        monkeypatch.setattr(client, "submit", counting_submit)
+        outcomes = executor.run_points(sweep, tmp_path / "out", client, sweep.points, {}, progress=False)
+    assert max(in_flight) == 6 and in_flight[:6] == [1, 2, 3, 4, 5, 6]
+    assert len(submitted) == len(set(submitted)) == 300 and released == set(submitted)
+    assert len(finished) == 300 and looks["n"] <= 12 * 300  # 6 per point here; all at once: 34
+    failures = {name: o["reason"] for name, o in outcomes.items() if o["status"] == "failed"}
+    assert failures == {f"seed={s}": f"stub failure in seed={s}" for s in (7, 14, 21)}
+    assert sum(o["status"] == "completed" for o in outcomes.values()) == 297
+

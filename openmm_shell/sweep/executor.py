@@ -7,12 +7,19 @@ failed), :func:`~openmm_shell.run.runner.resumed_run` where a checkpoint exists,
 (SIGKILL, lost node) on another worker, so the point goes on from its last checkpoint; finished
 points are files and are never lost. Run directories must be on a file system every worker and
 the client see (one machine, or a shared file system on a cluster).
+
+:func:`run_points` keeps a window of tasks in flight (:func:`task_window`, a few per worker thread)
+and submits the next point as one finishes, so the client and the scheduler hold a bounded number
+of tasks whatever the number of points; the warnings a point raises on its worker come back with
+its outcome and are raised again in the client's process.
 """
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
+import queue
 import socket
 import sys
 import time
@@ -28,6 +35,15 @@ from openmm_shell.sweep.spec import Point, Sweep
 
 #: Final states of a run directory (a failed run failed on its physics: rerunning it fails again).
 FINISHED = ("completed", "failed")
+#: Points in flight (queued or running) per worker thread: a worker that ends a point finds its
+#: next one waiting, while the client and the scheduler hold a few tasks per thread, not one per
+#: point (all 10^4 of a sweep at once cost the main process gigabytes).
+TASKS_PER_THREAD = 4
+#: The fewest points in flight: an adaptive cluster (``cluster.adapt``) asks for workers after the
+#: tasks it is given, and one that has none yet must be given some.
+MIN_TASKS = 16
+#: Seconds between two looks at the cluster: its worker threads (the window) and the points running.
+REFRESH = 1.0
 
 
 def _one_line(exc: BaseException) -> str:
@@ -143,11 +159,12 @@ class SweepProgress:
         self.bar.set_postfix_str(f"done={self.done} running={self.running} failed={self.failed}", refresh=False)
 
     def finish(self, status: str) -> None:
-        """One point ended with ``status``."""
+        """One point ended with ``status`` (it ran: one fewer runs until the next look at the cluster)."""
         if status == "completed":
             self.done += 1
         else:
             self.failed += 1
+        self.running = max(self.running - 1, 0)
         self._show()
         self.bar.update(1)
 
@@ -180,6 +197,29 @@ def _running(client: Any, keys: set) -> int:
                for worker, tasks in client.processing().items())
 
 
+def task_window(client: Any) -> int:
+    """How many points to keep in flight on ``client``'s cluster now: :data:`TASKS_PER_THREAD` per
+    worker thread, at least :data:`MIN_TASKS` (workers come and go: it is asked again as they do)."""
+    return max(MIN_TASKS, TASKS_PER_THREAD * sum(client.nthreads().values()))
+
+
+def _collect(client: Any, batch: list[Any]) -> list[dict[str, Any]]:
+    """The outcomes of the finished tasks ``batch``, their results fetched together; each task and
+    its result are released on the cluster at once."""
+    results = client.gather({future.key: future for future in batch}, errors="skip")
+    outcomes = []
+    for future in batch:
+        outcome = results[future.key]
+        if outcome is None:  # the task raised: its workers died, or the cluster was lost
+            try:
+                outcome = future.result()
+            except Exception as exc:  # a lost task is that point's failure
+                outcome = _killed(exc)
+        future.release()
+        outcomes.append(outcome)
+    return outcomes
+
+
 def finished_outcomes(sweep: Sweep, out: Path) -> tuple[dict[str, dict[str, Any]], list[Point]]:
     """The outcomes of the points of ``sweep`` already finished in ``out/points`` (read from
     their directories, ``ran = "no"``) and the points still to run or resume."""
@@ -198,34 +238,48 @@ def finished_outcomes(sweep: Sweep, out: Path) -> tuple[dict[str, dict[str, Any]
 def run_points(sweep: Sweep, out: Path, client: Any, todo: list[Point], outcomes: dict[str, dict[str, Any]],
                progress: bool = True) -> dict[str, dict[str, Any]]:
     """Run the points ``todo`` of ``sweep`` in ``out/points`` on ``client``'s cluster, beside the
-    ``outcomes`` of those finished before (:func:`finished_outcomes`); the outcome of every point."""
-    from distributed import wait
+    ``outcomes`` of those finished before (:func:`finished_outcomes`); the outcome of every point.
 
+    At most :func:`task_window` points are in flight. Each that finishes is handed over by its
+    done callback (no walk over the others), its result fetched with those of the points that
+    finished beside it, released, and replaced by the next point in the order of ``todo``.
+    """
     outcomes = dict(outcomes)
     failed = sum(o["status"] != "completed" for o in outcomes.values())
     bar = SweepProgress(len(sweep.points), len(outcomes) - failed, failed, progress)
-    futures = {}
-    for point in todo:
-        directory = point.directory(out).resolve()
-        futures[client.submit(run_point, str(directory), point.scene, sweep.discard, sweep.blocks, pure=False,
-                              key=f"sweep-point-{point.name}-{os.urandom(4).hex()}")] = point
-    pending = set(futures)
+    waiting = iter(todo)
+    in_flight: dict[Any, Point] = {}
+    finished: queue.SimpleQueue = queue.SimpleQueue()
+
+    def submit(count: int) -> None:
+        for point in itertools.islice(waiting, max(count, 0)):
+            directory = point.directory(out).resolve()
+            future = client.submit(run_point, str(directory), point.scene, sweep.discard, sweep.blocks, pure=False,
+                                   key=f"sweep-point-{point.name}-{os.urandom(4).hex()}")
+            in_flight[future] = point
+            future.add_done_callback(finished.put)
+
+    window, look = task_window(client), time.monotonic() + REFRESH
+    submit(window)
     try:
-        while pending:
+        while in_flight:
             try:
-                finished, pending = wait(list(pending), timeout=1.0, return_when="FIRST_COMPLETED")
-            except TimeoutError:
-                finished = set()
-            for future in finished:
-                try:
-                    outcome = future.result()
-                except Exception as exc:  # a lost task is that point's failure
-                    outcome = _killed(exc)
-                outcomes[futures[future].name] = outcome
-                bar.finish(outcome["status"])
-            bar.set_running(_running(client, {future.key for future in pending}))
+                batch = [finished.get(timeout=REFRESH)]
+            except queue.Empty:  # none finished for a while: a look at the cluster is due
+                pass
+            else:
+                while not finished.empty():
+                    batch.append(finished.get())
+                for future, outcome in zip(batch, _collect(client, batch), strict=True):
+                    point = in_flight.pop(future)
+                    outcomes[point.name] = outcome
+                    bar.finish(outcome["status"])
+            submit(window - len(in_flight))  # the window may have grown with the workers at the last look
+            if not in_flight or time.monotonic() >= look:
+                window, look = task_window(client), time.monotonic() + REFRESH
+                bar.set_running(_running(client, {future.key for future in in_flight}))
     finally:
         bar.close()
-        for future in pending:
+        for future in in_flight:
             future.cancel()
     return outcomes
