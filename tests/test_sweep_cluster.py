@@ -7,12 +7,15 @@ byte, whether or not its worker was killed; a rerun runs nothing; results.csv eq
 uninterrupted sweep byte for byte.
 
 The executor's bounds, on an in-process cluster and a stub point: the points in flight never
-exceed the window, each finished task is released at once.
+exceed the window, each finished task is released at once. And what a sweep prints: nothing that
+distributed logs while a LocalCluster shuts down, and from `openmm-shell sweep` only one-line
+messages (a point's warnings among them) and the progress bar.
 """
 
 import csv
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -272,3 +275,81 @@ def test_points_in_flight_stay_within_the_window(tmp_path, monkeypatch):
     assert failures == {f"seed={s}": f"stub failure in seed={s}" for s in (7, 14, 21)}
     assert sum(o["status"] == "completed" for o in outcomes.values()) == 297
 
+
+SHUTDOWN = '''import logging
+import distributed
+from openmm_shell.sweep.executor import dask_client
+
+def cut_off(logger, what):
+    try:
+        raise distributed.comm.CommClosedError(what)
+    except OSError:
+        logging.getLogger(logger).exception(what)
+
+class Worker(distributed.WorkerPlugin):
+    def teardown(self, worker):
+        cut_off("distributed.worker", "heartbeat cut off")
+
+class Scheduler(distributed.diagnostics.plugin.SchedulerPlugin):
+    async def close(self):
+        cut_off("distributed.scheduler", "stream cut off")
+
+if __name__ == "__main__":
+    with dask_client(workers=1) as client:
+        client.register_plugin(Worker())
+        client.register_plugin(Scheduler())
+        logging.getLogger("distributed.scheduler").error("during")
+    logging.getLogger("distributed.worker").error("after")
+'''
+
+
+def test_shutdown_logs_nothing(tmp_path):
+    """What the worker and the scheduler log while a LocalCluster shuts down (here an error with its
+    traceback from each, as a heartbeat cut off by the closing scheduler logs) is not shown; what
+    distributed logs before and after is."""
+    script = tmp_path / "shutdown.py"
+    script.write_text(SHUTDOWN)
+    done = subprocess.run([sys.executable, script], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr and "cut off" not in done.stderr
+    assert [line.rsplit(" - ", 1)[1] for line in done.stderr.splitlines() if " - distributed." in line] == [
+        "during", "after"]
+
+
+TINY = """[sweep]
+scene = "nonperiodic"
+seeds = [1, 2]
+[sweep.set]
+"integrator.platform" = "Reference"
+"run.equilibrate" = 1.0
+"run.duration" = 1.0
+"""
+#: What a line (or a part of one between carriage returns) of the sweep command's stderr may be: one
+#: of the command's messages, or tqdm's progress bar (its percentage after the bar's name).
+STDERR_LINE = re.compile(r"openmm-shell: |sweep: +\d+%\|")
+
+
+def test_sweep_command_prints_one_line_messages(tmp_path):
+    """`openmm-shell sweep` on 2 worker processes, 2 points whose equilibration is too short: exit 0,
+    no traceback, and stderr holds only the command's one-line messages and the progress bar; each
+    point's SteadyStateWarning comes back from its worker as one line naming the point and the
+    change its run measured."""
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY)
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "openmm_shell.cli", "sweep", str(path), "--out", str(out),
+                           "--workers", "2"], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr
+    parts = [part.rstrip() for line in done.stderr.split("\n") for part in line.split("\r")]
+    assert [part for part in parts if part and not STDERR_LINE.match(part)] == []
+    expected = []
+    for seed in (1, 2):
+        change = json.loads((out / "points" / f"seed={seed}" / "summary.json").read_text())["steady_state"]
+        expected.append(f"openmm-shell: warning: point seed={seed}: the area had not settled when the equilibration "
+                        f"ended (run.equilibrate = 1): it changed by {change['relative_change']:.2%} over its last 0.5 "
+                        "time units (settled: <= 0.1%); steady_area and A0 are not the steady area: raise "
+                        "run.equilibrate")
+    assert sorted(p for p in parts if p.startswith("openmm-shell: warning: point ")) == expected
+    assert [r["steady_state"] for r in rows(out / "results.csv")] == ["not settled", "not settled"]
+    assert done.stdout.startswith("2 points: 2 completed, 0 failed; ")

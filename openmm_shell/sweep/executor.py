@@ -18,13 +18,15 @@ from __future__ import annotations
 
 import itertools
 import json
+import logging
 import os
 import queue
 import socket
 import sys
 import time
+import warnings
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager, suppress
 from pathlib import Path
 from typing import Any
 
@@ -74,11 +76,22 @@ def run_point(directory: str, scene: dict[str, dict[str, Any]], discard: float, 
 
     A run that fails (a guard trips, the scene cannot start, the disk is full) is an outcome with
     ``status = "failed"`` and a one-line ``reason``, not an exception, so the other points go on.
+    The warnings the point raises (e.g. a :class:`~openmm_shell.run.steady.SteadyStateWarning`)
+    are not shown by the worker: they are the outcome's ``warnings``, ``(category, message)``
+    pairs, which :func:`run_points` raises again (Python records warnings per process: a worker
+    runs one point at a time, one thread, as a sweep's workers do).
     """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        outcome = _run_point(Path(directory), scene, discard, blocks)
+    outcome["warnings"] = [(w.category, str(w.message)) for w in caught]
+    return outcome
+
+
+def _run_point(out: Path, scene: dict[str, dict[str, Any]], discard: float, blocks: int) -> dict[str, Any]:
     from openmm_shell.run.guards import BlowUpError
     from openmm_shell.run.runner import resumed_run, start_run
 
-    out = Path(directory)
     started = time.perf_counter()
     worker = f"{socket.gethostname()}:{os.getpid()}"
     summary = finished_summary(out)
@@ -107,16 +120,52 @@ def run_point(directory: str, scene: dict[str, dict[str, Any]], discard: float, 
 def dask_client(workers: int | None = None, scheduler: str | None = None) -> Iterator[Any]:
     """A ``distributed.Client``: of the cluster at ``scheduler`` (an address or a scheduler file),
     else of a ``LocalCluster`` of ``workers`` single-threaded worker processes (default: one per
-    core); closed on exit."""
+    core); closed on exit, the client first, then the cluster, without distributed's logging of
+    the connections cut on the way (:func:`distributed_silenced`)."""
     from distributed import Client, LocalCluster
 
-    if scheduler is not None:
-        with Client(**scheduler_target(scheduler), timeout="20s") as client:
-            yield client
-        return
-    with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+    stack = ExitStack()
+    try:
+        if scheduler is not None:
+            client = stack.enter_context(Client(**scheduler_target(scheduler), timeout="20s"))
+        else:
+            cluster = stack.enter_context(LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                                       processes=True, dashboard_address=None))
+            client = stack.enter_context(Client(cluster))
         yield client
+        if scheduler is None:  # our workers are about to close: a worker that cannot be reached logs nothing either
+            with suppress(OSError, TimeoutError):
+                client.run(silence_distributed)
+    finally:
+        with distributed_silenced():
+            stack.close()
+
+
+def silence_distributed() -> list[tuple[str, int]]:
+    """Raise distributed's loggers (``distributed`` and those below it with a level of their own)
+    above CRITICAL; their names and levels before, to restore.
+
+    A scheduler and its workers that close log the connections cut on the way as errors, with a
+    traceback (a worker's heartbeat sent as the scheduler closed: ``CommClosedError``); they are
+    expected then, and only then. Run on a worker (``Client.run``) about to close.
+    """
+    below = [name for name, logger in list(logging.getLogger().manager.loggerDict.items())
+             if name.startswith("distributed.") and isinstance(logger, logging.Logger) and logger.level]
+    levels = [(name, logging.getLogger(name).level) for name in ["distributed", *below]]
+    for name, _ in levels:
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+    return levels
+
+
+@contextmanager
+def distributed_silenced() -> Iterator[None]:
+    """distributed's loggers silent inside (:func:`silence_distributed`), as they were after."""
+    levels = silence_distributed()
+    try:
+        yield
+    finally:
+        for name, level in levels:
+            logging.getLogger(name).setLevel(level)
 
 
 def scheduler_target(scheduler: str) -> dict[str, str]:
@@ -174,6 +223,14 @@ class SweepProgress:
             self.running = running
             self._show()
             self.bar.refresh()
+
+    def warn(self, point: str, caught: list[tuple[type[Warning], str]]) -> None:
+        """Raise again in this process, above the bar, the warnings ``caught`` while ``point`` ran
+        (on its worker, :func:`run_point`), each naming the point."""
+        if caught:
+            with tqdm.external_write_mode(file=sys.stderr):
+                for category, message in caught:
+                    warnings.warn(f"point {point}: {message}", category, stacklevel=2)
 
     def close(self) -> None:
         """Close the progress bar."""
@@ -272,6 +329,7 @@ def run_points(sweep: Sweep, out: Path, client: Any, todo: list[Point], outcomes
                     batch.append(finished.get())
                 for future, outcome in zip(batch, _collect(client, batch), strict=True):
                     point = in_flight.pop(future)
+                    bar.warn(point.name, outcome.pop("warnings", []))
                     outcomes[point.name] = outcome
                     bar.finish(outcome["status"])
             submit(window - len(in_flight))  # the window may have grown with the workers at the last look
