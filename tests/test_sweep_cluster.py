@@ -5,11 +5,17 @@ workers through the command line, and a cluster that is not local (a ``dask sche
 Each point must be an ordinary run: its logs equal those of the same scene run directly, byte for
 byte, whether or not its worker was killed; a rerun runs nothing; results.csv equals that of the
 uninterrupted sweep byte for byte.
+
+The executor's bounds, on an in-process cluster and a stub point: the points in flight never
+exceed the window, each finished task is released at once. And what a sweep prints: nothing that
+distributed logs while a LocalCluster shuts down, and from `openmm-shell sweep` only one-line
+messages (a point's warnings among them) and the progress bar.
 """
 
 import csv
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -201,3 +207,149 @@ def test_failed_point_is_recorded_and_others_go_on(loopback_cluster, tmp_path, c
     assert bad["status"] == "failed" and "while equilibrating" in bad["reason"] and "\n" not in bad["reason"]
     assert bad["tau_c"] == "" and float(ok["steady_area"]) > 1.2 * 149.5
     assert "2 points: 1 completed, 1 failed" in capsys.readouterr().out
+
+
+def stub_point(directory, scene, discard, blocks):
+    """A point that ends at once: completed, or raising for seeds 7, 14 and 21 (a task that fails on
+    its worker); it writes nothing."""
+    if Path(directory).name.endswith(("=7", "=14", "=21")):
+        raise RuntimeError(f"stub failure in {Path(directory).name}")
+    return {"status": "completed", "reason": None, "observables": None, "ran": "yes"}
+
+
+def test_points_in_flight_stay_within_the_window(tmp_path, monkeypatch):
+    """300 points of a stub on 2 worker threads: never more than the window (3 per thread) submitted
+    and not yet finished, the window filled, every point submitted once; each finished task released
+    before its point is counted; per point a bounded number of looks at futures (hash, done, status:
+    no walk over all those pending); a task that raises is its point's failure."""
+    from distributed.client import Future
+
+    from openmm_shell.sweep import executor
+
+    path = tmp_path / "stub.toml"
+    path.write_text(f'[sweep]\nscene = "nonperiodic"\nseeds = {list(range(1, 301))}\n')
+    sweep = read_sweep(path)
+    monkeypatch.setattr(executor, "run_point", stub_point)
+    monkeypatch.setattr(executor, "TASKS_PER_THREAD", 3)
+    monkeypatch.setattr(executor, "MIN_TASKS", 1)
+    submitted, finished, released, in_flight = [], [], set(), []
+    looks = {"n": 0}
+    finish, release = executor.SweepProgress.finish, Future.release
+
+    def counting_finish(bar, status):
+        finish(bar, status)
+        finished.append(status)
+        assert len(released) >= len(finished)  # released when fetched, before it is counted
+
+    def counting_release(future):
+        released.add(future.key)
+        release(future)
+
+    def looked(original):
+        def wrapper(*args):
+            looks["n"] += 1
+            return original(*args)
+        return wrapper
+
+    monkeypatch.setattr(executor.SweepProgress, "finish", counting_finish)
+    monkeypatch.setattr(Future, "release", counting_release)
+    for name in ("__hash__", "done"):
+        monkeypatch.setattr(Future, name, looked(getattr(Future, name)))
+    monkeypatch.setattr(Future, "status", property(looked(Future.status.fget)))
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        submit = client.submit
+
+        def counting_submit(*args, **kwargs):
+            future = submit(*args, **kwargs)
+            submitted.append(future.key)
+            in_flight.append(len(submitted) - len(finished))
+            return future
+
+        monkeypatch.setattr(client, "submit", counting_submit)
+        outcomes = executor.run_points(sweep, tmp_path / "out", client, sweep.points, {}, progress=False)
+    assert max(in_flight) == 6 and in_flight[:6] == [1, 2, 3, 4, 5, 6]
+    assert len(submitted) == len(set(submitted)) == 300 and released == set(submitted)
+    assert len(finished) == 300 and looks["n"] <= 12 * 300  # 6 per point here; all at once: 34
+    failures = {name: o["reason"] for name, o in outcomes.items() if o["status"] == "failed"}
+    assert failures == {f"seed={s}": f"stub failure in seed={s}" for s in (7, 14, 21)}
+    assert sum(o["status"] == "completed" for o in outcomes.values()) == 297
+
+
+SHUTDOWN = '''import logging
+import distributed
+from openmm_shell.sweep.executor import dask_client
+
+def cut_off(logger, what):
+    try:
+        raise distributed.comm.CommClosedError(what)
+    except OSError:
+        logging.getLogger(logger).exception(what)
+
+class Worker(distributed.WorkerPlugin):
+    def teardown(self, worker):
+        cut_off("distributed.worker", "heartbeat cut off")
+
+class Scheduler(distributed.diagnostics.plugin.SchedulerPlugin):
+    async def close(self):
+        cut_off("distributed.scheduler", "stream cut off")
+
+if __name__ == "__main__":
+    with dask_client(workers=1) as client:
+        client.register_plugin(Worker())
+        client.register_plugin(Scheduler())
+        logging.getLogger("distributed.scheduler").error("during")
+    logging.getLogger("distributed.worker").error("after")
+'''
+
+
+def test_shutdown_logs_nothing(tmp_path):
+    """What the worker and the scheduler log while a LocalCluster shuts down (here an error with its
+    traceback from each, as a heartbeat cut off by the closing scheduler logs) is not shown; what
+    distributed logs before and after is."""
+    script = tmp_path / "shutdown.py"
+    script.write_text(SHUTDOWN)
+    done = subprocess.run([sys.executable, script], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr and "cut off" not in done.stderr
+    assert [line.rsplit(" - ", 1)[1] for line in done.stderr.splitlines() if " - distributed." in line] == [
+        "during", "after"]
+
+
+TINY = """[sweep]
+scene = "nonperiodic"
+seeds = [1, 2]
+[sweep.set]
+"integrator.platform" = "Reference"
+"run.equilibrate" = 1.0
+"run.duration" = 1.0
+"""
+#: What a line (or a part of one between carriage returns) of the sweep command's stderr may be: one
+#: of the command's messages, or tqdm's progress bar (its percentage after the bar's name).
+STDERR_LINE = re.compile(r"openmm-shell: |sweep: +\d+%\|")
+
+
+def test_sweep_command_prints_one_line_messages(tmp_path):
+    """`openmm-shell sweep` on 2 worker processes, 2 points whose equilibration is too short: exit 0,
+    no traceback, and stderr holds only the command's one-line messages and the progress bar; each
+    point's SteadyStateWarning comes back from its worker as one line naming the point and the
+    change its run measured."""
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY)
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "openmm_shell.cli", "sweep", str(path), "--out", str(out),
+                           "--workers", "2"], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr
+    parts = [part.rstrip() for line in done.stderr.split("\n") for part in line.split("\r")]
+    assert [part for part in parts if part and not STDERR_LINE.match(part)] == []
+    expected = []
+    for seed in (1, 2):
+        change = json.loads((out / "points" / f"seed={seed}" / "summary.json").read_text())["steady_state"]
+        expected.append(f"openmm-shell: warning: point seed={seed}: the area had not settled when the equilibration "
+                        f"ended (run.equilibrate = 1): it changed by {change['relative_change']:.2%} over its last 0.5 "
+                        "time units (settled: <= 0.1%); steady_area and A0 are not the steady area: raise "
+                        "run.equilibrate")
+    assert sorted(p for p in parts if p.startswith("openmm-shell: warning: point ")) == expected
+    assert [r["steady_state"] for r in rows(out / "results.csv")] == ["not settled", "not settled"]
+    assert done.stdout.startswith("2 points: 2 completed, 0 failed; ")
