@@ -18,7 +18,7 @@ from pathlib import Path
 from openmm_shell.model.network import NetworkError
 from openmm_shell.platforms import PLATFORMS
 from openmm_shell.run.guards import BlowUpError
-from openmm_shell.run.options import CommandParser, OptionError
+from openmm_shell.run.options import Checked, CommandParser, OptionError, Text
 from openmm_shell.run.scenes import SceneError, builtin_scenes, load_scene
 
 #: Subcommands that live in their own module: each defines HELP, add_arguments(parser) and
@@ -68,7 +68,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, title="commands", metavar="COMMAND")
     run = sub.add_parser("run", help="run a scene (a TOML path or a built-in name)")
     run.add_argument("scene")
-    run.add_argument("--out", help="output directory (default runs/<scene name>)")
+    run.add_argument("--out", action=Checked, check=Text(), help="output directory (default runs/<scene name>)")
     run.add_argument("--platform", choices=PLATFORMS,
                      help="OpenMM platform (overrides integrator.platform)")
     run.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
@@ -76,7 +76,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--overwrite", action="store_true", help="replace a run already in --out")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     resume = sub.add_parser("resume", help="continue a run from its last checkpoint")
-    resume.add_argument("dir")
+    resume.add_argument("dir", action=Checked, check=Text(), help="the run directory (run's --out)")
     resume.add_argument("--duration", metavar="T",
                         help="extend the run to simulated time T (more than its run.duration): a completed run "
                              "goes on, recorded in scene.toml and summary.json")

@@ -1,6 +1,6 @@
 """Every option of every command is checked before any work (property-based, hypothesis).
 
-For each command (fdt, bench, export, sweep, tradeoff, figures), invocations are drawn from its
+For each command (run, resume, fdt, bench, export, sweep, tradeoff, figures), invocations are drawn from its
 argparse parser: the option names are the parser's own, their values drawn from hostile sets (NaN,
 infinities, negatives, zero, 1e300, 1e12, huge integers, empty and garbage text) and from values
 within the option's limits. Each invocation runs ``openmm_shell.cli.main(argv)`` in-process with
@@ -29,7 +29,7 @@ from openmm_shell.run.options import Checked, Number, Numbers, Text
 from openmm_shell.run.schema import SCHEMA
 from openmm_shell.tools import bench
 
-COMMANDS = ("fdt", "bench", "export", "sweep", "tradeoff", "figures")
+COMMANDS = ("run", "resume", "fdt", "bench", "export", "sweep", "tradeoff", "figures")
 
 
 class WorkStartedError(Exception):
@@ -38,6 +38,8 @@ class WorkStartedError(Exception):
 
 #: The functions where each command's work begins (after every check), patched to raise WorkStartedError.
 ENTRY_POINTS = {
+    "run": ["openmm_shell.run.runner.Run._start"],  # after the scene's checks, the directory's and the lock
+    "resume": ["openmm_shell.run.runner.Run._restore"],  # after the directory's, the identity's and --duration's
     "fdt": ["openmm_shell.tools.fdt.fdt_study"],
     "bench": ["openmm_shell.tools.bench.benchmark", "openmm_shell.tools.bench.workload_main",
               "openmm_shell.tools.bench.profile_report", "openmm_shell.tools.bench_sizes.run",
@@ -199,7 +201,13 @@ def context(command: str, tmp_path, run_dir) -> dict:
                      '"run.duration" = 10.0\n[sweep.vary]\n"pressure.value" = [0.1, 0.2]\n')
     scheduler = tmp_path / "scheduler.json"
     scheduler.write_text('{"address": "tcp://127.0.0.1:8786"}')
-    return {"fdt": dict(positionals=["thermal", "periodic", "pressure-step", "no-such-scene", "", "-1"],
+    return {"run": dict(positionals=["periodic", "thermal", "no-such-scene", str(tmp_path / "missing.toml"), "", "-1"],
+                        required=[], extra={"set": ["run.seed=2", "run.duration=0.001", "integrator.dt=1e-9",
+                                                    "run.replicas=1000000000", "x", "run.duration=nan",
+                                                    "integrator.noise_seed=2147483647", "integrator.temperature=1e3"]}),
+            "resume": dict(positionals=[str(run_dir), str(tmp_path), "no-such-run", ""], required=[],
+                           extra={"duration": ["3.0", "1.0", "1e300", "nan", "-2", "1e9"]}),
+            "fdt": dict(positionals=["thermal", "periodic", "pressure-step", "no-such-scene", "", "-1"],
                         required=["--out", str(tmp_path / "fdt")],
                         extra={"set": ["run.seed=2", "integrator.temperature=0", "integrator.dt=1e-9",
                                        "run.replicas=1", "excitations.mode=\"periodic\"", "x", "run.duration=nan"]}),
@@ -244,7 +252,7 @@ def test_help_states_the_limits_of_every_option(command):
     parser = subparser(command)
     text = "".join(parser.format_help().split())  # argparse wraps lines at spaces and hyphens
     checked = [a for a in parser._actions if isinstance(a, Checked) and not isinstance(a.check, Text)]
-    assert checked or command == "figures"
+    assert checked or command in ("run", "resume", "figures")  # limits: the scene keys' and paths
     for action in checked:
         assert "".join(str(action.check).split()) in text, (action.dest, str(action.check))
 
@@ -300,6 +308,9 @@ def test_a_checked_number_takes_its_limits_and_nothing_else():
     (["bench", "--platforms", "a\nb"], "openmm-shell bench: error: argument --platforms: invalid choice: 'a\\nb' "
                                        "(choose from 'Reference', 'CPU', 'OpenCL', 'CUDA')"),
     (["bench", "--out", "o", "a\nb"], "openmm-shell: error: unrecognized arguments: a b"),
+    (["run", "periodic", "--out", ""],  # the working directory itself
+     "openmm-shell run: error: --out = '': must be a path: not empty, UTF-8 text without NUL"),
+    (["resume", ""], "openmm-shell resume: error: dir = '': must be a path: not empty, UTF-8 text without NUL"),
 ])
 def test_the_attacks_are_refused_while_parsing(argv, message, patched, capsys):
     """The values of the issue (minutes of silent stepping, an OverflowError traceback, a message
