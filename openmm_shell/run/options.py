@@ -35,6 +35,7 @@ class CommandParser(argparse.ArgumentParser):
     usage is left to ``--help``; a value quoted in the message keeps its line breaks escaped)."""
 
     def error(self, message: str) -> NoReturn:
+        """Print ``PROG: error: MESSAGE`` on one line to stderr and exit with status 2."""
         self.exit(2, f"{self.prog}: error: {' '.join(message.splitlines())}\n")
 
 
