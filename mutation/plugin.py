@@ -35,6 +35,7 @@ CPU_BATCH = "platforms/cpu/src/CpuShellBatch.cpp"
 CPU_STEPS = "platforms/cpu/src/CpuShellBatchSteps.cpp"
 COMMON_FORCE = "platforms/common/src/CommonCalcShellForceKernel.cpp"
 NOISE = "openmmapi/include/internal/ShellNoise.h"
+LEAPFROG = "openmmapi/include/internal/ShellLeapfrog.h"
 SPRINGS = "platforms/common/src/kernels/shellSprings.cc"
 PRESSURE = "platforms/common/src/kernels/shellPressure.cc"
 REFERENCE_FORCE = "platforms/reference/src/ReferenceShellForce.cpp"
@@ -97,14 +98,8 @@ MUTANTS: list[tuple[str, str, str, str]] = [
     (REFERENCE_FORCE, "forces[triangleParticles[3*t+2]] += f;", "forces[triangleParticles[3*t+1]] += f;",
      "pressure force on the wrong vertex"),
     # Reference integrator.
-    (REFERENCE_INTEGRATOR, "velocityScale[i] = exp(-friction*dt/masses[i]);",
-     "velocityScale[i] = exp(-friction*dt);", "damping without the mass"),
-    (REFERENCE_INTEGRATOR,
-     "forceScale[i] = exp(-friction*dt/(2*masses[i]))*dt/masses[i];",
-     "forceScale[i] = exp(-friction*dt/masses[i])*dt/masses[i];", "force kick damped over dt instead of dt/2"),
-    (REFERENCE_INTEGRATOR,
-     "forceScale[i] = exp(-friction*dt/(2*masses[i]))*dt/masses[i];",
-     "forceScale[i] = exp(-friction*dt/(2*masses[i]))*dt;", "acceleration without 1/m"),
+    (REFERENCE_INTEGRATOR, "shellLeapfrogScales(friction, dt, masses[i]);",
+     "shellLeapfrogScales(friction, dt, masses[0]);", "every particle damped and kicked with particle 0's mass"),
     (REFERENCE_INTEGRATOR, "if (dt == lastStepSize && friction == lastFriction)",
      "if (friction == lastFriction)", "a new step size keeps the old scales"),
     (REFERENCE_INTEGRATOR, "positions[i] += velocities[i]*dt;",
@@ -162,12 +157,16 @@ MUTANTS: list[tuple[str, str, str, str]] = [
     ("platforms/common/src/kernels/frictionLeapfrog.cc", "pos.z += velocity.z*dt;", "pos.z += velocity.x*dt;",
      "z moved with the x velocity"),
     ("platforms/common/src/CommonIntegrateFrictionLeapfrogStepKernel.cpp",
-     "values[i] = mm_double2(exp(-friction*dt/masses[i]), exp(-friction*dt/(2*masses[i]))*dt/masses[i]);",
-     "values[i] = mm_double2(exp(-friction*dt/masses[0]), exp(-friction*dt/(2*masses[i]))*dt/masses[i]);",
-     "every particle damped with particle 0's mass"),
+     "shellLeapfrogScales(friction, dt, masses[i]);", "shellLeapfrogScales(friction, dt, masses[0]);",
+     "every particle damped and kicked with particle 0's mass"),
     ("platforms/common/src/CommonIntegrateFrictionLeapfrogStepKernel.cpp",
-     "values[i] = mm_double2(exp(-friction*dt/masses[i]), exp(-friction*dt/(2*masses[i]))*dt/masses[i]);",
-     "values[i] = mm_double2(exp(-friction*dt/masses[i]), exp(-friction*dt/(2*masses[i]))*dt);",
+     "values[i] = mm_double2(factors.velocity, factors.force);",
+     "values[i] = mm_double2(factors.velocity, factors.velocity);", "force scaled by the damping factor"),
+    # The leapfrog's factors (ShellLeapfrog.h: every platform's integrator).
+    (LEAPFROG, "{std::exp(-friction*dt/mass), ", "{std::exp(-friction*dt), ", "damping without the mass"),
+    (LEAPFROG, "std::exp(-friction*dt/(2*mass))*dt/mass}", "std::exp(-friction*dt/mass)*dt/mass}",
+     "force kick damped over dt instead of dt/2"),
+    (LEAPFROG, "std::exp(-friction*dt/(2*mass))*dt/mass}", "std::exp(-friction*dt/(2*mass))*dt}",
      "acceleration without 1/m"),
     # Reference integrator: thermal noise.
     (REFERENCE_INTEGRATOR, "thermalNoise[i] *= noiseScale[i/3];", "thermalNoise[i] *= noiseScale[0];",

@@ -15,7 +15,8 @@ namespace OpenMMShell {
 /**
  * This kernel is invoked by FrictionLeapfrogIntegrator to take one time step on a GPU platform
  * (OpenCL, CUDA): one kernel over the particles.  The per-particle factors exp(-zeta dt/m) and
- * exp(-zeta dt/(2m)) dt/m are computed on the host in double precision and uploaded only when dt
+ * exp(-zeta dt/(2m)) dt/m are computed on the host in double precision (shellLeapfrogScales(),
+ * internal/ShellLeapfrog.h, as on Reference and CPU) and uploaded only when dt
  * or the friction changes; the thermal noise's amplitudes likewise when the temperature changes, and
  * its normals are drawn on the device as the host platforms draw them (internal/ShellNoise.h).
  */

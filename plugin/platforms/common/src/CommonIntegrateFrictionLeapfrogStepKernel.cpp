@@ -4,11 +4,11 @@
 
 #include "CommonIntegrateFrictionLeapfrogStepKernel.h"
 #include "ShellCommonKernelSources.h"
+#include "internal/ShellLeapfrog.h"
 #include "internal/ShellNoise.h"
 #include "openmm/common/ContextSelector.h"
 #include "openmm/common/IntegrationUtilities.h"
 #include "openmm/internal/ContextImpl.h"
-#include <cmath>
 #include <map>
 #include <string>
 
@@ -61,8 +61,10 @@ void CommonIntegrateFrictionLeapfrogStepKernel::execute(ContextImpl& /*context*/
     if (dt != lastStepSize || friction != lastFriction) {
         vector<mm_double2> values(cc.getPaddedNumAtoms(), mm_double2(0.0, 0.0));
         for (int i = 0; i < (int) masses.size(); i++)
-            if (masses[i] != 0.0)
-                values[i] = mm_double2(exp(-friction*dt/masses[i]), exp(-friction*dt/(2*masses[i]))*dt/masses[i]);
+            if (masses[i] != 0.0) {
+                const ShellLeapfrogScales factors = shellLeapfrogScales(friction, dt, masses[i]);
+                values[i] = mm_double2(factors.velocity, factors.force);
+            }
         scales.upload(values, true);
         lastStepSize = dt;
         lastFriction = friction;

@@ -41,7 +41,7 @@ protected:
     void drawThermalNoise(uint64_t stepKey);
     OpenMM::ReferencePlatform::PlatformData& data;
     std::vector<double> masses;
-    std::vector<double> velocityScale, forceScale; // exp(-zeta dt/m) and exp(-zeta dt/(2m)) dt/m, per particle
+    std::vector<double> velocityScale, forceScale; // exp(-zeta dt/m) and exp(-zeta dt/(2m)) dt/m, per particle (internal/ShellLeapfrog.h)
     std::vector<double> noiseScale; // sqrt(kT/m (1 - exp(-2 zeta dt/m))), per particle
     const ShellZiggurat* ziggurat = nullptr; // the noise's tables, set by initialize()
     std::vector<double> thermalNoise; // this step's noise, per coordinate

@@ -3,9 +3,9 @@
  * -------------------------------------------------------------------------- */
 
 #include "ReferenceIntegrateFrictionLeapfrogStepKernel.h"
+#include "internal/ShellLeapfrog.h"
 #include "internal/ShellNoise.h"
 #include "openmm/internal/ContextImpl.h"
-#include <cmath>
 
 using namespace OpenMMShell;
 using namespace OpenMM;
@@ -35,8 +35,9 @@ bool ReferenceIntegrateFrictionLeapfrogStepKernel::updateScales(double dt, doubl
     for (int i = 0; i < (int) masses.size(); i++) {
         if (masses[i] == 0.0)
             continue;
-        velocityScale[i] = exp(-friction*dt/masses[i]);
-        forceScale[i] = exp(-friction*dt/(2*masses[i]))*dt/masses[i];
+        const ShellLeapfrogScales scales = shellLeapfrogScales(friction, dt, masses[i]);
+        velocityScale[i] = scales.velocity;
+        forceScale[i] = scales.force;
     }
     lastStepSize = dt;
     lastFriction = friction;

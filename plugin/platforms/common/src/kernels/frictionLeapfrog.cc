@@ -46,7 +46,7 @@ DEVICE mixed shellNoiseNormal(mm_ulong stepKey, mm_ulong index, GLOBAL const mix
  *   v((n+1/2) dt) = exp(-zeta dt/m) v((n-1/2) dt) + exp(-zeta dt/(2m)) dt F(x(n dt))/m,
  *   x((n+1) dt) = x(n dt) + dt v((n+1/2) dt).
  * scales[i] = (exp(-zeta dt/m_i), exp(-zeta dt/(2 m_i)) dt/m_i), computed on the host in double
- * precision; force is OpenMM's 64-bit fixed-point force buffer.  With mixed precision the position
+ * precision (internal/ShellLeapfrog.h); force is OpenMM's 64-bit fixed-point force buffer.  With mixed precision the position
  * is posq + posqCorrection, updated in double precision.  With thermal != 0 the exact
  * Ornstein-Uhlenbeck noise noiseScales[i] xi is added to the velocity after the kick, xi drawn
  * for the particle's original index atomIndex[i] in the step of stepKey.
