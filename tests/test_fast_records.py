@@ -6,22 +6,30 @@ names another):
 - ``area.csv`` of a native run whose rows the plugin recorded in C++ against the rows rebuilt from
   the same states on the host, with the area and pressure the plugin's force computed and applied,
   and the plugin's flags against the host's;
+- the one table of bounds (``GuardBounds``): moving one of its bounds moves the host's flag, the
+  plugin's and the guard's verdict alike;
 - rows written in batches: at every checkpoint the sizes it records are the bytes on disk.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import re
 import types
 
 import numpy as np
+import openmm as mm
 import pytest
 
 from openmm_shell import native
+from openmm_shell.engines import ENGINES
 from openmm_shell.engines.base import Engine
-from openmm_shell.model.network import spring_lengths, triangle_areas
+from openmm_shell.engines.records import GuardBounds, RowRequest, Rows
+from openmm_shell.model.network import fullerene, spring_lengths, triangle_areas
 from openmm_shell.model.windows import ExcitationWindows
 from openmm_shell.run import runner
+from openmm_shell.run.guards import BlowUpError, ShellGuard
 from openmm_shell.run.runner import Run
 from openmm_shell.run.scenes import load_scene
 
@@ -111,7 +119,7 @@ def test_recorder_flags_the_replicas_the_guard_must_check():
     import openmm as mm
 
     from openmm_shell.engines.native import NativeEngine
-    from openmm_shell.engines.records import RowRequest, flagged_replicas
+    from openmm_shell.engines.records import GuardBounds, RowRequest, flagged_replicas
     from openmm_shell.model.geometry import triangle_area_vectors
     from openmm_shell.model.network import fullerene
 
@@ -126,7 +134,7 @@ def test_recorder_flags_the_replicas_the_guard_must_check():
     engine = NativeEngine(network, 5, mm.Platform.getPlatformByName("Reference"))
     engine.set_state(x)
     area = network.total_area(network.positions)
-    request = RowRequest(np.array([60, 3]), np.array([17, 0, 5]), 0.5 * area, 4.0 * area)
+    request = RowRequest(np.array([60, 3]), np.array([17, 0, 5]), GuardBounds(0.5 * area, 4.0 * area))
     rows = engine.row(request)
     vectors = np.stack([triangle_area_vectors(p, network.triangles) for p in x])
     with np.errstate(invalid="ignore"):
@@ -135,6 +143,58 @@ def test_recorder_flags_the_replicas_the_guard_must_check():
     np.testing.assert_array_equal(rows.triangle_areas[0], triangle_areas(x, network.triangles[[60, 3]]))
     np.testing.assert_array_equal(rows.spring_lengths[0], spring_lengths(x, network.springs[[17, 0, 5]]))
     assert rows.steps.tolist() == [0] and len(rows) == 1
+
+
+FULLERENE = fullerene()
+GROUND = FULLERENE.total_area()
+NO_INDICES = np.empty(0, np.int64)
+
+
+def table_engines() -> list[Engine]:
+    """A fullerene at rest at p = 0.1 on Reference: on the per-event engine (flagged on the host by
+    ``flagged_replicas``) and on the native engine (flagged in C++ by the plugin's recorder)."""
+    return [ENGINES[name](FULLERENE, 1, mm.Platform.getPlatformByName("Reference")) for name in ("per-event", "native")]
+
+
+@needs_native
+@pytest.mark.parametrize("bound, value, stop", [
+    ("max_area", 0.99 * GROUND, "step 0 (t = 0): area 149.579 exceeds 148.084 - runaway swelling (Hookean springs"),
+    ("min_area", 1.01 * GROUND, "step 0 (t = 0): area 149.579 below 151.075 - the shell collapsed (positive"),
+    ("min_pressure", 0.2, "step 0 (t = 0): pressure 0.1 < 0.2 at area 149.579 - the area feedback drove it negative"),
+])
+def test_one_table_of_bounds_moves_both_flags_and_the_guard(bound, value, stop):
+    """The guard's table (``ShellGuard.bounds``) is what the rows are flagged by: the fullerene at rest
+    passes the guard and neither engine flags it; with one bound of that table moved past its area
+    or pressure (in the table object the guard and both requests read), the host's flag, the
+    plugin's flag and the guard all move: both rows flag it and the guard stops it with the
+    message of that bound."""
+    guard = ShellGuard(FULLERENE, 0.5 * GROUND, 4.0 * GROUND, 1.0)
+    engines = table_engines()
+
+    def rows(bounds: GuardBounds) -> list[Rows]:
+        return [engine.row(RowRequest(NO_INDICES, NO_INDICES, bounds)) for engine in engines]
+
+    for row, engine in zip(rows(guard.bounds), engines, strict=True):
+        assert row.flagged.tolist() == [[False]]
+        guard(0, 0.0, engine.positions()[0], float(row.areas[0, 0]), float(row.pressures[0, 0]))
+    guard.bounds = dataclasses.replace(guard.bounds, **{bound: value})
+    for row, engine in zip(rows(guard.bounds), engines, strict=True):
+        assert row.flagged.tolist() == [[True]], engine.name
+        with pytest.raises(BlowUpError, match=re.escape(stop)):
+            guard(0, 0.0, engine.positions()[0], float(row.areas[0, 0]), float(row.pressures[0, 0]))
+
+
+@needs_native
+def test_the_plugins_inward_test_is_a_superset_by_the_tables_margin():
+    """The table's inversion margin is the plugin's: a margin beyond any rounding (1e3) flags the
+    fullerene at rest in C++, while the host's exact test and the guard, which have no margin, pass
+    it (the plugin's flag is a superset of the exact checks)."""
+    guard = ShellGuard(FULLERENE, 0.5 * GROUND, 4.0 * GROUND, 1.0)
+    request = RowRequest(NO_INDICES, NO_INDICES, dataclasses.replace(guard.bounds, inversion_margin=1e3))
+    host, plugin = (engine.row(request) for engine in table_engines())
+    assert (host.flagged.tolist(), plugin.flagged.tolist()) == ([[False]], [[True]])
+    guard(0, 0.0, FULLERENE.positions, float(plugin.areas[0, 0]), float(plugin.pressures[0, 0]))
+    assert not guard.tracking
 
 
 def test_checkpoints_record_only_bytes_on_disk(tmp_path, monkeypatch):

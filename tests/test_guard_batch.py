@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from openmm_shell.engines.records import RowRequest, flagged_replicas
+from openmm_shell.engines.records import GuardBounds, RowRequest, flagged_replicas
 from openmm_shell.model.network import fullerene, triangle_area_vectors
 from openmm_shell.run.guards import ShellGuard
 
 NETWORK = fullerene()
-REQUEST = RowRequest(np.empty(0, np.int64), np.empty(0, np.int64), 100.0, 1e6)
+REQUEST = RowRequest(np.empty(0, np.int64), np.empty(0, np.int64), GuardBounds(100.0, 1e6))
 
 
 def state(replicas: int):

@@ -149,24 +149,25 @@ class NativeEngine(Engine):
             def every_replica(indices: np.ndarray, count: int) -> list[int]:
                 return (np.arange(self.replicas)[:, None] * count + indices[None, :]).ravel().tolist()
 
+            bounds = request.bounds
             recorder = native.ShellRecorder(self.force, every_replica(request.triangles, self.network.n_triangles),
-                                            every_replica(request.springs, self.network.n_springs),
-                                            request.min_area, request.max_area)
+                                            every_replica(request.springs, self.network.n_springs), bounds.min_area,
+                                            bounds.max_area, bounds.min_pressure, bounds.inversion_margin)
             self._recorder = (request, recorder)
         return self._recorder[1]
 
     def _rows(self, recorder: Any, request: RowRequest, error: Exception | None = None) -> Rows:
         """The rows ``recorder`` holds, as :class:`Rows` (then forgotten by the recorder)."""
-        values = np.array(recorder.getRows()).reshape(recorder.getNumRows(), recorder.getRowSize())
+        n, r = recorder.getNumRows(), self.replicas
+        rows = Rows(np.array(recorder.getSteps(), np.int64), np.array(recorder.getAreas()).reshape(n, r),
+                    np.array(recorder.getPressures()).reshape(n, r), np.array(recorder.getFlags(), bool).reshape(n, r),
+                    np.array(recorder.getTriangleAreas()).reshape(n, r, len(request.triangles)),
+                    np.array(recorder.getSpringLengths()).reshape(n, r, len(request.springs)), error)
         recorder.clearRows()
         if self.on_device:  # each row downloads the positions, as positions(), and the readout, as areas()
-            self._count_positions(len(values))
-            self._count_readout(len(values))
-        r, kt, ks = self.replicas, len(request.triangles), len(request.springs)
-        logged = values[:, 1 + 3 * r:]
-        return Rows(values[:, 0].astype(np.int64), values[:, 1:1 + r], values[:, 1 + r:1 + 2 * r],
-                    values[:, 1 + 2 * r:1 + 3 * r] != 0, logged[:, :r * kt].reshape(len(values), r, kt),
-                    logged[:, r * kt:].reshape(len(values), r, ks), error)
+            self._count_positions(n)
+            self._count_readout(n)
+        return rows
 
     def row(self, request: RowRequest) -> Rows:
         """One row of the current state, recorded by the plugin (one force evaluation)."""
@@ -178,7 +179,8 @@ class NativeEngine(Engine):
     def advance(self, n_steps: int, interval: int, request: RowRequest) -> Rows:
         """As :meth:`Engine.advance`, with the steps and the rows taken in C++ by the plugin's
         ShellRecorder (one call), which flags a replica as :func:`~openmm_shell.engines.records.flagged_replicas`
-        does or more often (a triangle within 1e-8 of edge-on counts as inverted)."""
+        does or more often (a triangle within the bounds' ``inversion_margin`` of edge-on counts as
+        inverted)."""
         recorder = self._recorder_for(request)
         try:
             self.step_count += recorder.step(self.context, self.integrator, int(n_steps), int(interval))

@@ -1,15 +1,19 @@
 """The rows an engine records for a run's log: what a row holds (:class:`RowRequest`), a batch of
-rows (:class:`Rows`), the flag that sends a replica's row to the run's full checks, and the one
-text format of a row of ``area.csv`` (:func:`log_header`, :func:`log_row`), which the run's log and
+rows (:class:`Rows`), the one table of bounds a row is checked against (:class:`GuardBounds`), the
+flag that sends a replica's row to the run's full checks, and the one text format of a row of
+``area.csv`` (:func:`log_header`, :func:`log_row`), which the run's log and
 :class:`~openmm_shell.engines.reporters.AreaReporter` both write.
 
 An engine records rows while it steps (:meth:`~openmm_shell.engines.base.Engine.advance`): each
 replica's area and pressure as its force applied them, the areas of chosen triangles and the
 lengths of chosen springs. A replica is *flagged* in a row when the run's guard
 (:class:`~openmm_shell.run.guards.ShellGuard`) might not pass it unchanged: a position, the area or
-the pressure not finite, a negative pressure, the area outside the guard's bounds, or a triangle
-that points inward. The engine stops after the first row with a flagged replica, so that the run
-can check that row in full with the engine at its positions; every other row is written as it is.
+the pressure not finite, a pressure below the bounds' (a negative one), the area outside the
+bounds, or a triangle that points inward. The engine stops after the first row with a flagged
+replica, so that the run can check that row in full with the engine at its positions; every other
+row is written as it is. The host engines flag with :func:`flagged_replicas`, the native one in C++
+(the plugin's ``ShellRecorder``, handed the same :class:`GuardBounds`), and the guard tests
+exactly: all three read that one table.
 """
 
 from __future__ import annotations
@@ -23,8 +27,55 @@ from openmm_shell.model.geometry import inverted_triangles
 
 
 @dataclass(frozen=True)
+class GuardBounds:
+    """The one table of what a logged configuration is checked against: the host engines' flag
+    (:func:`flagged_replicas`), the native engine's (the plugin's ``ShellRecorder``, handed these
+    values) and the guard's exact test (:class:`~openmm_shell.run.guards.ShellGuard`) all read it,
+    the checks through its methods. A configuration passes when its positions and its area are
+    finite, its pressure is at least ``min_pressure``, its area lies in [min_area, max_area] and no
+    triangle stays inverted too long (the guard's own time bound).
+
+    Every method takes arrays of any number of configurations (or one) and answers for each.
+
+    Attributes
+    ----------
+    min_area, max_area : float
+        Bounds of the total area, length^2.
+    min_pressure : float
+        The lowest pressure that passes, energy / length^3 (0: a negative pressure fails).
+    inversion_margin : float
+        The relative margin of the plugin's inward test: it flags a triangle within that margin of
+        edge-on (n . (r_a - o) <= margin |a_i n_i|_1 (|r_a|_1 + |o|_1)), which makes its flag a
+        superset of the exact test n . (r_a - o) < 0 of the host
+        (:func:`~openmm_shell.model.geometry.inverted_triangles`) whatever the order in which it sums
+        the centroid o.
+    """
+
+    min_area: float
+    max_area: float
+    min_pressure: float = 0.0
+    inversion_margin: float = 1e-8
+
+    def diverged(self, positions: np.ndarray, areas: np.ndarray | float) -> np.ndarray:
+        """Configurations with a position or the area not finite: positions (..., N, 3), areas (...)."""
+        return ~np.isfinite(positions).all(axis=(-2, -1)) | ~np.isfinite(areas)
+
+    def below_pressure(self, pressures: np.ndarray | float) -> np.ndarray:
+        """Configurations whose pressure is below :attr:`min_pressure` (a NaN is not)."""
+        return np.less(pressures, self.min_pressure)
+
+    def swollen(self, areas: np.ndarray | float) -> np.ndarray:
+        """Configurations whose area exceeds :attr:`max_area` (a NaN does not)."""
+        return np.greater(areas, self.max_area)
+
+    def collapsed(self, areas: np.ndarray | float) -> np.ndarray:
+        """Configurations whose area is below :attr:`min_area` (a NaN is not)."""
+        return np.less(areas, self.min_area)
+
+
+@dataclass(frozen=True)
 class RowRequest:
-    """What a logged row holds beside each replica's area and pressure, and the area bounds that flag it.
+    """What a logged row holds beside each replica's area and pressure, and the bounds that flag it.
 
     Attributes
     ----------
@@ -32,14 +83,13 @@ class RowRequest:
         The network's triangles whose areas a row holds.
     springs : (ks,) int64 array
         The network's springs whose lengths a row holds.
-    min_area, max_area : float
-        A replica whose area lies outside [min_area, max_area] is flagged, length^2.
+    bounds : GuardBounds
+        The run's guard's bounds, which flag a replica (:func:`flagged_replicas`).
     """
 
     triangles: np.ndarray
     springs: np.ndarray
-    min_area: float
-    max_area: float
+    bounds: GuardBounds
 
 
 @dataclass(frozen=True)
@@ -94,7 +144,8 @@ class Rows:
 def flagged_replicas(positions: np.ndarray, area_vectors: np.ndarray, areas: np.ndarray, pressures: np.ndarray,
                      request: RowRequest, triangles: np.ndarray) -> np.ndarray:
     """Which replicas a row flags (see the module's docstring), found for all replicas at once with the
-    guard's own arithmetic (:func:`~openmm_shell.model.geometry.inverted_triangles`).
+    guard's own criteria (the request's :class:`GuardBounds` and
+    :func:`~openmm_shell.model.geometry.inverted_triangles`), and a pressure that is not finite.
 
     Parameters
     ----------
@@ -102,7 +153,7 @@ def flagged_replicas(positions: np.ndarray, area_vectors: np.ndarray, areas: np.
     area_vectors : (R, T, 3) float64 array, the outward a_i n_i of each triangle, length^2
     areas, pressures : (R,) float64 arrays, length^2 and energy / length^3
     request : RowRequest
-        Its area bounds.
+        Its bounds.
     triangles : (T, 3) int array
         The network's triangles.
 
@@ -110,8 +161,9 @@ def flagged_replicas(positions: np.ndarray, area_vectors: np.ndarray, areas: np.
     -------
     (R,) bool array
     """
-    flagged = ~np.isfinite(positions).all(axis=(1, 2)) | ~np.isfinite(areas) | ~np.isfinite(pressures)
-    flagged |= (pressures < 0) | (areas > request.max_area) | (areas < request.min_area)
+    bounds = request.bounds
+    flagged = bounds.diverged(positions, areas) | ~np.isfinite(pressures) | bounds.below_pressure(pressures)
+    flagged |= bounds.swollen(areas) | bounds.collapsed(areas)
     return flagged | inverted_triangles(positions, area_vectors, triangles).any(axis=1)
 
 

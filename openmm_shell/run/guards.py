@@ -9,6 +9,7 @@ from contextlib import contextmanager
 import numpy as np
 import openmm as mm
 
+from openmm_shell.engines.records import GuardBounds
 from openmm_shell.model.geometry import inverted_triangles
 from openmm_shell.model.network import ShellNetwork, spring_lengths, triangle_area_vectors
 
@@ -63,10 +64,17 @@ class ShellGuard:
         Bounds of the total area (length^2).
     max_inverted_time : float
         Longest time a triangle may stay inverted (normal toward the shell's centroid).
+
+    Attributes
+    ----------
+    bounds : GuardBounds
+        The table the checks read (the area bounds, the lowest pressure), which a run also hands to
+        its engine's rows (:class:`~openmm_shell.engines.records.RowRequest`), so that the engine
+        flags a row by the same bounds.
     """
 
     def __init__(self, network: ShellNetwork, min_area: float, max_area: float, max_inverted_time: float) -> None:
-        self.network, self.min_area, self.max_area = network, min_area, max_area
+        self.network, self.bounds = network, GuardBounds(min_area, max_area)
         self.max_inverted_time = max_inverted_time
         self.inverted_since = np.full(network.n_triangles, np.nan)
         self.tracking = False  # some triangle is inverted now
@@ -88,25 +96,25 @@ class ShellGuard:
                  pressure: float | None = None, area_vectors: np.ndarray | None = None) -> None:
         """Check one configuration: ``positions`` (N, 3), its total ``area``, the ``pressure``
         acting on it and, when the caller has them, its (T, 3) ``area_vectors``."""
-        where = f"step {step} (t = {time_:g})"
-        if not (np.all(np.isfinite(positions)) and np.isfinite(area)):
+        where, bounds = f"step {step} (t = {time_:g})", self.bounds
+        if bounds.diverged(positions, area):
             raise diverged(step, time_)
-        if pressure is not None and pressure < 0:
-            raise BlowUpError(f"{where}: pressure {pressure:.6g} < 0 at area {area:.6g} - the area feedback drove "
-                              "it negative (positive feedback below A = 2 A0 - Amax, negative above Amax) and the "
-                              "shell collapses; raise pressure.Amax or check pressure.A0")
-        if area > self.max_area:
+        if pressure is not None and bounds.below_pressure(pressure):
+            raise BlowUpError(f"{where}: pressure {pressure:.6g} < {bounds.min_pressure:g} at area {area:.6g} - the "
+                              "area feedback drove it negative (positive feedback below A = 2 A0 - Amax, negative "
+                              "above Amax) and the shell collapses; raise pressure.Amax or check pressure.A0")
+        if bounds.swollen(area):
             stretch = spring_lengths(positions, self.network.springs) / self.network.rest_lengths
             worst = int(np.argmax(stretch))
             if stretch[worst] > self.LOCAL_STRETCH * np.median(stretch):
-                raise BlowUpError(f"{where}: area {area:.6g} exceeds {self.max_area:.6g} with spring {worst} "
+                raise BlowUpError(f"{where}: area {area:.6g} exceeds {bounds.max_area:.6g} with spring {worst} "
                                   f"{stretch[worst] / np.median(stretch):.3g} x the median stretch - the integration "
                                   "diverged locally; lower integrator.dt (stiff excited springs need a smaller step)")
-            raise BlowUpError(f"{where}: area {area:.6g} exceeds {self.max_area:.6g} - runaway swelling "
+            raise BlowUpError(f"{where}: area {area:.6g} exceeds {bounds.max_area:.6g} - runaway swelling "
                               "(Hookean springs or too high a pressure); use model.spring_law = \"cubic\", lower "
                               "pressure.value, or raise guards.max_area_factor")
-        if area < self.min_area:
-            raise BlowUpError(f"{where}: area {area:.6g} below {self.min_area:.6g} - the shell collapsed "
+        if bounds.collapsed(area):
+            raise BlowUpError(f"{where}: area {area:.6g} below {bounds.min_area:.6g} - the shell collapsed "
                               "(positive feedback drove p toward 0?); raise pressure.Amax, check pressure.A0, "
                               "or lower guards.min_area_factor")
         normals = triangle_area_vectors(positions, self.network.triangles) if area_vectors is None else area_vectors

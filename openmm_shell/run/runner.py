@@ -272,7 +272,7 @@ class Run:
         events = None if self.scene["excitations"]["mode"] == "none" else merged_events(self.timelines)
         pick = logged_indices(self.scene, self.network)
         self.log = RunLog(self.out, self.network, self.replicas, self.dt, pick, self.guards, events, resume)
-        self.request = RowRequest(pick["triangles"], pick["springs"], self.guards[0].min_area, self.guards[0].max_area)
+        self.request = RowRequest(pick["triangles"], pick["springs"], self.guards[0].bounds)
         trajectory = self.scene["output"]["trajectory_interval"]
         self.frame_interval = steps_of(trajectory, self.dt) if trajectory > 0 else 0
         if self.frame_interval:

@@ -164,7 +164,7 @@ def native_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
     guard, none = default_guard(setup.network), np.empty(0, np.int64)
     log = RunLog(Path(tempfile.mkdtemp(dir=setup.log_dir)), setup.network, 1, setup.dt,
                  {"triangles": none, "springs": none}, [guard], None)
-    request = RowRequest(none, none, guard.min_area, guard.max_area)
+    request = RowRequest(none, none, guard.bounds)
 
     def step(n: int) -> None:  # as the run loop: the engine stops after a flagged row, one row at a time while tracking
         end, interval = engine.step_count + n, setup.log_interval

@@ -47,6 +47,19 @@ import openmm
         PyTuple_SET_ITEM($result, i, PyFloat_FromDouble($1[i]));
 }
 
+/* std::vector<long long> and std::vector<bool> returned by value (the recorder's steps and flags) -> tuples
+   of ints and of bools. */
+%typemap(out) std::vector<long long> {
+    $result = PyTuple_New($1.size());
+    for (size_t i = 0; i < $1.size(); i++)
+        PyTuple_SET_ITEM($result, i, PyLong_FromLongLong($1[i]));
+}
+%typemap(out) std::vector<bool> {
+    $result = PyTuple_New($1.size());
+    for (size_t i = 0; i < $1.size(); i++)
+        PyTuple_SET_ITEM($result, i, PyBool_FromLong($1[i]));
+}
+
 /* A sequence of Python ints -> const std::vector<int>& (the recorder's triangles and springs). */
 %typemap(in) const std::vector<int>& (std::vector<int> values) {
     PyObject* sequence = PySequence_Fast($input, "expected a sequence of integers");
@@ -261,6 +274,8 @@ CAST_VIEW(OpenMMShell::FrictionLeapfrogIntegrator)
 %typemap(doctype) OpenMM::Force& "openmm.Force";
 %typemap(doctype) OpenMM::Integrator& "openmm.Integrator";
 %typemap(doctype) std::vector<double> "tuple of float";
+%typemap(doctype) std::vector<long long> "tuple of int";
+%typemap(doctype) std::vector<bool> "tuple of bool";
 %apply int& OUTPUT {int& gain, int& shell, int& particle1, int& particle2, int& particle3, int& spring};
 %apply double& OUTPUT {double& p0, double& A0, double& Amax, double& stiffness, double& restLength};
 %apply long long& OUTPUT {long long& onStep, long long& offStep};

@@ -27,6 +27,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <string>
@@ -474,8 +475,10 @@ inline void testThermalNoise(Platform& platform, const Properties& properties, d
 
 /** A ShellRecorder's rows: taken at the multiples of the interval while stepping, each shell's area and
  * pressure as the force reports them, the chosen triangles' areas and springs' lengths from the positions
- * (to the bit, as NumPy computes them), and the flags: a shell with a vertex pushed through its centre
- * (inverted triangles) or beyond the area bounds is flagged, and step() stops after that row. */
+ * (to the bit, as NumPy computes them), each by its getter and packed by getRows(), and the flags: a shell
+ * with a vertex pushed through its centre (inverted triangles) or beyond the area bounds is flagged, and
+ * step() stops after that row; a pressure bound above the pressures, or an inversion margin beyond any
+ * rounding, flags every shell; bounds that are NaN, or a negative margin, are refused. */
 inline void testRecorder(Platform& platform, const Properties& properties, double /*tolerance*/) {
     System system;
     ShellForce* force = new ShellForce();
@@ -492,13 +495,27 @@ inline void testRecorder(Platform& platform, const Properties& properties, doubl
     ASSERT_EQUAL(1+3*3+3+2, recorder.getRowSize());
     ASSERT_EQUAL(25, recorder.step(context, integrator, 25, 10));
     ASSERT_EQUAL(2, recorder.getNumRows());
+    ASSERT(recorder.getSteps() == vector<long long>({10, 20}));
+    ASSERT_EQUAL(6, (int) recorder.getAreas().size());
+    ASSERT_EQUAL(6, (int) recorder.getFlags().size());
+    ASSERT_EQUAL(6, (int) recorder.getTriangleAreas().size());
+    ASSERT_EQUAL(4, (int) recorder.getSpringLengths().size());
+    ASSERT_EQUAL(2*recorder.getRowSize(), (int) recorder.getRows().size());
     recorder.clearRows();
+    ASSERT_EQUAL(0, recorder.getNumRows());
+    ASSERT(recorder.getAreas().empty() && recorder.getRows().empty());
     ASSERT_EQUAL(5, recorder.step(context, integrator, 5, 10));  // to step 30: one row
-    vector<double> row = recorder.getRows();
+    ASSERT(recorder.getSteps() == vector<long long>({30}));
+    const vector<double> row = recorder.getRows(), rowAreas = recorder.getAreas(), rowPressures = recorder.getPressures();
+    const vector<double> triangleAreas = recorder.getTriangleAreas(), springLengths = recorder.getSpringLengths();
+    const vector<bool> flags = recorder.getFlags();
     ASSERT_EQUAL(30.0, row[0]);
     const vector<Vec3> x = context.getState(State::Positions).getPositions();
     const vector<double> areas = force->getShellAreas(context), pressures = force->getShellPressures(context);
     for (int s = 0; s < 3; s++) {
+        ASSERT_EQUAL(areas[s], rowAreas[s]);
+        ASSERT_EQUAL(pressures[s], rowPressures[s]);
+        ASSERT(!flags[s]);
         ASSERT_EQUAL(areas[s], row[1+s]);
         ASSERT_EQUAL(pressures[s], row[4+s]);
         ASSERT_EQUAL(0.0, row[7+s]);
@@ -508,14 +525,36 @@ inline void testRecorder(Platform& platform, const Properties& properties, doubl
         force->getTriangleParameters(triangles[i], shell, a, b, c);
         const Vec3 u = x[b]-x[a], v = x[c]-x[a];
         const Vec3 n(0.5*(u[1]*v[2]-u[2]*v[1]), 0.5*(u[2]*v[0]-u[0]*v[2]), 0.5*(u[0]*v[1]-u[1]*v[0]));
-        ASSERT_EQUAL(std::sqrt((n[0]*n[0]+n[1]*n[1])+n[2]*n[2]), row[10+i]);
+        ASSERT_EQUAL(std::sqrt((n[0]*n[0]+n[1]*n[1])+n[2]*n[2]), triangleAreas[i]);
+        ASSERT_EQUAL(triangleAreas[i], row[10+i]);
     }
     for (int i = 0; i < 2; i++) {
         int a, b;
         double stiffness, restLength;
         force->getSpringParameters(springs[i], a, b, stiffness, restLength);
         const Vec3 d = x[a]-x[b];
-        ASSERT_EQUAL(std::sqrt((d[0]*d[0]+d[1]*d[1])+d[2]*d[2]), row[13+i]);
+        ASSERT_EQUAL(std::sqrt((d[0]*d[0]+d[1]*d[1])+d[2]*d[2]), springLengths[i]);
+        ASSERT_EQUAL(springLengths[i], row[13+i]);
+    }
+    const double lowest = *std::min_element(pressures.begin(), pressures.end());
+    ShellRecorder pressureBound(*force, {}, {}, 1.0, 100.0, lowest), atPressure(*force, {}, {}, 1.0, 100.0, lowest*(1+1e-12));
+    ASSERT(!pressureBound.record(context));
+    ASSERT(atPressure.record(context));  // the shell of the lowest pressure, alone
+    ASSERT(atPressure.getFlags() == vector<bool>({pressures[0] == lowest, pressures[1] == lowest, pressures[2] == lowest}));
+    ShellRecorder wide(*force, {}, {}, 1.0, 100.0, 0.0, 1e3);
+    ASSERT(wide.record(context));
+    ASSERT(wide.getFlags() == vector<bool>({true, true, true}));
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (const auto& bounds : vector<vector<double>>({{nan, 100.0, 0.0, 1e-8}, {1.0, 100.0, nan, 1e-8}, {1.0, 100.0, 0.0, -1e-8},
+                                                     {1.0, 100.0, 0.0, nan}, {100.0, 1.0, 0.0, 1e-8}})) {
+        bool refused = false;
+        try {
+            ShellRecorder(*force, {}, {}, bounds[0], bounds[1], bounds[2], bounds[3]);
+        }
+        catch (const OpenMMException&) {
+            refused = true;
+        }
+        ASSERT(refused);
     }
     vector<Vec3> folded = x;
     folded[N] = folded[N]*(-0.5)+Vec3(10.0, 0, 0)*1.5;  // shell 1's first vertex through its centre (shell 1 sits at x = 10)
@@ -524,10 +563,10 @@ inline void testRecorder(Platform& platform, const Properties& properties, doubl
     context.setPositions(folded);
     recorder.clearRows();
     ASSERT_EQUAL(1, recorder.step(context, integrator, 15, 1));  // stops after the first, flagged, row
-    row = recorder.getRows();
-    ASSERT_EQUAL(0.0, row[7]);
-    ASSERT_EQUAL(1.0, row[8]);
-    ASSERT_EQUAL(1.0, row[9]);
+    ASSERT(recorder.getFlags() == vector<bool>({false, true, true}));
+    ASSERT_EQUAL(0.0, recorder.getRows()[7]);
+    ASSERT_EQUAL(1.0, recorder.getRows()[8]);
+    ASSERT_EQUAL(1.0, recorder.getRows()[9]);
     ASSERT(recorder.record(context));
     ASSERT_EQUAL(2, recorder.getNumRows());
 }

@@ -38,11 +38,15 @@ inline double norm1(const Vec3& x) {
 } // namespace
 
 ShellRecorder::ShellRecorder(const ShellForce& force, const vector<int>& triangles, const vector<int>& springs,
-                             double minArea, double maxArea) : force(force), numShells(force.getNumShells()),
-                             minArea(minArea), maxArea(maxArea) {
+                             double minArea, double maxArea, double minPressure, double inversionMargin) :
+                             force(force), numShells(force.getNumShells()), minArea(minArea), maxArea(maxArea),
+                             minPressure(minPressure),
+                             inversionMargin(checkValue(inversionMargin, Sign::NonNegative, "ShellRecorder", "inversionMargin")) {
     if (std::isnan(minArea) || std::isnan(maxArea) || minArea > maxArea)
         throw OpenMMException("ShellRecorder: minArea and maxArea must not be NaN, with minArea <= maxArea, not "+
                               formatValue(minArea)+" and "+formatValue(maxArea));
+    if (std::isnan(minPressure))
+        throw OpenMMException("ShellRecorder: minPressure must not be NaN");
     for (int t : triangles) {
         if (t < 0 || t >= force.getNumTriangles())
             throw OpenMMException("ShellRecorder: triangle "+to_string(t)+" is not one of the force's "+
@@ -71,15 +75,15 @@ bool ShellRecorder::record(Context& context) {
     const ShellLayout& layout = force.getLayout(context); // the shells' particles and triangles, as the kernels read them
     const State state = context.getState(State::Positions | State::Energy);
     const vector<Vec3>& x = state.getPositions();
-    const vector<double> areas = force.getShellAreas(context);
-    const vector<double> pressures = force.getShellPressures(context);
-    rows.push_back((double) context.getStepCount());
-    rows.insert(rows.end(), areas.begin(), areas.end());
-    rows.insert(rows.end(), pressures.begin(), pressures.end());
+    const vector<double> rowAreas = force.getShellAreas(context);
+    const vector<double> rowPressures = force.getShellPressures(context);
+    steps.push_back(context.getStepCount());
+    areas.insert(areas.end(), rowAreas.begin(), rowAreas.end());
+    pressures.insert(pressures.end(), rowPressures.begin(), rowPressures.end());
     bool anyFlagged = false;
     for (int shell = 0; shell < numShells; shell++) {
-        bool flagged = !(std::isfinite(areas[shell]) && std::isfinite(pressures[shell])) || pressures[shell] < 0 ||
-                       areas[shell] < minArea || areas[shell] > maxArea;
+        bool flagged = !(std::isfinite(rowAreas[shell]) && std::isfinite(rowPressures[shell])) ||
+                       rowPressures[shell] < minPressure || rowAreas[shell] < minArea || rowAreas[shell] > maxArea;
         Vec3 center;
         for (int i = layout.shellParticleStart[shell]; i < layout.shellParticleStart[shell+1]; i++) {
             const Vec3& r = x[layout.shellParticles[i]];
@@ -92,18 +96,18 @@ bool ShellRecorder::record(Context& context) {
         for (int t = layout.shellTriangleStart[shell]; t < layout.shellTriangleStart[shell+1] && !flagged; t++) {
             const int* p = &layout.triangleParticles[3*t];
             const Vec3 vector = areaVector(x[p[0]], x[p[1]], x[p[2]]);
-            const double margin = 1e-8*norm1(vector)*(norm1(x[p[0]])+norm1(center));
+            const double margin = inversionMargin*norm1(vector)*(norm1(x[p[0]])+norm1(center));
             flagged = !(vector.dot(x[p[0]]-center) > margin);
         }
-        rows.push_back(flagged ? 1.0 : 0.0);
+        flags.push_back(flagged);
         anyFlagged |= flagged;
     }
     for (size_t t = 0; t < loggedTriangleParticles.size(); t += 3) {
         const int* p = &loggedTriangleParticles[t];
-        rows.push_back(norm3(areaVector(x[p[0]], x[p[1]], x[p[2]])));
+        triangleAreas.push_back(norm3(areaVector(x[p[0]], x[p[1]], x[p[2]])));
     }
     for (size_t s = 0; s < loggedSpringParticles.size(); s += 2)
-        rows.push_back(norm3(x[loggedSpringParticles[s]]-x[loggedSpringParticles[s+1]]));
+        springLengths.push_back(norm3(x[loggedSpringParticles[s]]-x[loggedSpringParticles[s+1]]));
     return anyFlagged;
 }
 
@@ -125,13 +129,55 @@ int ShellRecorder::step(Context& context, Integrator& integrator, int steps, int
 }
 
 int ShellRecorder::getNumRows() const {
-    return (int) (rows.size()/getRowSize());
+    return (int) steps.size();
+}
+
+vector<long long> ShellRecorder::getSteps() const {
+    return steps;
+}
+
+vector<double> ShellRecorder::getAreas() const {
+    return areas;
+}
+
+vector<double> ShellRecorder::getPressures() const {
+    return pressures;
+}
+
+vector<bool> ShellRecorder::getFlags() const {
+    return flags;
+}
+
+vector<double> ShellRecorder::getTriangleAreas() const {
+    return triangleAreas;
+}
+
+vector<double> ShellRecorder::getSpringLengths() const {
+    return springLengths;
 }
 
 vector<double> ShellRecorder::getRows() const {
+    const size_t triangles = loggedTriangleParticles.size()/3, springs = loggedSpringParticles.size()/2;
+    vector<double> rows;
+    rows.reserve(steps.size()*getRowSize());
+    for (size_t row = 0; row < steps.size(); row++) {
+        const size_t shells = row*numShells;
+        rows.push_back((double) steps[row]);
+        rows.insert(rows.end(), areas.begin()+shells, areas.begin()+shells+numShells);
+        rows.insert(rows.end(), pressures.begin()+shells, pressures.begin()+shells+numShells);
+        for (int shell = 0; shell < numShells; shell++)
+            rows.push_back(flags[shells+shell] ? 1.0 : 0.0);
+        rows.insert(rows.end(), triangleAreas.begin()+row*triangles, triangleAreas.begin()+(row+1)*triangles);
+        rows.insert(rows.end(), springLengths.begin()+row*springs, springLengths.begin()+(row+1)*springs);
+    }
     return rows;
 }
 
 void ShellRecorder::clearRows() {
-    rows.clear();
+    steps.clear();
+    areas.clear();
+    pressures.clear();
+    flags.clear();
+    triangleAreas.clear();
+    springLengths.clear();
 }
