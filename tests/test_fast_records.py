@@ -8,6 +8,8 @@ names another):
   and the plugin's flags against the host's;
 - the one table of bounds (``GuardBounds``): moving one of its bounds moves the host's flag, the
   plugin's and the guard's verdict alike;
+- a study's hook on ``Engine.advance``, one row at a time, against the rows of the run's log, and
+  its rows counted from an origin off the run's grid;
 - rows written in batches: at every checkpoint the sizes it records are the bytes on disk.
 """
 
@@ -25,10 +27,11 @@ import pytest
 from openmm_shell import native
 from openmm_shell.engines import ENGINES
 from openmm_shell.engines.base import Engine
-from openmm_shell.engines.records import GuardBounds, RowRequest, Rows
+from openmm_shell.engines.records import GuardBounds, RowRequest, Rows, log_row
 from openmm_shell.model.network import fullerene, spring_lengths, triangle_areas
 from openmm_shell.model.windows import ExcitationWindows
 from openmm_shell.run import runner
+from openmm_shell.run.build import steps_of
 from openmm_shell.run.guards import BlowUpError, ShellGuard
 from openmm_shell.run.runner import Run
 from openmm_shell.run.scenes import load_scene
@@ -195,6 +198,59 @@ def test_the_plugins_inward_test_is_a_superset_by_the_tables_margin():
     assert (host.flagged.tolist(), plugin.flagged.tolist()) == ([[False]], [[True]])
     guard(0, 0.0, FULLERENE.positions, float(plugin.areas[0, 0]), float(plugin.pressures[0, 0]))
     assert not guard.tracking
+
+
+@pytest.mark.filterwarnings("ignore::openmm_shell.run.steady.SteadyStateWarning")
+@pytest.mark.parametrize("engine", ["windowed", pytest.param("native", marks=needs_native)])
+def test_a_studys_hook_sees_exactly_the_rows_the_run_log_gets(tmp_path, engine):
+    """Stiff excitations (K_ex = 30) fold triangles for a while in many rows of R = 2 shells: the run
+    of the scene stops its engine at each of those flagged rows to check it in full; a study's hook
+    on :meth:`Engine.advance` of the same scene's engine is called at every row with the engine at
+    that row's step and state and goes on. The rows it sees, formatted as the log formats them
+    (``log_row``, n_excited from the windows), are the lines of the run's ``area.csv`` after t = 0
+    byte for byte, flagged rows included, and advance returns the same rows."""
+    scene = load_scene("nonperiodic", ['integrator.platform="Reference"', f'integrator.engine="{engine}"',
+                                       "run.replicas=2", "run.equilibrate=5.0", "run.duration=20.0",
+                                       "output.interval=0.1", "run.seed=3", "excitations.stiffness=30.0",
+                                       "output.springs=[0, 17]", "output.triangles=[3, 60]"])
+    Run.start(scene, tmp_path / "run", progress=False).run()
+    study = Run.start(scene, tmp_path / "study", progress=False)
+    seen, lines = [], []
+
+    def hook(at: Engine, row: Rows | None) -> None:
+        assert at.step_count == row.steps[0] and at.areas().tolist() == row.areas[0].tolist()
+        seen.append(row)
+        excited = at.n_excited(row.steps)[0].tolist()
+        values = np.concatenate([row.areas[0, :, None], row.pressures[0, :, None], row.triangle_areas[0],
+                                 row.spring_lengths[0]], axis=1).tolist()
+        lines.extend(log_row(float(row.steps[0] * study.dt), r, values[r], excited[r]) for r in range(2))
+
+    rows = study.engine.advance(study.total_steps, steps_of(0.1, study.dt), study.request, hook)
+    written = (tmp_path / "run" / "area.csv").read_text().splitlines(keepends=True)
+    assert written[1].startswith("0.0,0,") and written[2].startswith("0.0,1,")
+    assert len(seen) == 200 and lines == written[3:]
+    assert rows.flagged.any(axis=1).sum() > 10  # rows where the run's engine stopped
+    for name in ("steps", "areas", "pressures", "flagged", "triangle_areas", "spring_lengths"):
+        np.testing.assert_array_equal(getattr(rows, name), np.concatenate([getattr(r, name) for r in seen]))
+
+
+@pytest.mark.parametrize("engine", ["per-event", pytest.param("native", marks=needs_native)])
+def test_a_hook_counts_its_rows_from_the_origin(engine):
+    """A study that starts its records off the run's grid (the FDT study after a decorrelation that is
+    not a multiple of its lag step): ``origin = 3``, ``interval = 4`` over 10 steps from step 0 gives
+    rows at steps 3 and 7, with the engine there, and ends at step 10; without a request the hook
+    gets no row and advance returns none."""
+    seen: list[tuple[int, list[int] | None]] = []
+
+    def hook(at: Engine, row: Rows | None) -> None:
+        seen.append((at.step_count, None if row is None else row.steps.tolist()))
+
+    shells = ENGINES[engine](FULLERENE, 1, mm.Platform.getPlatformByName("Reference"))
+    rows = shells.advance(10, 4, RowRequest(NO_INDICES, NO_INDICES, GuardBounds(0.0, np.inf)), hook, origin=3)
+    assert seen == [(3, [3]), (7, [7])] and rows.steps.tolist() == [3, 7] and shells.step_count == 10
+    seen.clear()
+    assert len(shells.advance(10, 4, None, hook, origin=3)) == 0
+    assert seen == [(11, None), (15, None), (19, None)] and shells.step_count == 20
 
 
 def test_checkpoints_record_only_bytes_on_disk(tmp_path, monkeypatch):

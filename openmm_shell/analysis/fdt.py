@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from openmm_shell.engines import Engine
+from openmm_shell.engines.records import Rows
 from openmm_shell.run.build import create_engine, equilibrate, steps_of, timelines
 from openmm_shell.run.guards import BlowUpError, diverged, divergence_stops
 from openmm_shell.run.scenes import scene_network
@@ -223,19 +224,24 @@ def fdt_study(scene: dict[str, dict[str, Any]], dp: float, *, cycles: int, windo
     unperturbed, perturbed = (create_engine(scene, network, network.total_area(x), schedule) for _ in range(2))
     unperturbed.set_state(x, v)
     _set_pressure(perturbed, p0 + dp)
+    series: list[np.ndarray] = []
+    response: list[list[np.ndarray]] = []
+
+    def record(_at: Engine, _row: Rows | None) -> None:  # each lag: the perturbed copy keeps step, then both volumes
+        perturbed.step(every)
+        volume = _checked_volumes(unperturbed, dt)
+        series.append(volume)
+        response[-1].append(_checked_volumes(perturbed, dt, dp) - volume)
+
     with divergence_stops(lambda: unperturbed.step_count, dt):
         unperturbed.step(size.decorrelation)
-        series, response = [_checked_volumes(unperturbed, dt)], []
+        series.append(_checked_volumes(unperturbed, dt))
         for _ in range(cycles):
             _copy_state(unperturbed, perturbed)
-            window_response = []
-            for _ in range(lags):
-                unperturbed.step(every)
-                perturbed.step(every)
-                volume = _checked_volumes(unperturbed, dt)
-                series.append(volume)
-                window_response.append(_checked_volumes(perturbed, dt, dp) - volume)
-            response.append(window_response)
+            response.append([])
+            stopped = unperturbed.advance(lags * every, every, None, record, origin=size.decorrelation).error
+            if stopped is not None:
+                raise stopped
     series_array = np.array(series).T  # (R, cycles * lags + 1)
     response_array = np.array(response).mean(axis=0).T  # (R, lags)
     structure = np.array([0.5 * ((series_array[:, k:] - series_array[:, :-k]) ** 2).mean(axis=1)

@@ -3,9 +3,11 @@
 An engine is built with the network, the number of replicas R, an OpenMM platform and the
 physics of a scene (mass, springs, friction, dt, pressure or feedback, the excitation and one
 excitation timeline per replica). It applies its timelines itself, per event or by windows, so
-that :meth:`Engine.step` is all a run loop calls between two records. The run loop
-(:class:`~openmm_shell.run.runner.Run`) reads positions, areas and pressures from it and keeps
-its state in checkpoints through :meth:`Engine.save_state` / :meth:`Engine.load_state`.
+that :meth:`Engine.step` is all a run loop calls between two records. :meth:`Engine.advance` is
+the one loop that steps an engine and records: the rows of a run's log, and a study's hook
+(:data:`RowHook`) at each row. The run (:class:`~openmm_shell.run.runner.Run`) reads positions,
+areas and pressures from it and keeps its state in checkpoints through :meth:`Engine.save_state` /
+:meth:`Engine.load_state`.
 """
 
 from __future__ import annotations
@@ -25,6 +27,10 @@ from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFe
 from openmm_shell.model.network import ShellNetwork, stack_indices
 from openmm_shell.model.windows import ExcitationWindows
 from openmm_shell.platforms import HOST_PLATFORMS, PRECISIONS
+
+#: What a study sees at each row of :meth:`Engine.advance`: ``hook(engine, row)``, the engine at the
+#: row's step and state, and the row recorded there (a :class:`Rows` of one row; None without a request).
+RowHook = Callable[["Engine", "Rows | None"], None]
 
 
 class Engine(ABC):
@@ -187,20 +193,36 @@ class Engine(ABC):
         return Rows(np.array([self.step_count]), areas[None], pressures[None], flagged[None], triangles[None],
                     springs[None])
 
-    def advance(self, n_steps: int, interval: int, request: RowRequest) -> Rows:
-        """Take ``n_steps`` steps, recording a :meth:`row` whenever the step count reaches a multiple
-        of ``interval``; stop after the first row with a flagged replica. An OpenMMException from a
-        step (a NaN position refused) ends the stepping: it comes back as the rows' ``error``."""
+    def advance(self, n_steps: int, interval: int, request: RowRequest | None, hook: RowHook | None = None, *,
+                origin: int = 0) -> Rows:
+        """Take ``n_steps`` steps, stopping whenever the step count reaches ``origin`` plus a multiple of
+        ``interval`` (a run's rows: multiples of its output interval) to record a :meth:`row` of
+        ``request`` (none when it is None) and to call ``hook(self, row)`` (``row`` None without a
+        request), when given. This is the one loop that steps an engine and records what a run or a
+        study needs.
+
+        Without a hook, the stepping stops after the first row with a flagged replica, so that the
+        caller can check that row in full with the engine at its positions. A hook is called with
+        the engine at its row's state (it reads the positions, checks what it must: the guard raises)
+        and the stepping goes on. An OpenMMException from a step or a row (a NaN position refused)
+        ends the stepping: it comes back as the rows' ``error``; an exception from the hook is
+        raised (the rows before it are lost)."""
         rows, target = [], self.step_count + n_steps
-        try:
-            while self.step_count < target:
-                self.step(min(target, (self.step_count // interval + 1) * interval) - self.step_count)
-                if self.step_count % interval == 0:
-                    rows.append(self.row(request))
-                    if rows[-1].flagged.any():
-                        break
-        except mm.OpenMMException as exc:
-            return Rows.join(rows, self.replicas, request, exc)
+        while self.step_count < target:
+            try:
+                self.step(min(target, origin + ((self.step_count - origin) // interval + 1) * interval)
+                          - self.step_count)
+                if (self.step_count - origin) % interval:
+                    continue
+                row = None if request is None else self.row(request)
+            except mm.OpenMMException as exc:
+                return Rows.join(rows, self.replicas, request, exc)
+            if row is not None:
+                rows.append(row)
+            if hook is not None:
+                hook(self, row)
+            elif row is not None and row.flagged.any():
+                break
         return Rows.join(rows, self.replicas, request)
 
     @abstractmethod

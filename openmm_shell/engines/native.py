@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import openmm as mm
 
-from openmm_shell.engines.base import Engine
+from openmm_shell.engines.base import Engine, RowHook
 from openmm_shell.engines.records import RowRequest, Rows
 from openmm_shell.model.forces import particle_system
 from openmm_shell.model.network import ShellNetwork
@@ -176,11 +176,15 @@ class NativeEngine(Engine):
         self._evaluated_at = self.step_count
         return self._rows(recorder, request)
 
-    def advance(self, n_steps: int, interval: int, request: RowRequest) -> Rows:
-        """As :meth:`Engine.advance`, with the steps and the rows taken in C++ by the plugin's
-        ShellRecorder (one call), which flags a replica as :func:`~openmm_shell.engines.records.flagged_replicas`
-        does or more often (a triangle within the bounds' ``inversion_margin`` of edge-on counts as
-        inverted)."""
+    def advance(self, n_steps: int, interval: int, request: RowRequest | None, hook: RowHook | None = None, *,
+                origin: int = 0) -> Rows:
+        """As :meth:`Engine.advance`. A run's rows (a request, no hook, rows at the multiples of
+        ``interval``) are taken in C++ by the plugin's ShellRecorder while it steps (one call), which
+        flags a replica as :func:`~openmm_shell.engines.records.flagged_replicas` does or more often (a
+        triangle within the bounds' ``inversion_margin`` of edge-on counts as inverted); otherwise
+        :meth:`Engine.advance` steps to each row and the recorder takes it (:meth:`row`)."""
+        if hook is not None or request is None or origin % interval:
+            return super().advance(n_steps, interval, request, hook, origin=origin)
         recorder = self._recorder_for(request)
         try:
             self.step_count += recorder.step(self.context, self.integrator, int(n_steps), int(interval))

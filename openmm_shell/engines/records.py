@@ -11,9 +11,10 @@ lengths of chosen springs. A replica is *flagged* in a row when the run's guard
 the pressure not finite, a pressure below the bounds' (a negative one), the area outside the
 bounds, or a triangle that points inward. The engine stops after the first row with a flagged
 replica, so that the run can check that row in full with the engine at its positions; every other
-row is written as it is. The host engines flag with :func:`flagged_replicas`, the native one in C++
-(the plugin's ``ShellRecorder``, handed the same :class:`GuardBounds`), and the guard tests
-exactly: all three read that one table.
+row is written as it is (a study's hook sees each row with the engine at it, and the engine goes
+on). The host engines flag with :func:`flagged_replicas`, the native one in C++ (the plugin's
+``ShellRecorder``, handed the same :class:`GuardBounds`), and the guard tests exactly: all three
+read that one table.
 """
 
 from __future__ import annotations
@@ -103,7 +104,8 @@ class Rows:
     areas, pressures : (S, R) float64 arrays
         Each replica's total area (length^2) and the pressure acting on it (energy / length^3).
     flagged : (S, R) bool array
-        Replicas that the run must check in full (only the last row can have one).
+        Replicas that the run must check in full (only the last row can have one, unless the rows
+        were handed to a hook: :meth:`~openmm_shell.engines.base.Engine.advance`).
     triangle_areas : (S, R, kt) float64 array
         The areas a_i of the requested triangles, length^2.
     spring_lengths : (S, R, ks) float64 array
@@ -125,13 +127,15 @@ class Rows:
         return len(self.steps)
 
     @classmethod
-    def join(cls, rows: list[Rows], replicas: int, request: RowRequest, error: Exception | None = None) -> Rows:
-        """The rows of several batches, one after the other (none: an empty batch)."""
+    def join(cls, rows: list[Rows], replicas: int, request: RowRequest | None,
+             error: Exception | None = None) -> Rows:
+        """The rows of several batches, one after the other (none: an empty batch, of no triangle
+        and no spring without a request)."""
         if not rows:
             empty = np.empty((0, replicas))
-            return cls(np.empty(0, np.int64), empty, empty, empty.astype(bool),
-                       np.empty((0, replicas, len(request.triangles))), np.empty((0, replicas, len(request.springs))),
-                       error)
+            kt, ks = (0, 0) if request is None else (len(request.triangles), len(request.springs))
+            return cls(np.empty(0, np.int64), empty, empty, empty.astype(bool), np.empty((0, replicas, kt)),
+                       np.empty((0, replicas, ks)), error)
         return cls(*(np.concatenate([getattr(r, name) for r in rows]) for name in
                      ("steps", "areas", "pressures", "flagged", "triangle_areas", "spring_lengths")), error)
 

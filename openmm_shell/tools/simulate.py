@@ -3,8 +3,9 @@
 hydrostatic force or feedback pressure computed from Python every k steps instead of on device),
 sampled into a :class:`Trace`. Excitations are applied at their steps and the run stops at the
 first guard trip (scene defaults of [guards]) or NaN. Without a Python-computed part the run is
-stepped by the package's engines (:mod:`openmm_shell.engines`); the Python-side variants, which
-no engine has (they are what the trade-off measures), keep a loop of their own.
+stepped by the package's engines (:meth:`~openmm_shell.engines.base.Engine.advance`, sampled by its
+hook); the Python-side variants, which no engine has (they are what the trade-off measures), step a
+bare Context in a loop of their own.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 import openmm as mm
 
-from openmm_shell.engines import ENGINES
+from openmm_shell.engines import ENGINES, Engine
+from openmm_shell.engines.records import Rows
 from openmm_shell.engines.reporters import ExcitationReporter
 from openmm_shell.model.excitations import Excitation, ExcitationTimeline
 from openmm_shell.model.forces import PRESSURE, shell_system
@@ -249,15 +251,19 @@ def _simulate_engine(network: ShellNetwork, start: np.ndarray, physics: Physics,
     total, every = steps_of(duration, engine.dt), max(1, steps_of(sample_time, engine.dt))
     samples: list[tuple[float, float, np.ndarray]] = []
     positions, error = np.array(start, dtype=np.float64), None
+
+    def sample(at: Engine, _row: Rows | None) -> None:  # as simulate() samples, at every multiple of sample_time
+        nonlocal positions
+        positions = at.positions()[0]
+        _sample(samples, guard, network, springs, at.step_count, engine.dt, positions)
+
     began = {clock: read() for clock, read in CLOCKS.items()}
     try:
-        while True:
-            step = shell.step_count
-            if step % every == 0:  # as simulate() samples
-                _sample(samples, guard, network, springs, step, engine.dt, positions)
-            if step >= total:
-                break
-            shell.step(min(total, (step // every + 1) * every) - step)
+        _sample(samples, guard, network, springs, 0, engine.dt, positions)
+        stopped = shell.advance(total, every, None, sample).error
+        if stopped is not None:
+            raise stopped
+        if shell.step_count % every:  # the end between two samples
             positions = shell.positions()[0]
     except (BlowUpError, mm.OpenMMException) as exc:
         error = str(exc).splitlines()[0]
