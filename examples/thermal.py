@@ -33,8 +33,8 @@ def steady_areas(name: str) -> np.ndarray:
     x, v = equilibrate(scene, network)
     engine = create_engine(scene, network, network.total_area(x), timelines(scene, network))
     engine.set_state(x, v)
-    every = int(round(PDF_INTERVAL / scene["integrator"]["dt"]))
-    engine.step(int(round(20.0 / scene["integrator"]["dt"])))
+    every = int(round(PDF_INTERVAL / scene.integrator.dt))
+    engine.step(int(round(20.0 / scene.integrator.dt)))
     areas = []
     for _ in range(int(PDF_TIME / PDF_INTERVAL)):
         engine.step(every)

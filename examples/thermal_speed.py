@@ -14,6 +14,7 @@ import openmm as mm
 
 from openmm_shell.engines import ENGINES
 from openmm_shell.model.network import fullerene
+from openmm_shell.model.physics import ShellPhysics
 
 REPLICAS, STEPS = 64, 1000
 
@@ -25,7 +26,8 @@ def main() -> None:
     args = parser.parse_args()
     network = fullerene()
     platform = mm.Platform.getPlatformByName(args.platform)
-    engines = {kT: ENGINES["native"](network, REPLICAS, platform, temperature=kT, noise_seed=1) for kT in (0.0, 0.0014)}
+    engines = {kT: ENGINES["native"](network, REPLICAS, platform, physics=ShellPhysics(temperature=kT, noise_seed=1))
+               for kT in (0.0, 0.0014)}
     times = {kT: [] for kT in engines}
     for engine in engines.values():
         engine.step(100)

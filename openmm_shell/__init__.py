@@ -15,6 +15,7 @@ from openmm_shell.model.forces import (
 )
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
 from openmm_shell.model.network import NetworkError, ShellNetwork, fullerene, icosphere
+from openmm_shell.model.physics import ShellPhysics
 from openmm_shell.model.systems import shell_setup
 from openmm_shell.model.topology import shell_topology
 from openmm_shell.version import __version__ as __version__
@@ -54,6 +55,7 @@ __all__ = [
     "NetworkError",
     "PressureFeedback",
     "ShellNetwork",
+    "ShellPhysics",
     "area_force",
     "fullerene",
     "hydrostatic_force",

@@ -6,6 +6,7 @@ import pytest
 
 from openmm_shell.engines import equilibrated_shell
 from openmm_shell.model.network import fullerene
+from openmm_shell.model.physics import ShellPhysics
 
 #: Relaxation protocol of Fig. S2: p0 = 0.1, dt = 0.01, friction 6, m = 1, cubic springs, K = 1.
 RELAX_PRESSURE, RELAX_DT, RELAX_FRICTION, RELAX_STEPS = 0.1, 0.01, 6.0, 10_000
@@ -37,8 +38,8 @@ def reference_platform() -> mm.Platform:
 def relaxed_fullerene(reference_platform) -> np.ndarray:
     """(92, 3) float64 positions of the fullerene after 100 time units at p = 0.1 from its
     ground state (total area about 651.08). Read-only."""
-    positions, _ = equilibrated_shell(fullerene(), RELAX_STEPS, reference_platform, friction=RELAX_FRICTION,
-                                      dt=RELAX_DT, pressure=RELAX_PRESSURE)
+    physics = ShellPhysics(friction=RELAX_FRICTION, dt=RELAX_DT, pressure=RELAX_PRESSURE)
+    positions, _ = equilibrated_shell(fullerene(), RELAX_STEPS, reference_platform, physics=physics)
     positions.setflags(write=False)
     return positions
 

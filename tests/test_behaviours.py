@@ -80,11 +80,11 @@ def test_scene_networks_run_as_the_reference_says(tmp_path, network_keys):
     NumPy reference's on the same network to 1e-10; the network is the one the keys describe."""
     scene = load_scene("pressure-step", [REFERENCE, "run.duration=5.0", *network_keys])
     network = scene_network(scene)
-    net = scene["network"]
-    expected = (icosphere(1, 3.0) if net["kind"] == "icosphere" else fullerene(net["bond_5_6"], net["bond_6_6"]))
+    net = scene.network
+    expected = (icosphere(1, 3.0) if net.kind == "icosphere" else fullerene(net.bond_5_6, net.bond_6_6))
     np.testing.assert_array_equal(network.positions, expected.positions)
     np.testing.assert_array_equal(network.springs, expected.springs)
-    if net["kind"] == "fullerene":  # the bond lengths set the ground-state area (NOTES: 148.911 for 1.45/1.40)
+    if net.kind == "fullerene":  # the bond lengths set the ground-state area (NOTES: 148.911 for 1.45/1.40)
         assert len(set(np.round(network.rest_lengths, 9))) == 4
     if network_keys[0] == "network.bond_5_6=1.45":
         assert network.total_area() == pytest.approx(148.911, abs=1e-3)

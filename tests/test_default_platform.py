@@ -19,7 +19,7 @@ needs_native_cpu = pytest.mark.skipif("CPU" not in native.PLATFORMS, reason="the
 @needs_native_cpu
 def test_default_platform_by_engine_and_replicas():
     def platform(*overrides: str) -> str:
-        return load_scene("feedback-negative", list(overrides))["integrator"]["platform"]
+        return load_scene("feedback-negative", list(overrides)).integrator.platform
 
     assert CPU_FROM_REPLICAS == 4
     assert platform("run.replicas=1") == "Reference"
@@ -29,7 +29,7 @@ def test_default_platform_by_engine_and_replicas():
     assert platform("run.replicas=100", 'integrator.engine="windowed"') == "Reference"
     assert platform("run.replicas=100", 'integrator.platform="Reference"') == "Reference"
     scene = load_scene("feedback-negative", ["run.replicas=4"])
-    assert scene["integrator"]["engine"] == "native" and scene["integrator"]["precision"] == "mixed"
+    assert scene.integrator.engine == "native" and scene.integrator.precision == "mixed"
 
 
 @needs_native_cpu

@@ -16,6 +16,7 @@ from openmm_shell.engines import ENGINES, PerEventEngine
 from openmm_shell.model.excitations import Excitation, ExcitationTimeline, nonperiodic_onsets
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
+from openmm_shell.model.physics import ShellPhysics
 from openmm_shell.model.reference import BatchedReference, feedback_pressure
 from openmm_shell.run.schema import default_engine
 
@@ -33,8 +34,8 @@ def timeline(seed: int = 3) -> ExcitationTimeline:
 
 
 def build(name: str, platform: mm.Platform, feedback: PressureFeedback | None = FEEDBACK, start=None):
-    engine = ENGINES[name](NETWORK, 1, platform, feedback=feedback, excitation=EXCITATION, timelines=[timeline()],
-                           dt=DT)
+    engine = ENGINES[name](NETWORK, 1, platform, physics=ShellPhysics(feedback=feedback, excitation=EXCITATION, dt=DT),
+                           timelines=[timeline()])
     if start is not None:
         engine.set_state(start)
     return engine
@@ -91,6 +92,20 @@ def test_platform_and_precision_come_from_the_context(platform_name, precision):
     engine = build("windowed", mm.Platform.getPlatformByName(platform_name))
     assert (engine.platform_name, engine.precision) == (platform_name, precision)
     assert engine.context.getPlatform().getName() == platform_name
+
+
+@pytest.mark.parametrize(("values", "message"), [
+    ({"mass": 0.0}, "mass must be positive, got 0.0"),
+    ({"temperature": -1.0}, "temperature must be finite and non-negative, got -1.0"),
+    ({"temperature": float("inf")}, "temperature must be finite and non-negative, got inf"),
+    ({"noise_seed": -1}, "noise_seed must be an integer >= 0, got -1"),
+    ({"noise_seed": 1.5}, "noise_seed must be an integer >= 0, got 1.5")])
+def test_physics_refuses_bad_values_in_one_line(values, message):
+    """What an engine built from Python refuses before any Context exists (a scene's keys are checked
+    at load)."""
+    with pytest.raises(ValueError) as error:
+        ShellPhysics(**values)
+    assert str(error.value) == message
 
 
 def test_per_event_engine_runs_one_shell(reference_platform):

@@ -20,6 +20,7 @@ from openmm_shell.engines.windowed import WindowedEngine
 from openmm_shell.model.excitations import RESTORE, Excitation, ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
+from openmm_shell.model.physics import ShellPhysics
 from openmm_shell.model.reference import BatchedReference, ReferenceShell, feedback_pressure
 from openmm_shell.model.windows import ExcitationWindows
 from openmm_shell.run.build import equilibrate
@@ -79,8 +80,9 @@ def test_replicas_match_per_replica_numpy_references(reference_platform, relaxed
     steps = 1200
     feedback = None if feedback_mode == "none" else PressureFeedback(feedback_mode, 0.1, A0, AMAX)
     timelines = replica_timelines()
-    ensemble = WindowedEngine(NETWORK, len(timelines), reference_platform, feedback=feedback, excitation=EXCITATION,
-                        timelines=timelines, slots=slots, chunk_steps=chunk_steps, epoch_steps=epoch_steps)
+    ensemble = WindowedEngine(NETWORK, len(timelines), reference_platform,
+                              physics=ShellPhysics(feedback=feedback, excitation=EXCITATION), timelines=timelines,
+                              slots=slots, chunk_steps=chunk_steps, epoch_steps=epoch_steps)
     ensemble.set_state(relaxed_fullerene)
     ensemble.step(700)
     ensemble.step(steps - 700)  # a second call continues mid-chunk
@@ -180,10 +182,10 @@ def test_replica_seeds_are_independent_and_reproducible():
     np.testing.assert_array_equal(onsets[0], excitation_onsets(scene, M))  # replica 0 is the single run
     for again, first in zip(replica_onsets(scene, M), onsets, strict=True):
         np.testing.assert_array_equal(again, first)
-    more = replica_onsets({**scene, "run": {**scene["run"], "replicas": 8}}, M)
+    more = replica_onsets(scene.replace(run={"replicas": 8}), M)
     for r in range(5):  # adding replicas changes none of the existing ones
         np.testing.assert_array_equal(more[r], onsets[r])
-    other_seed = replica_onsets({**scene, "run": {**scene["run"], "seed": 2}}, M)
+    other_seed = replica_onsets(scene.replace(run={"seed": 2}), M)
     assert not np.array_equal(other_seed[1], onsets[1])
     assert [s.spawn_key for s in replica_seeds(1, 3)] == [(), (REPLICA_KEY, 1), (REPLICA_KEY, 2)]
     # Independence: equal springs at equal positions of two sequences happen with probability
@@ -274,8 +276,9 @@ def test_saved_state_restores_excitation_windows_exactly(reference_platform, rel
     the checkpoint (taken mid-chunk while springs are excited), and the continuation equals the
     uninterrupted ensemble bit for bit; the Context checkpoint alone does not."""
     timelines = replica_timelines()
-    arguments = {"feedback": PressureFeedback("negative", 0.1, A0, AMAX), "excitation": EXCITATION,
-                 "timelines": timelines, "slots": slots, "chunk_steps": chunk_steps, "epoch_steps": epoch_steps}
+    physics = ShellPhysics(feedback=PressureFeedback("negative", 0.1, A0, AMAX), excitation=EXCITATION)
+    arguments = {"physics": physics, "timelines": timelines, "slots": slots, "chunk_steps": chunk_steps,
+                 "epoch_steps": epoch_steps}
 
     def built() -> WindowedEngine:
         ensemble = WindowedEngine(NETWORK, len(timelines), reference_platform, **arguments)

@@ -32,6 +32,7 @@ from openmm_shell.run.build import steps_of
 from openmm_shell.run.runner import Run
 from openmm_shell.run.scenes import load_scene, scene_network
 from openmm_shell.run.schedules import excitation_onsets
+from openmm_shell.run.schema import Scene
 
 N_SPRINGS = fullerene().n_springs
 REFERENCE = "integrator.platform=\"Reference\""
@@ -348,30 +349,30 @@ def test_same_seed_same_events_for_both_feedbacks(feedback_runs):
     assert negative == positive
 
 
-def reference_run(scene: dict, events: list[tuple[float, int, str]]) -> tuple[float, np.ndarray, np.ndarray]:
+def reference_run(scene: Scene, events: list[tuple[float, int, str]]) -> tuple[float, np.ndarray, np.ndarray]:
     """What the run does, in NumPy: ground state, equilibrate at constant p0, then feedback with
     A0 = the area at t = 0, each event applied before the force evaluation of its step.
 
     Returns A0, the areas (R,) and spring lengths (R, M) at the output rows."""
     network = scene_network(scene)
-    m, p, ex = scene["model"], scene["pressure"], scene["excitations"]
-    dt = scene["integrator"]["dt"]
-    shell = ReferenceShell(network, m["spring_law"], m["spring_constant"], m["mass"], m["friction"], dt,
-                           pressure=p["value"])
-    shell.step(steps_of(scene["run"]["equilibrate"], dt))
+    m, p, ex = scene.model, scene.pressure, scene.excitations
+    dt = scene.integrator.dt
+    shell = ReferenceShell(network, m.spring_law, m.spring_constant, m.mass, m.friction, dt,
+                           pressure=p.value)
+    shell.step(steps_of(scene.run.equilibrate, dt))
     A0 = shell.area()
-    shell.feedback = PressureFeedback(p["feedback"], p["value"], A0, p["Amax"])
+    shell.feedback = PressureFeedback(p.feedback, p.value, A0, p.Amax)
     due: dict[int, list[tuple[int, str]]] = {}
     for time_, spring, action in events:
         due.setdefault(steps_of(time_, dt), []).append((spring, action))
-    every, total = steps_of(scene["output"]["interval"], dt), steps_of(scene["run"]["duration"], dt)
+    every, total = steps_of(scene.output.interval, dt), steps_of(scene.run.duration, dt)
     areas, lengths = [], []
     for step in range(total + 1):
         for spring, action in due.get(step, []):
             if action == RESTORE:
-                shell.set_spring(spring, m["spring_constant"], network.rest_lengths[spring])
+                shell.set_spring(spring, m.spring_constant, network.rest_lengths[spring])
             else:
-                shell.set_spring(spring, ex["stiffness"], ex["length_factor"] * network.rest_lengths[spring])
+                shell.set_spring(spring, ex.stiffness, ex.length_factor * network.rest_lengths[spring])
         if step % every == 0:
             areas.append(shell.area())
             lengths.append(spring_lengths(shell.positions, network.springs))
@@ -384,8 +385,8 @@ def reference_run(scene: dict, events: list[tuple[float, int, str]]) -> tuple[fl
 def test_run_with_excitations_and_feedback_matches_reference(feedback_runs, mode):
     scene, out, summary = feedback_runs[mode]
     events = read_events(out)
-    dt, total = scene["integrator"]["dt"], steps_of(scene["run"]["duration"], scene["integrator"]["dt"])
-    timeline = ExcitationTimeline.from_onsets(excitation_onsets(scene, N_SPRINGS), scene["excitations"]["lifetime"],
+    dt, total = scene.integrator.dt, steps_of(scene.run.duration, scene.integrator.dt)
+    timeline = ExcitationTimeline.from_onsets(excitation_onsets(scene, N_SPRINGS), scene.excitations.lifetime,
                                               dt)
     assert events == [(step * dt, spring, action) for step, spring, action
                       in zip(timeline.steps.tolist(), timeline.springs.tolist(), timeline.actions.tolist(), strict=True)

@@ -286,7 +286,7 @@ def test_area_figures_hold_the_runs_data(smoke, name, scenes):
         area = raw_area(runs[0])
         n = len(a["time"])
         np.testing.assert_allclose(a[f"Abar_{label}"], area[:n] / area[0], rtol=CSV_RTOL)
-        dt = runs[0].scene["output"]["interval"]
+        dt = runs[0].scene.output.interval
         burn = int(round(ctx.burn_in(scene) / dt))
         series = [raw_area(r)[burn:] / raw_area(r)[0] for r in runs]
         pooled = np.concatenate(series)

@@ -86,7 +86,7 @@ def test_files_stay_valid_after_a_stop(hookean_run):
     checkpoint = json.loads((out / "checkpoint.json").read_text())
     assert checkpoint["step"] == 0  # the only checkpoint before the stop: t = 0 (interval 1000, no wall clock)
     assert all(size <= (out / name).stat().st_size for name, size in checkpoint["sizes"].items())
-    assert load_scene(out / "scene.toml")["model"]["spring_law"] == "linear"
+    assert load_scene(out / "scene.toml").model.spring_law == "linear"
 
 
 def test_divergence_names_the_time_step(tmp_path, capsys):
@@ -129,7 +129,7 @@ def test_divergence_while_equilibrating_stops_with_one_line(tmp_path, capsys):
     assert status == 3
     _, _, what, cause = stop_line(err).groups()
     assert "NaN" in what and "integrator.dt" in cause
-    assert load_scene(tmp_path / "run" / "scene.toml")["integrator"]["dt"] == 0.6  # what was written is valid
+    assert load_scene(tmp_path / "run" / "scene.toml").integrator.dt == 0.6  # what was written is valid
 
 
 def test_divergence_while_equilibrating_writes_a_failed_summary(tmp_path, capsys):

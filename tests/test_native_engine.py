@@ -15,6 +15,7 @@ from openmm_shell.engines import ENGINES
 from openmm_shell.model.excitations import Excitation, ExcitationTimeline, nonperiodic_onsets
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
+from openmm_shell.model.physics import ShellPhysics
 from openmm_shell.model.reference import BatchedReference
 
 pytestmark = pytest.mark.skipif(not native.AVAILABLE, reason=f"native plugin not built: {native.UNAVAILABLE_REASON}")
@@ -34,8 +35,9 @@ def timelines(replicas: int, steps: int = STEPS) -> list[ExcitationTimeline]:
 
 
 def engine(name: str, platform: mm.Platform, schedule: list[ExcitationTimeline], feedback, start, **options):
-    built = ENGINES[name](NETWORK, len(schedule), platform, feedback=feedback, excitation=EXCITATION,
-                          timelines=schedule, dt=DT, **options)
+    built = ENGINES[name](NETWORK, len(schedule), platform,
+                          physics=ShellPhysics(feedback=feedback, excitation=EXCITATION, dt=DT), timelines=schedule,
+                          **options)
     built.set_state(start)
     return built
 
@@ -92,8 +94,9 @@ def test_native_cpu_independent_of_threads(relaxed_fullerene):
     schedule = timelines(16, 1000)
     runs = []
     for threads in ("1", "2"):
-        built = ENGINES["native"](NETWORK, 16, cpu, {"Threads": threads}, feedback=FEEDBACKS["negative"],
-                                  excitation=EXCITATION, timelines=schedule, dt=DT)
+        built = ENGINES["native"](NETWORK, 16, cpu, {"Threads": threads},
+                                  physics=ShellPhysics(feedback=FEEDBACKS["negative"], excitation=EXCITATION, dt=DT),
+                                  timelines=schedule)
         built.set_state(relaxed_fullerene)
         built.step(1000)
         runs.append(built.positions())

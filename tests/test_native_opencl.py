@@ -25,6 +25,7 @@ from openmm_shell.engines.per_event import PerEventEngine
 from openmm_shell.model.excitations import ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
+from openmm_shell.model.physics import ShellPhysics
 
 pytestmark = pytest.mark.skipif(
     "OpenCL" not in native.PLATFORMS,
@@ -88,7 +89,8 @@ def test_opencl_double_beats_the_custom_engine(relaxed_fullerene):
     network = fullerene()
     feedback = PressureFeedback("positive", 0.1, 651.36, 1100.0)
     onsets = np.array([[1.0, 3], [4.0, 100], [6.5, 3], [9.0, 250], [12.0, 17]])
-    physics = dict(pressure=0.1, feedback=feedback, timelines=[ExcitationTimeline.from_onsets(onsets, 1.0, 0.01)])
+    physics = dict(physics=ShellPhysics(pressure=0.1, feedback=feedback),
+                   timelines=[ExcitationTimeline.from_onsets(onsets, 1.0, 0.01)])
     ends = {}
     for key, engine_class, platform in (("reference", NativeEngine, "Reference"), ("native", NativeEngine, "OpenCL"),
                                         ("custom", PerEventEngine, "OpenCL")):
@@ -110,7 +112,7 @@ def test_opencl_stays_within_tolerance_over_100000_steps(relaxed_fullerene):
     network = fullerene()
     rng = np.random.default_rng(3)
     onsets = np.c_[np.sort(rng.uniform(0, 1000, 700)), rng.integers(0, network.n_springs, 700)]
-    physics = dict(pressure=0.1, feedback=PressureFeedback("positive", 0.1, 651.36, 1100.0),
+    physics = dict(physics=ShellPhysics(pressure=0.1, feedback=PressureFeedback("positive", 0.1, 651.36, 1100.0)),
                    timelines=[ExcitationTimeline.from_onsets(onsets, 1.0, 0.01)])
     areas = {}
     for key, platform in (("reference", "Reference"), ("mixed", "OpenCL"), ("single", "OpenCL")):
@@ -189,7 +191,7 @@ def test_native_engine_on_opencl_reads_areas_on_the_device():
     network = fullerene()
     area = network.total_area(network.positions)
     engine = NativeEngine(network, 3, mm.Platform.getPlatformByName("OpenCL"), opencl("double"),
-                          feedback=PressureFeedback("negative", 0.1, area, 1.7 * area))
+                          physics=ShellPhysics(feedback=PressureFeedback("negative", 0.1, area, 1.7 * area)))
     assert (engine.platform_name, engine.precision, engine.on_device) == ("OpenCL", "double", True)
     engine.step(300)
     before = dict(engine.host_traffic)
@@ -197,7 +199,7 @@ def test_native_engine_on_opencl_reads_areas_on_the_device():
     assert engine.host_traffic["calls"] == before["calls"] + 3  # energy, areas, pressures: once for both
     host_areas = np.array([network.total_area(x) for x in engine.positions()])
     np.testing.assert_allclose(device_areas, host_areas, rtol=1e-13)
-    np.testing.assert_allclose(device_pressures, engine.feedback.pressure(host_areas), rtol=1e-13)
+    np.testing.assert_allclose(device_pressures, engine.physics.feedback.pressure(host_areas), rtol=1e-13)
     assert engine.counters()["host_transfer_bytes"] == engine.host_traffic["bytes"] > 0
 
 
@@ -232,7 +234,7 @@ def test_an_ensemble_scene_runs_on_opencl_through_the_run_loop(tmp_path):
             "excitations": {"mode": "nonperiodic"}}
     Run.start(load_scene(base), tmp_path / "reference", progress=False).run()
     scene = load_scene({**base, "integrator": {"platform": "OpenCL", "precision": "double"}})
-    assert scene["integrator"]["engine"] == "native"
+    assert scene.integrator.engine == "native"
     summary = Run.start(scene, tmp_path / "opencl", progress=False).run()
     assert (summary["status"], summary["engine"], summary["platform"], summary["precision"]) == \
         ("completed", "native", "OpenCL", "double")

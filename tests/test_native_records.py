@@ -13,6 +13,7 @@ from openmm_shell.engines.native import NativeEngine
 from openmm_shell.model.excitations import Excitation, ExcitationTimeline, nonperiodic_onsets
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
+from openmm_shell.model.physics import ShellPhysics
 from openmm_shell.model.reference import feedback_pressure, total_area
 
 pytestmark = pytest.mark.skipif(not native.AVAILABLE, reason=f"native plugin not built: {native.UNAVAILABLE_REASON}")
@@ -34,8 +35,9 @@ def test_areas_and_pressures_from_the_kernels_equal_numpy(platform, replicas):
                                                                   np.random.default_rng(3 + r)), 1.0, DT)
                 for r in range(replicas)]
     engine = NativeEngine(NETWORK, replicas, mm.Platform.getPlatformByName(platform),
-                          {"Threads": "2"} if platform == "CPU" else {}, feedback=feedback,
-                          excitation=Excitation(0.5, 10.0, 1.0), timelines=schedule, dt=DT)
+                          {"Threads": "2"} if platform == "CPU" else {},
+                          physics=ShellPhysics(feedback=feedback, excitation=Excitation(0.5, 10.0, 1.0), dt=DT),
+                          timelines=schedule)
     rng = np.random.default_rng(5)
     engine.set_state(NETWORK.positions * 1.05 + 0.02 * rng.standard_normal((replicas, NETWORK.n_vertices, 3)))
     for steps in (0, 150, 1, 849):

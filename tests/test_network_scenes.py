@@ -26,10 +26,10 @@ def test_each_kind_has_a_builtin_scene(name):
     net = scene_network(scene)
     assert (net.n_vertices, net.n_springs, net.n_triangles) == BUILTIN[name]
     assert net.n_vertices - net.n_springs + net.n_triangles == 2
-    size = resources.network_size(scene["network"])
+    size = resources.network_size(scene.network)
     assert (size.vertices, size.springs, size.triangles) == BUILTIN[name]
     assert load_scene(tomllib.loads(dump_scene(scene))) == scene
-    assert {load_scene(n)["network"]["kind"] for n in BUILTIN} == set(NETWORK_KINDS)
+    assert {load_scene(n).network.kind for n in BUILTIN} == set(NETWORK_KINDS)
 
 
 def test_matched_builtin_scenes_keep_the_mean_rest_length():

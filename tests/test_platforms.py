@@ -10,6 +10,7 @@ from openmm_shell import cli, native, platforms
 from openmm_shell.engines.base import wait_for_device
 from openmm_shell.engines.windowed import estimated_slots, platform_slots
 from openmm_shell.run import resources
+from openmm_shell.run.scenes import load_scene
 from openmm_shell.run.schema import SCHEMA
 
 
@@ -76,8 +77,9 @@ def test_windowed_slots_follow_the_table():
     assert estimated_slots("CPU", 100.0) == 2.0
     assert estimated_slots("OpenCL", 100.0) == 100 + 60 + 3
     assert estimated_slots("CUDA", 0.0) == 3.0
+    scene = load_scene({})
     for name, expected in (("Reference", 2.0), ("OpenCL", 163.0)):
-        assert resources.slots({"integrator": {"platform": name}}, 100.0 * 270, 270.0) == expected
+        assert resources.slots(scene.replace(integrator={"platform": name}), 100.0 * 270, 270.0) == expected
 
 
 def test_run_entry_points_at_the_top_are_lazy():

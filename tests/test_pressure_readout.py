@@ -21,6 +21,7 @@ from openmm_shell.model.excitations import Excitation, ExcitationTimeline, perio
 from openmm_shell.model.forces import PRESSURE
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
+from openmm_shell.model.physics import ShellPhysics
 
 NETWORK = fullerene()
 FEEDBACK = PressureFeedback("negative", 0.1, 651.0, 1100.0)
@@ -49,8 +50,8 @@ def stretched(name: str, platform_name: str, feedback: PressureFeedback | None, 
     timelines = [ExcitationTimeline.from_onsets(periodic_onsets(0.02 * r, 0.05, ROWS * DT, NETWORK.n_springs,
                                                                 np.random.default_rng(r)), EXCITATION.lifetime, DT)
                  for r in range(replicas)]
-    engine = ENGINES[name](NETWORK, replicas, platform(platform_name), feedback=feedback, excitation=EXCITATION,
-                           timelines=timelines, dt=DT)
+    engine = ENGINES[name](NETWORK, replicas, platform(platform_name),
+                           physics=ShellPhysics(feedback=feedback, excitation=EXCITATION, dt=DT), timelines=timelines)
     engine.set_state(1.1 * relaxed)
     return engine
 

@@ -172,7 +172,7 @@ def edit_scene(out: Path, **changes) -> None:
     scene = load_scene(out / "scene.toml")
     for name, value in changes.items():
         section, key = name.split("__")
-        scene[section][key] = value
+        scene = scene.replace(**{section: {key: value}})
     (out / "scene.toml").write_text(dump_scene(scene))
 
 
@@ -228,7 +228,7 @@ def test_a_checkpoint_of_the_previous_version_resumes(runs, cut):
     assert main(["resume", str(cut), "--quiet"]) == 0
     for name in DATA:
         assert (cut / name).read_bytes() == (runs[0] / name).read_bytes(), name
-    assert checkpoint_of(cut)["identity"]["scene"] == load_scene(cut / "scene.toml")
+    assert checkpoint_of(cut)["identity"]["scene"] == load_scene(cut / "scene.toml").to_dict()
 
 
 def test_a_previous_version_checkpoint_past_its_duration_is_refused(cut, capsys):
@@ -259,7 +259,8 @@ def test_resume_duration_extends_a_completed_run_bit_for_bit(runs, short, tmp_pa
     assert (summary["status"], summary["final_time"]) == ("completed", 2.0)
     assert summary["extensions"] == [{"time": 1.0, "from": 1.0, "to": 2.0}]
     identity = checkpoint_of(out)["identity"]
-    assert identity["extensions"] == summary["extensions"] and identity["scene"] == load_scene(out / "scene.toml")
+    assert identity["extensions"] == summary["extensions"]
+    assert identity["scene"] == load_scene(out / "scene.toml").to_dict()
     assert identity["scene"]["run"]["duration"] == 2.0
     capsys.readouterr()
     assert main(["resume", str(out)]) == 0
@@ -299,12 +300,12 @@ def test_an_extension_stopped_before_scene_toml_is_completed(runs, short, tmp_pa
     with pytest.raises(StopError):
         runner.Run.resume(out, progress=False, duration=2.0)
     monkeypatch.undo()
-    assert load_scene(out / "scene.toml")["run"]["duration"] == 1.0 and not (out / "summary.json").exists()
+    assert load_scene(out / "scene.toml").run.duration == 1.0 and not (out / "summary.json").exists()
     assert checkpoint_of(out)["identity"]["scene"]["run"]["duration"] == 2.0
     assert main(["resume", str(out), "--quiet"]) == 0
     for name in DATA:
         assert (out / name).read_bytes() == (runs[0] / name).read_bytes(), name
-    assert load_scene(out / "scene.toml")["run"]["duration"] == 2.0
+    assert load_scene(out / "scene.toml").run.duration == 2.0
 
 
 def test_a_resume_at_the_very_end_writes_the_runs_summary(short, tmp_path):
@@ -441,7 +442,7 @@ def mesh_inputs(tmp_path, monkeypatch) -> Path:
 
 def test_relative_mesh_path_is_read_beside_the_scene_and_stored_absolute(mesh_inputs, tmp_path):
     assert main(["run", str(mesh_inputs / "scene.toml"), "--out", "run", "--quiet"]) == 0
-    stored = load_scene(tmp_path / "elsewhere" / "run" / "scene.toml")["network"]["path"]
+    stored = load_scene(tmp_path / "elsewhere" / "run" / "scene.toml").network.path
     assert stored == str(mesh_inputs / "shell.npz")
     copy, original = ShellNetwork.load("run/network.npz"), ShellNetwork.load(mesh_inputs / "shell.npz")
     for key in ("positions", "triangles", "springs", "rest_lengths", "vertex_kinds"):

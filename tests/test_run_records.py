@@ -111,7 +111,7 @@ def test_summary_reads_the_platform_from_the_context(tmp_path, monkeypatch):
     run = started(tmp_path, "pressure-step", 'integrator.platform="CPU"', 'integrator.engine="per-event"',
                   "run.equilibrate=0.0", "run.duration=0.1")
     summary = run.run()
-    assert run.scene["integrator"]["platform"] == "CPU"
+    assert run.scene.integrator.platform == "CPU"
     assert (summary["platform"], summary["precision"]) == ("Reference", "double")
 
 

@@ -3,6 +3,7 @@ the key), and the dump/load round trip."""
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import tomllib
 
@@ -10,10 +11,13 @@ import numpy as np
 import pytest
 
 from openmm_shell import native
+from openmm_shell.model.excitations import Excitation
+from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import icosphere
-from openmm_shell.run import resources, scenes
+from openmm_shell.model.physics import ShellPhysics
+from openmm_shell.run import resources, scenes, schema
 from openmm_shell.run.scenes import BUILTIN_DIR, SceneError, builtin_scenes, dump_scene, load_scene
-from openmm_shell.run.schema import ENGINES, SCHEMA
+from openmm_shell.run.schema import ENGINES, NUMBER, SCHEMA, SECTIONS, NetworkSection, Scene
 
 #: (overrides on the built-in scene single-tr1, the key the one-line error must name); checked
 #: here through load_scene and in test_cli.py through the command line.
@@ -115,9 +119,9 @@ def test_one_line_naming_both_keys():
 def test_engine_follows_the_replicas():
     assert {"per-event", "windowed"} <= set(ENGINES)
     expected = ("native", "native") if native.AVAILABLE else ("per-event", "windowed")
-    assert load_scene({})["integrator"]["engine"] == expected[0]
-    assert load_scene({"run": {"replicas": 3}})["integrator"]["engine"] == expected[1]
-    assert load_scene({"integrator": {"engine": "windowed"}})["integrator"]["engine"] == "windowed"  # R = 1
+    assert load_scene({}).integrator.engine == expected[0]
+    assert load_scene({"run": {"replicas": 3}}).integrator.engine == expected[1]
+    assert load_scene({"integrator": {"engine": "windowed"}}).integrator.engine == "windowed"  # R = 1
 
 
 def test_memory_refused_before_anything_is_built(monkeypatch):
@@ -126,7 +130,7 @@ def test_memory_refused_before_anything_is_built(monkeypatch):
     monkeypatch.setattr(resources, "available_bytes", lambda: 24 * 2**30)
     scene = load_scene({"run": {"replicas": 10**4}, "pressure": {"feedback": "negative"},
                         "excitations": {"mode": "nonperiodic"}, "output": {"springs": "all", "triangles": "all"}})
-    assert resources.run_bytes(scene, resources.network_size(scene["network"])) < 8 * 2**30
+    assert resources.run_bytes(scene, resources.network_size(scene.network)) < 8 * 2**30
     with pytest.raises(SceneError, match=r"^run\.replicas = 10000000: the run needs about [0-9.e+]+ GiB .*, "
                                          r"this machine has 24 GiB available$"):
         load_scene({"run": {"replicas": 10**7}})
@@ -143,8 +147,8 @@ def test_memory_estimate_of_a_network_file(tmp_path, monkeypatch):
     monkeypatch.setattr(resources, "available_bytes", lambda: 24 * 2**30)
     path = tmp_path / "ico.npz"
     icosphere(1).save(path)
-    assert resources.network_size({"kind": "file", "path": str(path)}) == resources.NetworkSize(42, 120, 80)
-    assert load_scene({"network": {"kind": "file", "path": str(path)}})["network"]["path"] == str(path)
+    assert resources.network_size(NetworkSection(kind="file", path=str(path))) == resources.NetworkSize(42, 120, 80)
+    assert load_scene({"network": {"kind": "file", "path": str(path)}}).network.path == str(path)
     for content in (b"", b"not a zip", (BUILTIN_DIR / "periodic.toml").read_bytes()):
         path.write_bytes(content)
         with pytest.raises(SceneError, match=re.escape("network.path")):
@@ -173,16 +177,17 @@ def test_refused_in_a_file(tmp_path):
 
 def test_defaults_are_the_paper_values():
     scene = load_scene({})
-    assert set(scene) == set(SCHEMA) and all(set(scene[s]) == set(SCHEMA[s]) for s in SCHEMA)
-    assert scene["integrator"]["dt"] == 0.01 and scene["model"]["friction"] == 6.0
-    assert scene["model"]["mass"] == 1.0 and scene["model"]["spring_constant"] == 1.0
-    assert scene["pressure"]["value"] == 0.1 and scene["pressure"]["Amax"] == 1100.0
-    assert scene["pressure"]["A0"] is None  # measured at t = 0
-    ex = scene["excitations"]
-    assert (ex["length_factor"], ex["stiffness"], ex["lifetime"]) == (0.5, 10.0, 1.0)
-    assert ex["interval"] == 3.0 and ex["interval_range"] == [0.0, 2.0]
-    assert scene["network"]["kind"] == "fullerene" and scene["model"]["spring_law"] == "cubic"
-    assert load_scene("single-tr3")["excitations"]["lifetime"] == 3.0
+    resolved = scene.to_dict()
+    assert resolved.keys() == SCHEMA.keys() and all(resolved[s].keys() == SCHEMA[s].keys() for s in SCHEMA)
+    assert scene.integrator.dt == 0.01 and scene.model.friction == 6.0
+    assert scene.model.mass == 1.0 and scene.model.spring_constant == 1.0
+    assert scene.pressure.value == 0.1 and scene.pressure.Amax == 1100.0
+    assert scene.pressure.A0 is None  # measured at t = 0
+    ex = scene.excitations
+    assert (ex.length_factor, ex.stiffness, ex.lifetime) == (0.5, 10.0, 1.0)
+    assert ex.interval == 3.0 and ex.interval_range == (0.0, 2.0)
+    assert scene.network.kind == "fullerene" and scene.model.spring_law == "cubic"
+    assert load_scene("single-tr3").excitations.lifetime == 3.0
 
 
 @pytest.mark.parametrize(("duration", "dt"), [(0.001, 0.01), (0.009999, 0.01), (0.5, 0.6)])
@@ -193,7 +198,7 @@ def test_a_duration_shorter_than_one_step_is_refused(duration, dt):
     assert str(error.value) == (f"run.duration = {duration} is shorter than one step (integrator.dt = {dt}): the run "
                                 "would take no step; lengthen it or lower integrator.dt")
     assert load_scene("single-tr1", [f"run.duration={dt}", f"integrator.dt={dt}",
-                                     f"output.interval={dt}"])["run"]["duration"] == dt  # one step runs
+                                     f"output.interval={dt}"]).run.duration == dt  # one step runs
 
 
 def test_set_parsing():
@@ -203,17 +208,17 @@ def test_set_parsing():
         "output.triangles=all", "excitations.events=[[0.5, 3], [1, 4]]", "excitations.interval_range=[0, 1.5]",
         "pressure.value=0.05", "pressure.value=0.2",  # the last one wins
     ])
-    assert scene["run"]["duration"] == 7.0 and type(scene["run"]["duration"]) is float
-    assert scene["run"]["seed"] == 3 and type(scene["run"]["seed"]) is int
-    assert scene["integrator"]["dt"] == 0.001
-    assert scene["excitations"]["lifetime"] == 2.5
-    assert scene["pressure"]["feedback"] == "negative"  # a bare word is a string
-    assert scene["excitations"]["mode"] == "periodic"
-    assert scene["output"]["springs"] == [1, 2, 3] and scene["output"]["triangles"] == "all"
-    assert scene["excitations"]["events"] == [[0.5, 3], [1, 4]]
-    assert scene["excitations"]["interval_range"] == [0.0, 1.5]
-    assert scene["pressure"]["value"] == 0.2
-    assert scene["output"]["interval"] == 0.01  # from the scene file; untouched keys keep it
+    assert scene.run.duration == 7.0 and type(scene.run.duration) is float
+    assert scene.run.seed == 3 and type(scene.run.seed) is int
+    assert scene.integrator.dt == 0.001
+    assert scene.excitations.lifetime == 2.5
+    assert scene.pressure.feedback == "negative"  # a bare word is a string
+    assert scene.excitations.mode == "periodic"
+    assert scene.output.springs == (1, 2, 3) and scene.output.triangles == "all"
+    assert scene.excitations.events == ((0.5, 3), (1, 4))
+    assert scene.excitations.interval_range == (0.0, 1.5)
+    assert scene.pressure.value == 0.2
+    assert scene.output.interval == 0.01  # from the scene file; untouched keys keep it
 
 
 def test_builtin_scenes_listed_with_descriptions():
@@ -248,7 +253,7 @@ def test_dump_writes_any_string_as_toml(tmp_path):
     (the hand-written writer escaped only quotes and backslashes)."""
     scene = load_scene({"network": {"path": "a\"b\\c\nd\te\x00f\u2028g é ✓"}, "pressure": {"A0": 1e-300}})
     assert round_trip(tmp_path, scene) == scene
-    assert tomllib.loads(dump_scene(scene))["network"]["path"] == scene["network"]["path"]
+    assert tomllib.loads(dump_scene(scene))["network"]["path"] == scene.network.path
 
 
 def test_builtin_name_found_whatever_the_working_directory(tmp_path, monkeypatch):
@@ -261,10 +266,10 @@ def test_builtin_name_found_whatever_the_working_directory(tmp_path, monkeypatch
 def test_output_interval_is_coarse_for_large_ensembles_by_default():
     """0.1 time units between records, 1.0 from 1000 replicas up (a record of 10^4 replicas is 15-30
     MB of positions); an explicit value is kept."""
-    assert load_scene({})["output"]["interval"] == 0.1
-    assert load_scene({"run": {"replicas": 999}})["output"]["interval"] == 0.1
-    assert load_scene({"run": {"replicas": 1000}})["output"]["interval"] == 1.0
-    assert load_scene({"run": {"replicas": 1000}, "output": {"interval": 0.2}})["output"]["interval"] == 0.2
+    assert load_scene({}).output.interval == 0.1
+    assert load_scene({"run": {"replicas": 999}}).output.interval == 0.1
+    assert load_scene({"run": {"replicas": 1000}}).output.interval == 1.0
+    assert load_scene({"run": {"replicas": 1000}, "output": {"interval": 0.2}}).output.interval == 0.2
 
 
 @pytest.mark.skipif(not native.AVAILABLE, reason=f"native plugin not built: {native.UNAVAILABLE_REASON}")
@@ -279,8 +284,8 @@ def test_native_engine_on_a_platform_without_kernels_is_refused():
     assert str(error.value).startswith(f'integrator.engine = "native" has no kernels for integrator.platform = '
                                        f'"{missing[0]}"')
     assert "\n" not in str(error.value)
-    assert load_scene({"integrator": {"platform": missing[0]}})["integrator"]["engine"] == "per-event"
-    assert load_scene({"integrator": {"platform": "Reference"}})["integrator"]["engine"] == "native"
+    assert load_scene({"integrator": {"platform": missing[0]}}).integrator.engine == "per-event"
+    assert load_scene({"integrator": {"platform": "Reference"}}).integrator.engine == "native"
 
 
 @pytest.mark.parametrize("name", ["pressure-step", "icosphere", "voronoi"])
@@ -336,3 +341,56 @@ def test_the_extreme_length_factors_still_build_a_shell():
         network = scene_network(load_scene("voronoi", [f"network.scale={factor}"]))
         np.testing.assert_allclose(network.rest_lengths, factor * unit.rest_lengths, rtol=1e-12)
         assert network.total_area() == pytest.approx(factor**2 * unit.total_area(), rel=1e-12)
+
+
+def test_the_typed_scene_is_the_schema_table():
+    """Scene has one section per table of SCHEMA, in its order, and each section's attributes are
+    the table's keys in order with its defaults (lists as tuples)."""
+    assert [field.name for field in dataclasses.fields(Scene)] == list(SCHEMA)
+    for name, keys in SCHEMA.items():
+        fields = dataclasses.fields(SECTIONS[name])
+        assert [field.name for field in fields] == list(keys)
+        defaults = [tuple(default) if isinstance(default, list) else default for default, *_ in keys.values()]
+        assert [field.default for field in fields] == defaults
+    assert load_scene("periodic") == Scene.from_dict(load_scene("periodic").to_dict())
+
+
+def test_a_key_is_its_row_of_the_table(monkeypatch):
+    """A row added to SCHEMA is a key of the typed scene, defaulted, checked and overridden as the
+    table says, with nothing else written."""
+    monkeypatch.setitem(SCHEMA["guards"], "max_speed", (50.0, NUMBER, lambda v: v > 0, "stop above this speed"))
+    monkeypatch.setitem(SECTIONS, "guards", schema._section("guards"))
+    assert load_scene("periodic").guards.max_speed == 50.0
+    assert load_scene("periodic", ["guards.max_speed=7"]).guards.max_speed == 7.0
+    with pytest.raises(SceneError, match=r"^guards\.max_speed out of range \(stop above this speed\): -1\.0$"):
+        load_scene("periodic", ["guards.max_speed=-1"])
+    assert "max_speed = 7.0" in dump_scene(load_scene("periodic", ["guards.max_speed=7"]))
+
+
+def test_a_resolved_scene_is_frozen_and_replace_copies_it():
+    scene = load_scene("periodic")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        scene.run.duration = 5.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        scene.run = scene.run
+    changed = scene.replace(run={"duration": 5.0}, output={"springs": [1, 2]})
+    assert (changed.run.duration, changed.output.springs, changed.run.seed) == (5.0, (1, 2), scene.run.seed)
+    assert scene.run.duration == 2000.0 and scene.output.springs == ()  # the scene file's
+    assert changed.to_dict()["output"]["springs"] == [1, 2]  # as TOML and JSON hold it
+
+
+def test_the_scene_builds_the_engines_physics():
+    """Scene.physics: [model], pressure.value, the excitation, dt, kT and the noise's seed
+    (run.seed without integrator.noise_seed); the feedback once A0 is known."""
+    scene = load_scene("periodic", ["model.mass=2", "model.spring_law=linear", "model.spring_constant=3",
+                                    "model.friction=5", "pressure.value=0.2", "pressure.feedback=negative",
+                                    "pressure.Amax=900", "excitations.length_factor=0.4", "excitations.stiffness=7",
+                                    "excitations.lifetime=2", "integrator.dt=0.005", "integrator.temperature=0.01",
+                                    "run.seed=9"])
+    expected = ShellPhysics(mass=2.0, spring_law="linear", spring_constant=3.0, friction=5.0, pressure=0.2,
+                            excitation=Excitation(0.4, 7.0, 2.0), dt=0.005, temperature=0.01, noise_seed=9)
+    assert scene.physics() == expected  # equilibrating: constant p0
+    assert scene.physics(600.0) == dataclasses.replace(expected, feedback=PressureFeedback("negative", 0.2, 600.0,
+                                                                                             900.0))
+    assert scene.replace(integrator={"noise_seed": 4}).physics().noise_seed == 4
+    assert load_scene("periodic").physics(600.0).feedback is None

@@ -13,7 +13,6 @@ import pytest
 
 from openmm_shell.cli import main, one_line_warning
 from openmm_shell.engines import equilibrated_shell
-from openmm_shell.run.build import physics
 from openmm_shell.run.scenes import load_scene, scene_network
 from openmm_shell.run.steady import TOLERANCE, WINDOW, SteadyStateWarning, check_window, steady_state
 
@@ -57,7 +56,7 @@ def test_a_short_equilibration_warns_once_and_is_recorded(tmp_path):
     scene = load_scene("nonperiodic", ["run.equilibrate=20", "integrator.platform=Reference"])
     network = scene_network(scene)
     platform = mm.Platform.getPlatformByName("Reference")
-    areas = [network.total_area(equilibrated_shell(network, steps, platform, **physics(scene))[0])
+    areas = [network.total_area(equilibrated_shell(network, steps, platform, physics=scene.physics())[0])
              for steps in (1000, 2000)]
     assert record["settled"] is False and record["window"] == 10.0
     assert record["relative_change"] == pytest.approx(abs(areas[1] - areas[0]) / areas[1], rel=1e-9)

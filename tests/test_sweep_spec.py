@@ -29,10 +29,10 @@ def test_grid_with_seeds_in_fixed_order(tmp_path):
     expected = [(p, f, s) for p in (0.05, 0.1) for f in ("none", "negative", "positive") for s in (3, 1)]
     assert [(*pt.values, pt.seed) for pt in sweep.points] == expected
     for point, (p, f, s) in zip(sweep.points, expected, strict=True):
-        assert (point.scene["pressure"]["value"], point.scene["pressure"]["feedback"]) == (p, f)
-        assert point.scene["run"]["seed"] == s and point.scene["run"]["duration"] == 10.0
-        assert point.scene["integrator"]["platform"] == "Reference"
-        assert point.scene["excitations"]["mode"] == "nonperiodic"  # from the base scene
+        assert (point.scene.pressure.value, point.scene.pressure.feedback) == (p, f)
+        assert point.scene.run.seed == s and point.scene.run.duration == 10.0
+        assert point.scene.integrator.platform == "Reference"
+        assert point.scene.excitations.mode == "nonperiodic"  # from the base scene
     assert len({p.name for p in sweep.points}) == 12
     assert sweep.points[0].name == "pressure.value=0.05,pressure.feedback=none,seed=3"
 
@@ -43,7 +43,7 @@ def test_zip_and_range(tmp_path):
     sweep = read_sweep(path)
     assert [p.values for p in sweep.points] == list(zip([0.02, 0.05, 0.08, 0.11, 0.14, 0.17, 0.2],
                                                         range(1, 8), strict=True))
-    np.testing.assert_allclose([p.scene["pressure"]["value"] for p in sweep.points], np.linspace(0.02, 0.2, 7),
+    np.testing.assert_allclose([p.scene.pressure.value for p in sweep.points], np.linspace(0.02, 0.2, 7),
                                rtol=1e-12)
     assert [p.seed for p in sweep.points] == [1] * 7  # no seeds: the scene's run.seed
 
@@ -57,7 +57,7 @@ def test_zip_repeats_a_value_of_one_key(tmp_path):
 def test_builtin_sweep_reads():
     sweep = read_sweep("pressure-feedback")
     assert len(sweep.points) == 7 * 3 * 2
-    assert {p.scene["pressure"]["feedback"] for p in sweep.points} == {"none", "negative", "positive"}
+    assert {p.scene.pressure.feedback for p in sweep.points} == {"none", "negative", "positive"}
     assert min(p.values[0] for p in sweep.points) == 0.02 and max(p.values[0] for p in sweep.points) == 0.2
     gain = read_sweep("pressure-feedback-gain")
     assert len(gain.points) == 7 * 2 * 2 and gain.keys == ("pressure.value", "pressure.feedback", "pressure.Amax")
@@ -170,7 +170,7 @@ def test_a_sweep_at_the_point_limit_validates_each_point_with_one_network(tmp_pa
     vary = '"pressure.value" = {start = 0.01, stop = 0.2, num = 100}\n"model.mass" = {start = 1, stop = 2, num = 100}\n'
     sweep = read_sweep(write(tmp_path, HEAD + SET + "[sweep.vary]\n" + vary))
     assert len(sweep.points) == 10_000 and len({p.name for p in sweep.points}) == 10_000
-    assert sweep.points[-1].values == (0.2, 2.0) and sweep.points[-1].scene["model"]["mass"] == 2.0
+    assert sweep.points[-1].values == (0.2, 2.0) and sweep.points[-1].scene.model.mass == 2.0
     assert len(reads) == 1
     assert scenes.generated_network.cache_info().misses == 1
 

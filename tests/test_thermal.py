@@ -18,6 +18,7 @@ from openmm_shell import native
 from openmm_shell.engines import ENGINES
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, openmm_seed
 from openmm_shell.model.network import icosphere
+from openmm_shell.model.physics import ShellPhysics
 
 needs_native = pytest.mark.skipif(not native.AVAILABLE, reason=f"native plugin not built: {native.UNAVAILABLE_REASON}")
 #: Integrator forms: the plugin's C++ integrator and the CustomIntegrator of the design card.
@@ -130,16 +131,17 @@ def shell_engine(engine: str, platform: str, replicas: int, *, friction: float, 
     """R Hookean icosphere(2) shells (at rest at their start positions for pressure 0) at kT."""
     if engine == "native" and platform not in native.PLATFORMS:
         pytest.skip(f"the native engine has no {platform} kernels here")
-    return ENGINES[engine](network or icosphere(2), replicas, mm.Platform.getPlatformByName(platform), props,
-                           spring_law="linear", pressure=pressure, friction=friction, dt=dt, temperature=kT,
+    physics = ShellPhysics(spring_law="linear", pressure=pressure, friction=friction, dt=dt, temperature=kT,
                            noise_seed=seed)
+    return ENGINES[engine](network or icosphere(2), replicas, mm.Platform.getPlatformByName(platform), props,
+                           physics=physics)
 
 
 def spring_energies(engine, positions: np.ndarray) -> np.ndarray:
     """Hookean spring energy sum K/2 (r - l)^2 of each replica: (R,) from positions (R, N, 3)."""
     net = engine.network
     r = np.linalg.norm(positions[:, net.springs[:, 0]] - positions[:, net.springs[:, 1]], axis=-1)
-    return 0.5 * engine.spring_constant * ((r - net.rest_lengths) ** 2).sum(axis=1)
+    return 0.5 * engine.physics.spring_constant * ((r - net.rest_lengths) ** 2).sum(axis=1)
 
 
 @pytest.mark.parametrize(("engine", "platform", "replicas", "samples"),
@@ -186,9 +188,9 @@ def test_centre_of_mass_diffuses_with_kT_over_N_zeta():
         shells.step(steps)
         centres.append(shells.positions().mean(axis=1))
     squares = (np.diff(np.array(centres), axis=0) ** 2).mean(axis=(1, 2))  # (windows,) per coordinate
-    a = np.exp(-friction / shells.mass * dt)
+    a = np.exp(-friction / shells.physics.mass * dt)
     pair_sum = steps * (1 + a) / (1 - a) - 2 * a * (1 - a**steps) / (1 - a) ** 2
-    expected = dt**2 * kT / (n * shells.mass) * pair_sum
+    expected = dt**2 * kT / (n * shells.physics.mass) * pair_sum
     D = kT / (n * friction)
     assert expected == pytest.approx(2 * D * steps * dt, rel=0.1)  # t = 2 = 12 / gamma: nearly diffusive
     msd, error = mean_and_error(squares)
@@ -199,8 +201,8 @@ def test_centre_of_mass_diffuses_with_kT_over_N_zeta():
 def _run_native(platform: str, props: dict, steps: int = 300, *, checkpoint_at: int | None = None) -> np.ndarray:
     """Positions (R, N, 3) after ``steps`` of 6 thermal cubic icosphere(1) shells at p = 0.1 (with
     ``checkpoint_at``: checkpointed there, stepped on, restored and stepped to the end again)."""
-    shells = ENGINES["native"](icosphere(1), 6, mm.Platform.getPlatformByName(platform), props, pressure=0.1,
-                               temperature=0.05, noise_seed=11)
+    shells = ENGINES["native"](icosphere(1), 6, mm.Platform.getPlatformByName(platform), props,
+                               physics=ShellPhysics(pressure=0.1, temperature=0.05, noise_seed=11))
     if checkpoint_at is None:
         shells.step(steps)
         return shells.positions()
@@ -242,8 +244,8 @@ def test_native_thermal_run_resumes_bit_for_bit_from_a_checkpoint(platform):
 @pytest.mark.parametrize("engine", ["per-event", "windowed"])
 def test_custom_thermal_run_resumes_bit_for_bit_from_a_checkpoint_on_reference(engine):
     """OpenMM's Reference checkpoints hold the CustomIntegrator's random state."""
-    shells = ENGINES[engine](icosphere(1), 1, mm.Platform.getPlatformByName("Reference"), pressure=0.1,
-                             temperature=0.05, noise_seed=11)
+    shells = ENGINES[engine](icosphere(1), 1, mm.Platform.getPlatformByName("Reference"),
+                             physics=ShellPhysics(pressure=0.1, temperature=0.05, noise_seed=11))
     shells.step(50)
     state = shells.save_state()
     shells.step(80)
@@ -370,9 +372,8 @@ def test_scene_refuses_a_bad_temperature_in_one_line(value, message):
 
 
 def test_scene_noise_seed_defaults_to_the_run_seed():
-    from openmm_shell.run.build import physics
     from openmm_shell.run.scenes import load_scene
 
-    assert physics(load_scene("thermal", ["run.seed=9"]))["noise_seed"] == 9
-    assert physics(load_scene("thermal", ["run.seed=9", "integrator.noise_seed=4"]))["noise_seed"] == 4
-    assert physics(load_scene("periodic"))["temperature"] == 0.0
+    assert load_scene("thermal", ["run.seed=9"]).physics().noise_seed == 9
+    assert load_scene("thermal", ["run.seed=9", "integrator.noise_seed=4"]).physics().noise_seed == 4
+    assert load_scene("periodic").physics().temperature == 0.0

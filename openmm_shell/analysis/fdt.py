@@ -21,8 +21,8 @@ tripped and the setting to change.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -30,6 +30,7 @@ from openmm_shell.engines import Engine
 from openmm_shell.run.build import create_engine, equilibrate, steps_of, timelines
 from openmm_shell.run.guards import BlowUpError, diverged, divergence_stops
 from openmm_shell.run.scenes import scene_network
+from openmm_shell.run.schema import Scene
 
 
 @dataclass(frozen=True)
@@ -96,29 +97,28 @@ class StudySize:
     records: int
 
 
-def study_size(scene: dict[str, dict[str, Any]], cycles: int, window: float, interval: float,
-               decorrelation: float) -> StudySize:
+def study_size(scene: Scene, cycles: int, window: float, interval: float, decorrelation: float) -> StudySize:
     """What :func:`fdt_study` of ``scene`` with these settings (finite times) would run."""
-    dt, replicas = scene["integrator"]["dt"], scene["run"]["replicas"]
+    dt, replicas = scene.integrator.dt, scene.run.replicas
     every, before = steps_of(interval, dt), steps_of(decorrelation, dt)
     lags = steps_of(window, dt) // max(every, 1)
     return StudySize(every, lags, before, 2 * replicas * (before + cycles * lags * every),
                      replicas * (cycles * lags + 1))
 
 
-def check_scene(scene: dict[str, dict[str, Any]]) -> None:
+def check_scene(scene: Scene) -> None:
     """ValueError (one line, naming the key) for a resolved scene the study cannot run: another
     engine than the native one, pressure feedback, fewer than 2 replicas, or nothing that
     fluctuates (no thermal noise and no excitations: the response and the correlation are both
     zero and T_eff is noise)."""
-    integ, replicas = scene["integrator"], scene["run"]["replicas"]
-    if integ["engine"] != "native":
-        raise ValueError(f"the FDT study runs on the native engine, got integrator.engine = {integ['engine']!r}")
-    if scene["pressure"]["feedback"] != "none":
+    integ, replicas = scene.integrator, scene.run.replicas
+    if integ.engine != "native":
+        raise ValueError(f"the FDT study runs on the native engine, got integrator.engine = {integ.engine!r}")
+    if scene.pressure.feedback != "none":
         raise ValueError("the FDT study needs a constant pressure: pressure.feedback must be \"none\"")
     if replicas < 2:
         raise ValueError(f"the FDT study needs run.replicas >= 2 (its error is over replicas), got {replicas}")
-    if integ["temperature"] == 0 and scene["excitations"]["mode"] == "none":
+    if integ.temperature == 0 and scene.excitations.mode == "none":
         raise ValueError("nothing fluctuates in this scene (integrator.temperature = 0 and excitations.mode = "
                          "\"none\"): the FDT study needs integrator.temperature > 0 or excitations")
 
@@ -136,7 +136,7 @@ def _set_pressure(engine: Engine, pressure: float) -> None:
     for shell in range(engine.replicas):
         engine.force.setShellPressure(shell, pressure)
     engine.force.updateParametersInContext(engine.context)
-    engine.pressure = pressure
+    engine.physics = dataclasses.replace(engine.physics, pressure=pressure)
 
 
 def _checked_volumes(engine: Engine, dt: float, dp: float | None = None) -> np.ndarray:
@@ -172,13 +172,13 @@ def _jackknife(statistic, *per_replica: np.ndarray) -> tuple[np.ndarray, np.ndar
     return full, error
 
 
-def fdt_study(scene: dict[str, dict[str, Any]], dp: float, *, cycles: int, window: float, interval: float,
+def fdt_study(scene: Scene, dp: float, *, cycles: int, window: float, interval: float,
               decorrelation: float) -> FDTResult:
     """Response and correlation of the volume for a resolved native scene (:func:`load_scene`).
 
     Parameters
     ----------
-    scene : dict
+    scene : Scene
         A resolved scene with integrator.engine = "native", pressure.feedback = "none" and
         run.replicas >= 2 (the replicas are the independent samples).
     dp : float
@@ -203,7 +203,7 @@ def fdt_study(scene: dict[str, dict[str, Any]], dp: float, *, cycles: int, windo
         copy's: lower dp), or a T_eff that is not finite (no response: raise dp).
     """
     check_scene(scene)
-    integ, replicas = scene["integrator"], scene["run"]["replicas"]
+    integ, replicas = scene.integrator, scene.run.replicas
     if not (np.isfinite(dp) and dp > 0):
         raise ValueError(f"dp must be positive and finite, got {dp!r}")
     if not (isinstance(cycles, int) and cycles >= 1):
@@ -211,7 +211,7 @@ def fdt_study(scene: dict[str, dict[str, Any]], dp: float, *, cycles: int, windo
     if not all(np.isfinite(t) and t >= 0 for t in (window, interval, decorrelation)):
         raise ValueError(f"window, interval and decorrelation must be finite and >= 0, got {window!r}, "
                          f"{interval!r}, {decorrelation!r}")
-    dt = integ["dt"]
+    dt = integ.dt
     size = study_size(scene, cycles, window, interval, decorrelation)
     every, lags = size.every, size.lags
     if every < 1 or lags < 1:
@@ -219,7 +219,7 @@ def fdt_study(scene: dict[str, dict[str, Any]], dp: float, *, cycles: int, windo
     network = scene_network(scene)
     schedule = timelines(scene, network)
     x, v = equilibrate(scene, network)
-    p0 = scene["pressure"]["value"]
+    p0 = scene.pressure.value
     unperturbed, perturbed = (create_engine(scene, network, network.total_area(x), schedule) for _ in range(2))
     unperturbed.set_state(x, v)
     _set_pressure(perturbed, p0 + dp)
@@ -253,5 +253,5 @@ def fdt_study(scene: dict[str, dict[str, Any]], dp: float, *, cycles: int, windo
                           "raise dp (--dp)")
     return FDTResult(lags=lag_times, response=dV, response_error=dV_error,
                      structure=S, structure_error=S_error, T_eff=T_eff, T_eff_error=T_eff_error,
-                     temperature=integ["temperature"], dp=float(dp), replicas=replicas, cycles=cycles,
+                     temperature=integ.temperature, dp=float(dp), replicas=replicas, cycles=cycles,
                      volume_mean=float(series_array.mean()), volume_variance=float(series_array.var()))

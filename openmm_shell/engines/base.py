@@ -1,9 +1,10 @@
 """What every engine offers: one OpenMM ``Context`` holding R >= 1 shells of one network.
 
-An engine is built with the network, the number of replicas R, an OpenMM platform and the
-physics of a scene (mass, springs, friction, dt, pressure or feedback, the excitation and one
-excitation timeline per replica). It applies its timelines itself, per event or by windows, so
-that :meth:`Engine.step` is all a run loop calls between two records. The run loop
+An engine is built with the network, the number of replicas R, an OpenMM platform, the physics
+of a scene (:class:`~openmm_shell.model.physics.ShellPhysics`: mass, springs, friction, dt,
+pressure or feedback, the excitation, the thermal noise) and one excitation timeline per
+replica. It applies its timelines itself, per event or by windows, so that :meth:`Engine.step`
+is all a run loop calls between two records. The run loop
 (:class:`~openmm_shell.run.runner.Run`) reads positions, areas and pressures from it and keeps
 its state in checkpoints through :meth:`Engine.save_state` / :meth:`Engine.load_state`.
 """
@@ -18,11 +19,12 @@ import numpy as np
 import openmm as mm
 
 from openmm_shell.engines.records import RowRequest, Rows, flagged_replicas
-from openmm_shell.model.excitations import PAPER_EXCITATION, Excitation, ExcitationTimeline
+from openmm_shell.model.excitations import ExcitationTimeline
 from openmm_shell.model.forces import shell_system
 from openmm_shell.model.geometry import area_magnitudes, spring_lengths, triangle_area_vectors
-from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback, openmm_seed
+from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, openmm_seed
 from openmm_shell.model.network import ShellNetwork, stack_indices
+from openmm_shell.model.physics import PAPER_PHYSICS, ShellPhysics
 from openmm_shell.model.windows import ExcitationWindows
 from openmm_shell.platforms import HOST_PLATFORMS, PRECISIONS
 
@@ -38,26 +40,18 @@ class Engine(ABC):
     platform : openmm.Platform
     properties : dict, optional
         Platform properties (e.g. ``{"Precision": "mixed"}``).
-    mass, spring_law, spring_constant, friction, dt
-        m (mass), Eq. (8) "cubic" or Eq. (3) "linear", K (energy / length^2), zeta
-        (mass / time), Delta (time).
-    pressure : float
-        p of every replica without feedback (energy / length^3).
-    feedback : PressureFeedback, optional
-        Per-replica feedback p_r = p(A_r), Eqs. (12)-(13).
-    excitation : Excitation
-        K_ex and the length factor (the lifetime is in the timelines).
+    physics : ShellPhysics
+        m, the spring law and K, zeta, Delta, p or the per-replica feedback p_r = p(A_r)
+        (Eqs. 12-13), K_ex and the length factor of an excitation (its lifetime is in the
+        timelines), kT and the noise's seed. Default: the paper's, athermal.
     timelines : sequence of R ExcitationTimeline, optional
         Each replica's excitation actions, steps counted from 0. Default: none.
-    temperature : float
-        kT of the thermal noise (energy units), >= 0; 0 (default): the paper's athermal dynamics.
-    noise_seed : int
-        Seed of the thermal noise, >= 0.
 
     Attributes
     ----------
     name : str
         The engine's name in scenes (``integrator.engine``) and summaries.
+    physics : ShellPhysics
     context : openmm.Context
     windows : ExcitationWindows
         The timelines' excited intervals.
@@ -68,27 +62,15 @@ class Engine(ABC):
     name = ""
 
     def __init__(self, network: ShellNetwork, replicas: int, platform: mm.Platform,
-                 properties: dict[str, str] | None = None, *, mass: float = 1.0, spring_law: str = "cubic",
-                 spring_constant: float = 1.0, friction: float = 6.0, dt: float = 0.01, pressure: float = 0.1,
-                 feedback: PressureFeedback | None = None, excitation: Excitation = PAPER_EXCITATION,
-                 timelines: Sequence[ExcitationTimeline] = (), temperature: float = 0.0,
-                 noise_seed: int = 0) -> None:
+                 properties: dict[str, str] | None = None, *, physics: ShellPhysics = PAPER_PHYSICS,
+                 timelines: Sequence[ExcitationTimeline] = ()) -> None:
         if not (isinstance(replicas, int) and replicas >= 1):
             raise ValueError(f"replicas must be an integer >= 1, got {replicas!r}")
         if timelines and len(timelines) != replicas:
             raise ValueError(f"timelines: need one per replica ({replicas}), got {len(timelines)}")
-        if not mass > 0:
-            raise ValueError(f"mass must be positive, got {mass!r}")
-        if not (np.isfinite(temperature) and temperature >= 0):
-            raise ValueError(f"temperature must be finite and non-negative, got {temperature!r}")
-        if not (isinstance(noise_seed, int) and noise_seed >= 0):
-            raise ValueError(f"noise_seed must be an integer >= 0, got {noise_seed!r}")
-        self.network, self.replicas = network, replicas
-        self.mass, self.spring_law, self.spring_constant = float(mass), spring_law, float(spring_constant)
-        self.friction, self.dt = float(friction), float(dt)
-        self.pressure, self.feedback, self.excitation = float(pressure), feedback, excitation
-        self.temperature, self.noise_seed = float(temperature), noise_seed
-        self.timelines = list(timelines) or [ExcitationTimeline.from_onsets(np.empty((0, 2)), 1.0, dt)] * replicas
+        self.network, self.replicas, self.physics = network, replicas, physics
+        self.timelines = (list(timelines)
+                          or [ExcitationTimeline.from_onsets(np.empty((0, 2)), 1.0, physics.dt)] * replicas)
         self.windows = ExcitationWindows.from_timelines(self.timelines, network.n_springs)
         self.step_count = 0
         self._triangles = stack_indices(network.triangles, replicas, network.n_vertices)
@@ -221,21 +203,21 @@ def wait_for_device(context: mm.Context) -> None:
 
 
 def equilibrated_shell(network: ShellNetwork, steps: int, platform: mm.Platform,
-                       properties: dict[str, str] | None = None, *, mass: float = 1.0, spring_law: str = "cubic",
-                       spring_constant: float = 1.0, friction: float = 6.0, dt: float = 0.01,
-                       pressure: float = 0.1, temperature: float = 0.0, noise_seed: int = 0,
+                       properties: dict[str, str] | None = None, *, physics: ShellPhysics = PAPER_PHYSICS,
                        monitor: Callable[[int, np.ndarray], None] | None = None,
                        monitor_steps: Sequence[int] = ()) -> tuple[np.ndarray, np.ndarray]:
-    """One shell relaxed at constant ``pressure`` (and kT ``temperature``, with the noise of
-    ``noise_seed``) for ``steps`` steps from its ground state, in a Context of its own: positions
-    (N, 3) nm and velocities v(-dt/2) (N, 3) nm/ps. Every engine starts its replicas from it.
+    """One shell of ``physics`` relaxed at its constant pressure (and kT, with its noise) for
+    ``steps`` steps from its ground state, in a Context of its own: positions (N, 3) nm and
+    velocities v(-dt/2) (N, 3) nm/ps. Every engine starts its replicas from it; the feedback and
+    the excitation of ``physics`` are not used.
 
     ``monitor(step, positions)``, when given, is called at each of ``monitor_steps`` below ``steps``
     and at ``steps`` (positions (N, 3) nm): for a progress bar and the steady-state check."""
-    system = shell_system(network, mass, spring_law, spring_constant, pressure)
-    integrator = FrictionLeapfrogIntegrator(dt, friction, temperature=temperature, noise_seed=noise_seed)
-    if temperature > 0:
-        integrator.setRandomNumberSeed(openmm_seed(noise_seed, stream=1))
+    p = physics
+    system = shell_system(network, p.mass, p.spring_law, p.spring_constant, p.pressure)
+    integrator = FrictionLeapfrogIntegrator(p.dt, p.friction, temperature=p.temperature, noise_seed=p.noise_seed)
+    if p.temperature > 0:
+        integrator.setRandomNumberSeed(openmm_seed(p.noise_seed, stream=1))
     context = mm.Context(system, integrator, platform, properties or {})
     context.setPositions(network.positions)
     advance_monitored(integrator.step, lambda: np.asarray(context.getState(getPositions=True)

@@ -14,6 +14,7 @@ crosses to the host. A run's rows are recorded in C++ while the Context steps (t
 from __future__ import annotations
 
 import base64
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -21,8 +22,10 @@ import openmm as mm
 
 from openmm_shell.engines.base import Engine
 from openmm_shell.engines.records import RowRequest, Rows
+from openmm_shell.model.excitations import ExcitationTimeline
 from openmm_shell.model.forces import particle_system
 from openmm_shell.model.network import ShellNetwork
+from openmm_shell.model.physics import PAPER_PHYSICS, ShellPhysics
 from openmm_shell.platforms import DEVICE_PLATFORMS
 
 
@@ -36,7 +39,8 @@ class NativeEngine(Engine):
     name = "native"
 
     def __init__(self, network: ShellNetwork, replicas: int, platform: mm.Platform,
-                 properties: dict[str, str] | None = None, **physics: Any) -> None:
+                 properties: dict[str, str] | None = None, *, physics: ShellPhysics = PAPER_PHYSICS,
+                 timelines: Sequence[ExcitationTimeline] = ()) -> None:
         from openmm_shell import native
 
         if not native.AVAILABLE:
@@ -44,18 +48,18 @@ class NativeEngine(Engine):
         if platform.getName() not in native.PLATFORMS:
             raise RuntimeError(f"the native engine has no kernels for the {platform.getName()} platform here: "
                                + native.GPU_UNAVAILABLE.get(platform.getName(), f"use one of {native.PLATFORMS}"))
-        super().__init__(network, replicas, platform, properties, **physics)
-        system = particle_system(network, self.mass, replicas)
+        super().__init__(network, replicas, platform, properties, physics=physics, timelines=timelines)
+        p = physics
+        system = particle_system(network, p.mass, replicas)
         # Replica r: shell r, particles r*N .. (r+1)*N - 1, springs r*M .. (r+1)*M - 1 (the windows' numbering).
-        self.force = native.shell_force(network, pressure=self.pressure, spring_law=self.spring_law,
-                                        feedback=self.feedback, replicas=replicas,
-                                        spring_constant=self.spring_constant, excitation=self.excitation)
+        self.force = native.shell_force(network, pressure=p.pressure, spring_law=p.spring_law, feedback=p.feedback,
+                                        replicas=replicas, spring_constant=p.spring_constant, excitation=p.excitation)
         for bond, on, off in zip(self.windows.bonds.tolist(), self.windows.on.tolist(), self.windows.off.tolist(),
                                  strict=True):
             self.force.addWindow(bond, on, off)
         system.addForce(self.force)
-        self.integrator = native.FrictionLeapfrogIntegrator(self.dt, self.friction, temperature=self.temperature,
-                                                            noise_seed=self.noise_seed)
+        self.integrator = native.FrictionLeapfrogIntegrator(p.dt, p.friction, temperature=p.temperature,
+                                                            noise_seed=p.noise_seed)
         self.context = mm.Context(system, self.integrator, platform, properties or {})
         self.on_device = platform.getName() in DEVICE_PLATFORMS
         #: Host <-> device transfers the engine asked for on a GPU platform: calls and bytes.

@@ -21,6 +21,7 @@ after that step on Reference and CPU).
 from __future__ import annotations
 
 import base64
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -29,9 +30,11 @@ import openmm.app as app
 
 from openmm_shell.engines.base import Engine
 from openmm_shell.engines.reporters import ExcitationReporter
+from openmm_shell.model.excitations import ExcitationTimeline
 from openmm_shell.model.forces import AREA_GROUP, PRESSURE, shell_system
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator
 from openmm_shell.model.network import ShellNetwork
+from openmm_shell.model.physics import PAPER_PHYSICS, ShellPhysics
 from openmm_shell.model.topology import shell_topology
 
 
@@ -50,20 +53,21 @@ class PerEventEngine(Engine):
     name = "per-event"
 
     def __init__(self, network: ShellNetwork, replicas: int, platform: mm.Platform,
-                 properties: dict[str, str] | None = None, **physics: Any) -> None:
-        super().__init__(network, replicas, platform, properties, **physics)
+                 properties: dict[str, str] | None = None, *, physics: ShellPhysics = PAPER_PHYSICS,
+                 timelines: Sequence[ExcitationTimeline] = ()) -> None:
+        super().__init__(network, replicas, platform, properties, physics=physics, timelines=timelines)
         if replicas != 1:
             raise ValueError(f"the per-event engine runs one shell, got replicas = {replicas}")
-        self.system = shell_system(network, self.mass, self.spring_law, self.spring_constant, self.pressure,
-                                   with_area=self.feedback is not None)
-        self.integrator = FrictionLeapfrogIntegrator(self.dt, self.friction, self.feedback, self.temperature,
-                                                     self.noise_seed)
+        p = physics
+        self.system = shell_system(network, p.mass, p.spring_law, p.spring_constant, p.pressure,
+                                   with_area=p.feedback is not None)
+        self.integrator = FrictionLeapfrogIntegrator(p.dt, p.friction, p.feedback, p.temperature, p.noise_seed)
         self.simulation = app.Simulation(shell_topology(network), self.system, self.integrator, platform,
                                          properties or {})
         self.context = self.simulation.context
         self.spring_force = next(f for f in self.system.getForces() if f.getName() == "ShellSprings")
-        self._reporter_arguments = (self.spring_force, self.timelines[0], self.excitation, network.rest_lengths,
-                                    self.spring_constant, self.dt)
+        self._reporter_arguments = (self.spring_force, self.timelines[0], p.excitation, network.rest_lengths,
+                                    p.spring_constant, p.dt)
         self.excitations = ExcitationReporter(*self._reporter_arguments)
         self.simulation.reporters = [self.excitations]
         self.set_state(network.positions)

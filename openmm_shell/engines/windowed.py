@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import base64
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -25,7 +26,9 @@ from openmm_shell.engines.windowed_forces import (
     ensemble_hydrostatic,
     ensemble_springs,
 )
+from openmm_shell.model.excitations import ExcitationTimeline
 from openmm_shell.model.network import ShellNetwork, stack_indices
+from openmm_shell.model.physics import PAPER_PHYSICS, ShellPhysics
 from openmm_shell.platforms import ALL_WINDOWS_PLATFORMS
 
 #: Default epoch: the clock and the windows' steps stay below 2^22 + a chunk + the lookahead of
@@ -55,9 +58,9 @@ class WindowedEngine(Engine):
 
     Parameters
     ----------
-    network, replicas, platform, properties, **physics
-        As for :class:`~openmm_shell.engines.base.Engine` (``pressure`` is also the initial p
-        with feedback).
+    network, replicas, platform, properties, physics, timelines
+        As for :class:`~openmm_shell.engines.base.Engine` (``physics.pressure`` is also the
+        initial p with feedback).
     slots : int or None
         Excitation windows each bond holds (>= 1). None: as many as the busiest bond has, so
         that the whole schedule is loaded in the first chunk and never again (costs one pair
@@ -72,24 +75,25 @@ class WindowedEngine(Engine):
     name = "windowed"
 
     def __init__(self, network: ShellNetwork, replicas: int, platform: mm.Platform,
-                 properties: dict[str, str] | None = None, *, slots: int | None = 2, chunk_steps: int = 1000,
-                 epoch_steps: int = EPOCH_STEPS, **physics: Any) -> None:
-        super().__init__(network, replicas, platform, properties, **physics)
+                 properties: dict[str, str] | None = None, *, physics: ShellPhysics = PAPER_PHYSICS,
+                 timelines: Sequence[ExcitationTimeline] = (), slots: int | None = 2, chunk_steps: int = 1000,
+                 epoch_steps: int = EPOCH_STEPS) -> None:
+        super().__init__(network, replicas, platform, properties, physics=physics, timelines=timelines)
         if not (isinstance(chunk_steps, int) and 1 <= chunk_steps <= epoch_steps):
             raise ValueError(f"chunk_steps must be an integer in [1, epoch_steps = {epoch_steps}], got {chunk_steps!r}")
         n, m = network.n_vertices, network.n_springs
         self.slots = max(1, self.windows.most_per_bond) if slots is None else slots
         self.chunk_steps = chunk_steps
+        p = physics
         system = mm.System()
         for _ in range(replicas * (n + 1)):
-            system.addParticle(self.mass)  # probes too: OpenMM leaves massless particles' x unchanged
-        self.springs = ensemble_springs(network, replicas, self.spring_law, self.spring_constant, self.excitation,
-                                        self.slots)
+            system.addParticle(p.mass)  # probes too: OpenMM leaves massless particles' x unchanged
+        self.springs = ensemble_springs(network, replicas, p.spring_law, p.spring_constant, p.excitation, self.slots)
         system.addForce(self.springs)
         system.addForce(ensemble_hydrostatic(network, replicas))
-        if self.feedback is not None:
+        if p.feedback is not None:
             system.addForce(ensemble_area(network, replicas))
-        self.integrator = EnsembleIntegrator(self.dt, self.friction, self.feedback, self.temperature, self.noise_seed)
+        self.integrator = EnsembleIntegrator(p.dt, p.friction, p.feedback, p.temperature, p.noise_seed)
         self.context = mm.Context(system, self.integrator, platform, properties or {})
         self.integrator.mark_probes(n, replicas)
         self._pairs = stack_indices(network.springs, replicas, n).tolist()
@@ -107,7 +111,8 @@ class WindowedEngine(Engine):
         shells = self._particles(positions)
         x = np.zeros((len(shells) + self.replicas, 3))
         x[: len(shells)] = shells
-        x[len(shells):, 0] = self.pressure if self.feedback is None else self.feedback.pressure(
+        feedback = self.physics.feedback
+        x[len(shells):, 0] = self.physics.pressure if feedback is None else feedback.pressure(
             self.triangle_areas(self.area_vectors(shells)).sum(axis=1))
         v = np.zeros_like(x)  # a probe at rest stays at rest: it feels no force
         if velocities is not None:

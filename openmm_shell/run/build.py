@@ -3,22 +3,23 @@ the equilibrated shell, A0 and the engine."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from functools import partial
-from typing import Any
 
 import numpy as np
 import openmm as mm
 
 from openmm_shell.engines import ENGINES, Engine, equilibrated_shell, relaxed_on
 from openmm_shell.engines.windowed import platform_slots
-from openmm_shell.model.excitations import Excitation, ExcitationTimeline
-from openmm_shell.model.integrator import PressureFeedback, openmm_seed
+from openmm_shell.model.excitations import ExcitationTimeline
+from openmm_shell.model.integrator import openmm_seed
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.run.files import RunError
 from openmm_shell.run.guards import ShellGuard
 from openmm_shell.run.progress import progress_bar
 from openmm_shell.run.schedules import replica_onsets
+from openmm_shell.run.schema import GuardsSection, Scene
 from openmm_shell.run.steady import check_window
 
 
@@ -27,9 +28,9 @@ def steps_of(time_: float, dt: float) -> int:
     return int(round(time_ / dt))
 
 
-def create_platform(scene: dict[str, dict[str, Any]]) -> tuple[mm.Platform, dict[str, str]]:
+def create_platform(scene: Scene) -> tuple[mm.Platform, dict[str, str]]:
     """The scene's OpenMM platform and its properties (:func:`openmm_platform`)."""
-    return openmm_platform(scene["integrator"]["platform"], scene["integrator"]["precision"])
+    return openmm_platform(scene.integrator.platform, scene.integrator.precision)
 
 
 def openmm_platform(name: str, precision: str) -> tuple[mm.Platform, dict[str, str]]:
@@ -45,47 +46,38 @@ def openmm_platform(name: str, precision: str) -> tuple[mm.Platform, dict[str, s
     return platform, properties
 
 
-def scene_guard(scene: dict[str, dict[str, Any]], network: ShellNetwork) -> ShellGuard:
+def scene_guard(guards: GuardsSection, network: ShellNetwork) -> ShellGuard:
     """The run-time checks of a scene's [guards] section (area bounds relative to the ground
     state)."""
-    ground, g = network.total_area(), scene["guards"]
-    return ShellGuard(network, g["min_area_factor"] * ground, g["max_area_factor"] * ground, g["max_inverted_time"])
+    ground = network.total_area()
+    return ShellGuard(network, guards.min_area_factor * ground, guards.max_area_factor * ground,
+                      guards.max_inverted_time)
 
 
-def logged_indices(scene: dict[str, dict[str, Any]], network: ShellNetwork) -> dict[str, np.ndarray]:
+def logged_indices(scene: Scene, network: ShellNetwork) -> dict[str, np.ndarray]:
     """The triangles and springs whose areas and lengths [output] asks for, as int64 arrays."""
-    output = scene["output"]
-    return {k: np.arange(n) if output[k] == "all" else np.asarray(output[k], dtype=np.int64)
+    picked = {"triangles": scene.output.triangles, "springs": scene.output.springs}
+    return {k: np.arange(n) if picked[k] == "all" else np.asarray(picked[k], dtype=np.int64)
             for k, n in (("triangles", network.n_triangles), ("springs", network.n_springs))}
 
 
-def area_reference(scene: dict[str, dict[str, Any]], steady_area: float) -> dict[str, float]:
+def area_reference(scene: Scene, steady_area: float) -> dict[str, float]:
     """``{"steady_area", "A0"}`` from the area measured at t = 0: A0 is pressure.A0 when given,
     else that area; with feedback, refuses Amax <= A0 (known only after equilibrating)."""
-    p = scene["pressure"]
-    A0 = steady_area if p["A0"] is None else p["A0"]
-    if p["feedback"] != "none" and not p["Amax"] > A0:
-        raise RunError(f"pressure.Amax = {p['Amax']!r} must exceed A0 = {A0!r}")
+    p = scene.pressure
+    A0 = steady_area if p.A0 is None else p.A0
+    if p.feedback != "none" and not p.Amax > A0:
+        raise RunError(f"pressure.Amax = {p.Amax!r} must exceed A0 = {A0!r}")
     return {"steady_area": steady_area, "A0": A0}
 
 
-def physics(scene: dict[str, dict[str, Any]]) -> dict[str, Any]:
-    """The model keywords of an :class:`~openmm_shell.engines.base.Engine` (no feedback, no excitations);
-    the noise's seed is integrator.noise_seed, or run.seed when the scene has none."""
-    m, integ = scene["model"], scene["integrator"]
-    seed = scene["run"]["seed"] if integ["noise_seed"] is None else integ["noise_seed"]
-    return {"mass": m["mass"], "spring_law": m["spring_law"], "spring_constant": m["spring_constant"],
-            "friction": m["friction"], "dt": integ["dt"], "pressure": scene["pressure"]["value"],
-            "temperature": integ["temperature"], "noise_seed": seed}
-
-
-def timelines(scene: dict[str, dict[str, Any]], network: ShellNetwork) -> list[ExcitationTimeline]:
+def timelines(scene: Scene, network: ShellNetwork) -> list[ExcitationTimeline]:
     """Each replica's excitation actions on the step grid (replica 0: the scene's seed)."""
-    lifetime, dt = scene["excitations"]["lifetime"], scene["integrator"]["dt"]
+    lifetime, dt = scene.excitations.lifetime, scene.integrator.dt
     return [ExcitationTimeline.from_onsets(o, lifetime, dt) for o in replica_onsets(scene, network.n_springs)]
 
 
-def equilibrate(scene: dict[str, dict[str, Any]], network: ShellNetwork, progress: bool = False,
+def equilibrate(scene: Scene, network: ShellNetwork, progress: bool = False,
                 samples: list[tuple[float, float]] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The shell relaxed at constant p0 for [run] equilibrate from its ground state: positions
     (N, 3) nm and velocities (N, 3) nm/ps, the start of every replica.
@@ -96,14 +88,14 @@ def equilibrate(scene: dict[str, dict[str, Any]], network: ShellNetwork, progres
 
     With ``progress``, a progress bar on stderr; ``samples``, when given, receives (time, total area)
     pairs along the way, among them those that :func:`~openmm_shell.run.steady.steady_state` needs."""
-    dt = scene["integrator"]["dt"]
-    steps = steps_of(scene["run"]["equilibrate"], dt)
+    dt = scene.integrator.dt
+    steps = steps_of(scene.run.equilibrate, dt)
     relax = _relaxation(scene, network)
     if not (progress or samples is not None):
         return relax(steps)
     bar = progress_bar(steps, dt, enabled=progress, desc=f"equilibrating, t = {steps * dt:g}")
     stops = {*range(max(100, steps // 100), steps, max(100, steps // 100)),
-             steps - steps_of(check_window(scene["run"]["equilibrate"]), dt)}
+             steps - steps_of(check_window(scene.run.equilibrate), dt)}
 
     def monitor(step: int, positions: np.ndarray) -> None:
         if samples is not None:
@@ -116,26 +108,21 @@ def equilibrate(scene: dict[str, dict[str, Any]], network: ShellNetwork, progres
         bar.close()
 
 
-def _relaxation(scene: dict[str, dict[str, Any]],
-                network: ShellNetwork) -> Callable[..., tuple[np.ndarray, np.ndarray]]:
+def _relaxation(scene: Scene, network: ShellNetwork) -> Callable[..., tuple[np.ndarray, np.ndarray]]:
     """``relax(steps, monitor=..., monitor_steps=...)`` of :func:`equilibrate` on the run's engine."""
     platform, properties = create_platform(scene)
-    keywords = physics(scene)
-    if scene["integrator"]["engine"] != "native":
-        return partial(equilibrated_shell, network, platform=platform, properties=properties, **keywords)
-    keywords["noise_seed"] = openmm_seed(keywords["noise_seed"], stream=1)
-    return partial(relaxed_on, ENGINES["native"](network, 1, platform, properties, **keywords))
+    physics = scene.physics()
+    if scene.integrator.engine != "native":
+        return partial(equilibrated_shell, network, platform=platform, properties=properties, physics=physics)
+    physics = dataclasses.replace(physics, noise_seed=openmm_seed(physics.noise_seed, stream=1))
+    return partial(relaxed_on, ENGINES["native"](network, 1, platform, properties, physics=physics))
 
 
-def create_engine(scene: dict[str, dict[str, Any]], network: ShellNetwork, A0: float,
-                  schedule: list[ExcitationTimeline]) -> Engine:
+def create_engine(scene: Scene, network: ShellNetwork, A0: float, schedule: list[ExcitationTimeline]) -> Engine:
     """The scene's engine with its physics, the feedback around ``A0`` and one timeline per replica."""
-    p, ex = scene["pressure"], scene["excitations"]
-    feedback = None if p["feedback"] == "none" else PressureFeedback(p["feedback"], p["value"], A0, p["Amax"])
-    name = scene["integrator"]["engine"]
+    name = scene.integrator.engine
     options = {}
     if name == "windowed":  # every window held from the start on GPUs, 2 per bond reloaded elsewhere
-        options["slots"] = platform_slots(scene["integrator"]["platform"])
-    return ENGINES[name](network, scene["run"]["replicas"], *create_platform(scene), feedback=feedback,
-                         excitation=Excitation(ex["length_factor"], ex["stiffness"], ex["lifetime"]),
-                         timelines=schedule, **physics(scene), **options)
+        options["slots"] = platform_slots(scene.integrator.platform)
+    return ENGINES[name](network, scene.run.replicas, *create_platform(scene), physics=scene.physics(A0),
+                         timelines=schedule, **options)

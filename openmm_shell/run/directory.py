@@ -129,7 +129,7 @@ class RunDirectory(Mapping[str, Any]):
     ----------
     path : Path
         The directory.
-    scene : dict
+    scene : Scene
         The resolved scene (``scene.toml``, :func:`~openmm_shell.run.files.recorded_scene`).
     network : ShellNetwork
         The network the run was built from (its copy ``network.npz``).
@@ -158,7 +158,7 @@ class RunDirectory(Mapping[str, Any]):
     def __repr__(self) -> str:
         status = "no summary yet" if self.summary is None else self.summary.get("status")
         view = "" if self.replica_index is None else f", replica {self.replica_index}"
-        return f"<RunDirectory {self.path}: {self.scene['run']['replicas']} replica(s){view}, {status}>"
+        return f"<RunDirectory {self.path}: {self.scene.run.replicas} replica(s){view}, {status}>"
 
     # --- the summary, read as a dict ---------------------------------------------------------
     def __getitem__(self, key: str) -> Any:
@@ -179,7 +179,7 @@ class RunDirectory(Mapping[str, Any]):
     @cached_property
     def _log(self) -> tuple[tuple[str, ...], np.ndarray]:
         """The whole run's :func:`read_area_log` (read by the root, shared by its views)."""
-        return read_area_log(self.path / "area.csv", self.scene["run"]["replicas"])
+        return read_area_log(self.path / "area.csv", self.scene.run.replicas)
 
     @property
     def _table(self) -> np.ndarray:
@@ -190,7 +190,7 @@ class RunDirectory(Mapping[str, Any]):
     @property
     def replicas(self) -> int:
         """R, the replicas of the run (1 in a replica's view)."""
-        return 1 if self.replica_index is not None else self.scene["run"]["replicas"]
+        return 1 if self.replica_index is not None else self.scene.run.replicas
 
     @property
     def columns(self) -> tuple[str, ...]:
@@ -261,7 +261,7 @@ class RunDirectory(Mapping[str, Any]):
         t0 = 0 when ``output.trajectory_t0``, else one interval. Read at each call."""
         if not (self.path / "trajectory.dcd").exists():
             raise RunError(f"{self.path}: no trajectory.dcd (run with output.trajectory_interval > 0)")
-        trajectory = load_trajectory(self.path, self.scene["integrator"]["dt"])
+        trajectory = load_trajectory(self.path, self.scene.integrator.dt)
         return trajectory if self._since == -np.inf else trajectory[trajectory.time >= self._since]
 
     # --- views -------------------------------------------------------------------------------

@@ -134,7 +134,7 @@ def export_run(run_dir: str | Path, every: int = 1) -> Path:
     scene, network = recorded_scene(run)
     _write_atomic(shell_mesh(network, network.positions), run / "network.vtu")
     frames = dcd_positions(run / "trajectory.dcd", network.n_vertices)
-    interval, first = scene["output"]["trajectory_interval"], 0 if scene["output"]["trajectory_t0"] else 1
+    interval, first = scene.output.trajectory_interval, 0 if scene.output.trajectory_t0 else 1
     (run / "frames").mkdir(exist_ok=True)
     entries, written = [], set()
     for k in range(0, len(frames), every):

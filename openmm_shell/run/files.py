@@ -20,7 +20,7 @@ import openmm as mm
 from openmm_shell.model.network import ShellNetwork
 from openmm_shell.run.binlog import BINARY_FILES
 from openmm_shell.run.scenes import NETWORK_ERRORS, dump_scene, load_scene, scene_network
-from openmm_shell.run.schema import SceneError, show
+from openmm_shell.run.schema import Scene, SceneError, show
 
 #: The copy of the network a run was built from, which resume and export read (never the mesh again).
 NETWORK_COPY = "network.npz"
@@ -54,7 +54,7 @@ def refuse_occupied(out: Path, files: tuple[str, ...], overwrite: bool) -> None:
         raise RunError(f"{out} already holds a run: use --overwrite to replace it, or `openmm-shell resume {out}`")
 
 
-def prepare_directory(out: Path, scene: dict[str, dict[str, Any]], files: tuple[str, ...],
+def prepare_directory(out: Path, scene: Scene, files: tuple[str, ...],
                       network: ShellNetwork) -> None:
     """Create ``out``, clear ``files`` from it and write the resolved ``scene.toml`` and the
     copy of ``network`` (:data:`NETWORK_COPY`)."""
@@ -65,7 +65,7 @@ def prepare_directory(out: Path, scene: dict[str, dict[str, Any]], files: tuple[
     write_atomic(out / NETWORK_COPY, network.save)
 
 
-def recorded_scene(out: Path, overrides: list[str] | None = None) -> tuple[dict[str, dict[str, Any]], ShellNetwork]:
+def recorded_scene(out: Path, overrides: list[str] | None = None) -> tuple[Scene, ShellNetwork]:
     """The scene of the run in ``out`` (``scene.toml``, with ``--set``-style ``overrides``) and the
     network it was built from: the copy :data:`NETWORK_COPY`, so that an input mesh edited or moved
     since is never read; a run directory without a copy (written before copies were kept) builds it
@@ -83,7 +83,7 @@ def recorded_scene(out: Path, overrides: list[str] | None = None) -> tuple[dict[
     scene = load_scene(out / "scene.toml",
                        ([f"network.path={json.dumps(str(copy))}"] if by_copy else []) + (overrides or []))
     if by_copy:
-        scene["network"]["path"] = recorded["path"]
+        scene = scene.replace(network={"path": recorded["path"]})
     if not copy.exists():
         return scene, scene_network(scene)
     try:
@@ -150,18 +150,19 @@ def _check_keys(path: Path, data: dict[str, Any], keys: dict[str, Any], prefix: 
                            f"{getattr(kind, '__name__', 'number')}); {START_AGAIN}")
 
 
-def run_identity(scene: dict[str, dict[str, Any]], network_sha256: str,
-                 extensions: list[dict[str, float]]) -> dict[str, Any]:
-    """What a run was built from, as its checkpoints record it: the resolved scene (every key),
-    its SHA-256 (:func:`scene_digest`), the network's (:func:`network_digest`) and the run's
-    extensions by ``resume --duration`` (each ``{"time": reached, "from": duration, "to": duration}``)."""
-    return {"scene": scene, "scene_sha256": scene_digest(scene), "network_sha256": network_sha256,
+def run_identity(scene: Scene, network_sha256: str, extensions: list[dict[str, float]]) -> dict[str, Any]:
+    """What a run was built from, as its checkpoints record it: the resolved scene (every key,
+    :meth:`~openmm_shell.run.schema.Scene.to_dict`), its SHA-256 (:func:`scene_digest`), the
+    network's (:func:`network_digest`) and the run's extensions by ``resume --duration`` (each
+    ``{"time": reached, "from": duration, "to": duration}``)."""
+    return {"scene": scene.to_dict(), "scene_sha256": scene_digest(scene), "network_sha256": network_sha256,
             "extensions": extensions}
 
 
-def scene_digest(scene: dict[str, dict[str, Any]]) -> str:
-    """The SHA-256 of a resolved scene: of its JSON with sorted keys."""
-    return hashlib.sha256(json.dumps(scene, sort_keys=True).encode()).hexdigest()
+def scene_digest(scene: Scene) -> str:
+    """The SHA-256 of a resolved scene: of its JSON (:meth:`~openmm_shell.run.schema.Scene.to_dict`)
+    with sorted keys."""
+    return hashlib.sha256(json.dumps(scene.to_dict(), sort_keys=True).encode()).hexdigest()
 
 
 def network_digest(network: ShellNetwork) -> str:
@@ -175,15 +176,16 @@ def network_digest(network: ShellNetwork) -> str:
     return digest.hexdigest()
 
 
-def check_identity(out: Path, checkpoint: dict[str, Any], scene: dict[str, dict[str, Any]],
-                   network: ShellNetwork) -> list[dict[str, float]]:
+def check_identity(out: Path, checkpoint: dict[str, Any], scene: Scene,
+                   network: ShellNetwork) -> tuple[Scene, list[dict[str, float]]]:
     """Refuse a run directory whose ``scene.toml`` or network is not what its checkpoint records
     the run was built from (:func:`run_identity`): one run directory is one physical run. Returns
-    the run's extensions (none for a checkpoint of an earlier version, which records no identity).
+    the run's scene and its extensions (none for a checkpoint of an earlier version, which records
+    no identity).
 
     A ``scene.toml`` that still holds the duration before the run's last extension (a resume
     ``--duration`` stopped between its checkpoint and its ``scene.toml``) is completed: written
-    again from the checkpoint, and ``scene`` updated.
+    again from the checkpoint, and the scene returned holds that duration.
 
     Raises
     ------
@@ -192,41 +194,40 @@ def check_identity(out: Path, checkpoint: dict[str, Any], scene: dict[str, dict[
     """
     identity = checkpoint.get("identity")
     if identity is None:
-        return []
+        return scene, []
     recorded, extensions = identity["scene"], identity["extensions"]
     if scene_digest(scene) != identity["scene_sha256"]:
         changes = scene_changes(recorded, scene)
         cut_short = (list(changes) == ["run.duration"] and extensions
-                     and scene["run"]["duration"] == extensions[-1].get("from"))
+                     and scene.run.duration == extensions[-1].get("from"))
         if not cut_short:
             hint = (f" (to extend the run: `openmm-shell resume {out} --duration T`)"
                     if "run.duration" in changes else "")
             listed = ", ".join(f"{key} {show(was)} -> {show(now)}" for key, (was, now) in changes.items())
             raise RunError(f"{out / 'scene.toml'} differs from the run's: {listed}; one run directory is one "
                            f"run: put the run's values back{hint}, or {START_AGAIN}")
-        write_atomic(out / "scene.toml", dump_scene(recorded))
-        scene["run"]["duration"] = recorded["run"]["duration"]
+        write_atomic(out / "scene.toml", dump_scene(Scene.from_dict(recorded)))
+        scene = scene.replace(run={"duration": recorded["run"]["duration"]})
     if network_digest(network) != identity["network_sha256"]:
         source = out / NETWORK_COPY if (out / NETWORK_COPY).exists() else "the network built from its scene"
         raise RunError(f"{source} differs from the network the run was built from (its SHA-256 changed): one run "
                        f"directory is one run: put the run's {NETWORK_COPY} back, or {START_AGAIN}")
-    return extensions
+    return scene, extensions
 
 
-def scene_changes(recorded: dict[str, dict[str, Any]], scene: dict[str, dict[str, Any]]) -> dict[str, tuple]:
-    """``section.key`` -> (recorded value, value in ``scene``) for each key whose values differ
-    (as JSON: 1 and 1.0 differ; None for a key one of them lacks)."""
-    changes = {}
-    for section in sorted(set(recorded) | set(scene)):
-        was, now = recorded.get(section, {}), scene.get(section, {})
+def scene_changes(recorded: dict[str, dict[str, Any]], scene: Scene) -> dict[str, tuple]:
+    """``section.key`` -> (value in the ``recorded`` scene, a checkpoint's JSON, value in ``scene``)
+    for each key whose values differ (as JSON: 1 and 1.0 differ; None for a key one of them lacks)."""
+    changes, current = {}, scene.to_dict()
+    for section in sorted(set(recorded) | set(current)):
+        was, now = recorded.get(section, {}), current.get(section, {})
         for key in sorted(set(was) | set(now)):
             if json.dumps(was.get(key), sort_keys=True) != json.dumps(now.get(key), sort_keys=True):
                 changes[f"{section}.{key}"] = (was.get(key), now.get(key))
     return changes
 
 
-def extended_scene(out: Path, scene: dict[str, dict[str, Any]], step: int,
-                   duration: float) -> tuple[dict[str, dict[str, Any]], dict[str, float]]:
+def extended_scene(out: Path, scene: Scene, step: int, duration: float) -> tuple[Scene, dict[str, float]]:
     """The run's ``scene`` with ``run.duration = duration`` (``resume --duration``), validated as a
     scene, and the record of that extension (``{"time": reached, "from": duration, "to": duration}``).
 
@@ -238,7 +239,7 @@ def extended_scene(out: Path, scene: dict[str, dict[str, Any]], step: int,
     SceneError
         If the extended scene is refused (its memory, its steps), naming --duration.
     """
-    current, reached = scene["run"]["duration"], step * scene["integrator"]["dt"]
+    current, reached = scene.run.duration, step * scene.integrator.dt
     if not duration > current or duration < reached:
         raise RunError(f"--duration {duration!r}: must be more than the run's run.duration = {current!r} and at least "
                        f"the time it has reached (t = {reached:g}): a run is extended, never shortened")
@@ -246,7 +247,7 @@ def extended_scene(out: Path, scene: dict[str, dict[str, Any]], step: int,
         extended, _ = recorded_scene(out, [f"run.duration={duration!r}"])
     except SceneError as exc:
         raise SceneError(f"--duration {duration!r}: {exc}") from None
-    return extended, {"time": reached, "from": current, "to": extended["run"]["duration"]}
+    return extended, {"time": reached, "from": current, "to": extended.run.duration}
 
 
 def checksum(checkpoint: dict[str, Any]) -> str:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Any, NoReturn
 
 from openmm_shell.run import resources
-from openmm_shell.run.schema import encodable, show
+from openmm_shell.run.schema import Scene, encodable, show
 
 
 class OptionError(ValueError):
@@ -151,11 +151,11 @@ class Checked(argparse.Action):
         setattr(namespace, self.dest, checked if isinstance(values, list) else checked[0])
 
 
-def refuse_unless_it_fits(option: str, value: Any, scene: dict[str, dict[str, Any]], replicas: float) -> None:
+def refuse_unless_it_fits(option: str, value: Any, scene: Scene, replicas: float) -> None:
     """:class:`OptionError` naming ``option`` when ``replicas`` shells of ``scene`` would not fit in
     this machine's memory: the estimate by which a scene's run.replicas is refused
     (:func:`~openmm_shell.run.resources.run_bytes`)."""
-    size = resources.network_size(scene["network"])
+    size = resources.network_size(scene.network)
     need, available = resources.run_bytes(scene, size, replicas), resources.available_bytes()
     if need > available:
         per_shell = resources.run_bytes(scene, size, 1) - resources.FIXED_BYTES

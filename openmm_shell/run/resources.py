@@ -21,9 +21,10 @@ import os
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
+
+from openmm_shell.run.schema import NetworkSection, Scene
 
 #: Bytes per particle: System, Context positions/velocities/forces, host copies (measured 289-293).
 PARTICLE_BYTES = 290
@@ -56,7 +57,7 @@ class NetworkSize:
     triangles: float
 
 
-def network_size(network: dict[str, Any]) -> NetworkSize:
+def network_size(network: NetworkSection) -> NetworkSize:
     """The size of the network a [network] section describes, without building it.
 
     Icosphere: 10 * 4**s + 2 vertices, 30 * 4**s springs, 20 * 4**s triangles; fullerene: 92,
@@ -68,19 +69,19 @@ def network_size(network: dict[str, Any]) -> NetworkSize:
     OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError
         For ``kind = "file"``: a path that is not an ``.npz`` holding positions and triangles.
     """
-    if network["kind"] == "fullerene":
+    if network.kind == "fullerene":
         return NetworkSize(92, 270, 180)
-    if network["kind"] == "icosphere":
-        scale = 4.0 ** min(network["subdivisions"], 32)
+    if network.kind == "icosphere":
+        scale = 4.0 ** min(network.subdivisions, 32)
         return NetworkSize(10 * scale + 2, 30 * scale, 20 * scale)
-    if network["kind"] == "voronoi":
-        cells = float(min(network["cells"], _HUGE))
+    if network.kind == "voronoi":
+        cells = float(min(network.cells, _HUGE))
         return NetworkSize(3 * cells - 4, 9 * cells - 18, 6 * cells - 12)
-    if Path(network["path"]).suffix.lower() != ".npz":
+    if Path(network.path).suffix.lower() != ".npz":
         from openmm_shell.model.meshes import mesh_size
 
-        return NetworkSize(*mesh_size(network["path"]))
-    shapes = npz_shapes(network["path"])
+        return NetworkSize(*mesh_size(network.path))
+    shapes = npz_shapes(network.path)
     triangles = _rows(shapes["triangles"])
     return NetworkSize(_rows(shapes["positions"]), _rows(shapes.get("springs", (1.5 * triangles,))), triangles)
 
@@ -144,31 +145,31 @@ def _rows(shape: tuple) -> float:
     return float(shape[0]) if len(shape) else 1.0
 
 
-def windows_per_replica(scene: dict[str, dict[str, Any]]) -> float:
+def windows_per_replica(scene: Scene) -> float:
     """Excitation onsets of one replica's schedule: about (duration - start) / mean interval."""
-    ex, duration = scene["excitations"], scene["run"]["duration"]
-    span = max(0.0, duration - ex["start"])
-    if ex["mode"] == "single":
+    ex, duration = scene.excitations, scene.run.duration
+    span = max(0.0, duration - ex.start)
+    if ex.mode == "single":
         return 1.0
-    if ex["mode"] == "explicit":
-        return float(len(ex["events"]))
-    if ex["mode"] == "periodic":
-        return min(_HUGE, span / ex["interval"] + 1)
-    if ex["mode"] == "nonperiodic":
-        low, high = ex["interval_range"]
+    if ex.mode == "explicit":
+        return float(len(ex.events))
+    if ex.mode == "periodic":
+        return min(_HUGE, span / ex.interval + 1)
+    if ex.mode == "nonperiodic":
+        low, high = ex.interval_range
         return min(_HUGE, span / ((low + high) / 2) + 1)
     return 0.0
 
 
-def slots(scene: dict[str, dict[str, Any]], windows: float, springs: float) -> float:
+def slots(scene: Scene, windows: float, springs: float) -> float:
     """Excitation windows per bond the windowed engine will hold for ``windows`` onsets on
     ``springs`` bonds (:func:`~openmm_shell.engines.windowed.estimated_slots`)."""
     from openmm_shell.engines.windowed import estimated_slots  # windowed scenes only: the CLI starts light
 
-    return estimated_slots(scene["integrator"]["platform"], windows / max(springs, 1.0))
+    return estimated_slots(scene.integrator.platform, windows / max(springs, 1.0))
 
 
-def replica_bytes(scene: dict[str, dict[str, Any]], size: NetworkSize, with_schedule: bool = True) -> float:
+def replica_bytes(scene: Scene, size: NetworkSize, with_schedule: bool = True) -> float:
     """Estimated bytes one replica of ``scene`` holds, before the safety factor.
 
     ``(N + 1) * PARTICLE_BYTES + M * (BOND_BYTES + P * PARAMETER_BYTES)
@@ -177,25 +178,25 @@ def replica_bytes(scene: dict[str, dict[str, Any]], size: NetworkSize, with_sche
     engine), logged = 2 + the triangles and springs [output] logs and W the onsets per replica
     (left out with ``with_schedule=False``).
     """
-    out = scene["output"]
+    out = scene.output
     windows = windows_per_replica(scene) if with_schedule else 0.0
-    if scene["integrator"]["engine"] == "windowed":
+    if scene.integrator.engine == "windowed":
         parameters = 1 + 2 * slots(scene, windows, size.springs)
     else:
         parameters = 2.0
-    logged = 2 + sum(n if out[key] == "all" else len(out[key]) if isinstance(out[key], list) else 0
-                     for key, n in (("triangles", size.triangles), ("springs", size.springs)))
-    feedback = scene["pressure"]["feedback"] != "none"
+    logged = 2 + sum(n if picked == "all" else len(picked) if isinstance(picked, tuple) else 0
+                     for picked, n in ((out.triangles, size.triangles), (out.springs, size.springs)))
+    feedback = scene.pressure.feedback != "none"
     return ((size.vertices + 1) * PARTICLE_BYTES + size.springs * (BOND_BYTES + parameters * PARAMETER_BYTES)
             + size.triangles * TRIANGLE_BYTES * (2 if feedback else 1) + logged * LOGGED_BYTES + REPLICA_BYTES
             + windows * WINDOW_BYTES)
 
 
-def run_bytes(scene: dict[str, dict[str, Any]], size: NetworkSize, replicas: float | None = None,
+def run_bytes(scene: Scene, size: NetworkSize, replicas: float | None = None,
               with_schedule: bool = True) -> float:
     """Estimated peak memory of the run, bytes: FIXED_BYTES + SAFETY * R * :func:`replica_bytes`
     (R = ``replicas``, default ``run.replicas``)."""
-    replicas = min(_HUGE, scene["run"]["replicas"] if replicas is None else replicas)
+    replicas = min(_HUGE, scene.run.replicas if replicas is None else replicas)
     return FIXED_BYTES + SAFETY * replicas * replica_bytes(scene, size, with_schedule)
 
 

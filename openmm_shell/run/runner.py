@@ -69,7 +69,7 @@ from openmm_shell.run.lock import lock_run
 from openmm_shell.run.log import RunLog
 from openmm_shell.run.progress import progress_bar
 from openmm_shell.run.scenes import dump_scene, load_scene, scene_network
-from openmm_shell.run.schema import NUMBER, SCHEMA, check_value
+from openmm_shell.run.schema import NUMBER, SCHEMA, Scene, check_value
 from openmm_shell.run.steady import steady_state, warn_if_unsettled
 from openmm_shell.run.trajectory import DCDWriter, dcd_atoms, write_topology_pdb
 
@@ -91,15 +91,15 @@ class Run:
     feedback, the event log only with excitations, the trajectory only when asked.
     """
 
-    def __init__(self, scene: dict[str, dict[str, Any]], out_dir: str | Path, progress: bool = True,
+    def __init__(self, scene: Scene, out_dir: str | Path, progress: bool = True,
                  network: ShellNetwork | None = None) -> None:
         self.scene, self.out, self.progress = scene, Path(out_dir), progress
         self.network = scene_network(scene) if network is None else network
         create_platform(scene)  # an absent platform is refused before anything is written
-        self.dt, self.replicas = scene["integrator"]["dt"], scene["run"]["replicas"]
-        self.total_steps = steps_of(scene["run"]["duration"], self.dt)
+        self.dt, self.replicas = scene.integrator.dt, scene.run.replicas
+        self.total_steps = steps_of(scene.run.duration, self.dt)
         self.timelines = timelines(scene, self.network)
-        self.guards = [scene_guard(scene, self.network) for _ in range(self.replicas)]
+        self.guards = [scene_guard(scene.guards, self.network) for _ in range(self.replicas)]
         self.info: dict[str, Any] = {}
         self.extensions: list[dict[str, float]] = []  # resume --duration's, recorded in the checkpoints
         self.wall_used = 0.0
@@ -108,7 +108,7 @@ class Run:
 
     # --- starting ----------------------------------------------------------------------------
     @classmethod
-    def start(cls, scene: dict[str, dict[str, Any]], out_dir: str | Path, overwrite: bool = False,
+    def start(cls, scene: Scene, out_dir: str | Path, overwrite: bool = False,
               progress: bool = True) -> Run:
         """A fresh run: refuses a directory that holds a run unless ``overwrite``; equilibrates
         one shell at p0, copies it to every replica and writes the records of t = 0."""
@@ -133,14 +133,14 @@ class Run:
             steady = self.network.total_area(positions)
             self.guards[0](0, 0.0, positions, steady)
         except BlowUpError as exc:  # stopped before t = 0: record it as run() records later stops
-            message = f"{exc} (while equilibrating for run.equilibrate = {scene['run']['equilibrate']:g})"
+            message = f"{exc} (while equilibrating for run.equilibrate = {scene.run.equilibrate:g})"
             write_atomic(out / "summary.json", json.dumps({"status": "failed", "error": message, "final_step": 0,
                                                            "final_time": 0.0, "versions": versions(),
-                                                           "scene": scene}, indent=2))
+                                                           "scene": scene.to_dict()}, indent=2))
             raise BlowUpError(message) from None
         self.info = {**area_reference(scene, steady),
-                     "steady_state": steady_state(samples, scene["run"]["equilibrate"])}
-        warn_if_unsettled(self.info["steady_state"], scene["run"]["equilibrate"])
+                     "steady_state": steady_state(samples, scene.run.equilibrate)}
+        warn_if_unsettled(self.info["steady_state"], scene.run.equilibrate)
         self._build_engine()
         self.engine.set_state(positions, velocities)
         self._open_outputs(resume=None)
@@ -190,7 +190,7 @@ class Run:
         try:
             checkpoint = resumable_checkpoint(out, extend)  # read again, now that no other process writes it
             scene, network = recorded_scene(out)
-            extensions = check_identity(out, checkpoint, scene, network)
+            scene, extensions = check_identity(out, checkpoint, scene, network)
             if extend:
                 scene, extension = extended_scene(out, scene, checkpoint["step"], duration)
                 extensions = [*extensions, extension]
@@ -209,10 +209,10 @@ class Run:
         """The engine, the guards and the logs of ``checkpoint``, checked against the files on disk."""
         if checkpoint["step"] > self.total_steps:  # a checkpoint of an earlier version records no scene
             raise RunError(f"{self.out / 'checkpoint.json'} is at t = {checkpoint['step'] * self.dt:g}, past the "
-                           f"run.duration = {self.scene['run']['duration']!r} of its scene.toml: the file was changed "
+                           f"run.duration = {self.scene.run.duration!r} of its scene.toml: the file was changed "
                            f"since; put its values back, or {START_AGAIN}")
         sizes = dict(checkpoint["sizes"])
-        if self.scene["output"]["trajectory_interval"] > 0:
+        if self.scene.output.trajectory_interval > 0:
             sizes["trajectory.dcd"] = DCDWriter.file_bytes(self.network.n_vertices, checkpoint["dcd_frames"])
             self._check_trajectory_atoms()
         check_sizes(self.out, sizes)
@@ -269,18 +269,18 @@ class Run:
     def _open_outputs(self, resume: dict | None) -> None:
         """Open the logs and the trajectory (appending after truncation to the checkpoint's
         sizes on resume)."""
-        events = None if self.scene["excitations"]["mode"] == "none" else merged_events(self.timelines)
+        events = None if self.scene.excitations.mode == "none" else merged_events(self.timelines)
         pick = logged_indices(self.scene, self.network)
         self.log = RunLog(self.out, self.network, self.replicas, self.dt, pick, self.guards, events, resume)
         self.request = RowRequest(pick["triangles"], pick["springs"], self.guards[0].min_area, self.guards[0].max_area)
-        trajectory = self.scene["output"]["trajectory_interval"]
+        trajectory = self.scene.output.trajectory_interval
         self.frame_interval = steps_of(trajectory, self.dt) if trajectory > 0 else 0
         if self.frame_interval:
             if resume is None:
                 write_topology_pdb(self.network, self.engine.positions()[0], self.out / "topology.pdb")
             self.dcd = DCDWriter(self.out / "trajectory.dcd", self.network.n_vertices, self.dt, self.frame_interval,
                                  resume_frames=None if resume is None else resume["dcd_frames"],
-                                 first_step=0 if self.scene["output"]["trajectory_t0"] else None)
+                                 first_step=0 if self.scene.output.trajectory_t0 else None)
 
     # --- running -----------------------------------------------------------------------------
     def run(self) -> dict[str, Any]:
@@ -298,10 +298,10 @@ class Run:
             self.unlock()
 
     def _integrate(self) -> dict[str, Any]:
-        run = self.scene["run"]
-        every = steps_of(run["checkpoint_interval"], self.dt) or self.total_steps
-        wall_every = run["checkpoint_wall"] or float("inf")
-        interval = steps_of(self.scene["output"]["interval"], self.dt)
+        run = self.scene.run
+        every = steps_of(run.checkpoint_interval, self.dt) or self.total_steps
+        wall_every = run.checkpoint_wall or float("inf")
+        interval = steps_of(self.scene.output.interval, self.dt)
         look = max(1, min(MAX_CHUNK, LOOK_WORK // (self.replicas * self.network.n_vertices)))
         first_step = self.engine.step_count
         bar = progress_bar(self.total_steps, self.dt, first_step, self.progress)
@@ -345,7 +345,7 @@ class Run:
             raise rows.error
         step = self.engine.step_count
         if (self.dcd is not None and step % self.frame_interval == 0
-                and (step > 0 or self.scene["output"]["trajectory_t0"])):
+                and (step > 0 or self.scene.output.trajectory_t0)):
             self.dcd.write(self.engine.positions()[0])
         self.log.events_upto(step)
 
@@ -394,9 +394,9 @@ class Run:
         """A_s, the area relaxed at p0 without excitations: the area at t = 0 after an
         equilibration; for one shell without equilibration, the final area of a run that only
         relaxes (the pressure step), else unknown. An ensemble reports its area at t = 0."""
-        if self.scene["run"]["equilibrate"] > 0 or self.replicas > 1:
+        if self.scene.run.equilibrate > 0 or self.replicas > 1:
             return self.info.get("steady_area")
-        if self.scene["excitations"]["mode"] == "none" and self.log.last_areas is not None:
+        if self.scene.excitations.mode == "none" and self.log.last_areas is not None:
             return float(self.log.last_areas[0])
         return None
 
@@ -431,7 +431,7 @@ class Run:
             "replica_steps_per_second": session * self.replicas / seconds if seconds > 0 else None,
             "wall_seconds": self.wall_used + wall,
             "versions": versions(),
-            "scene": self.scene,
+            "scene": self.scene.to_dict(),
         }
         if self.extensions:
             summary["extensions"] = self.extensions
@@ -439,7 +439,7 @@ class Run:
         return summary
 
 
-def start_run(scene: dict[str, dict[str, Any]], out_dir: str | Path, overwrite: bool = False,
+def start_run(scene: Scene, out_dir: str | Path, overwrite: bool = False,
               progress: bool = True) -> Run:
     """A started :class:`Run` of a validated scene in ``out_dir`` (see :meth:`Run.start`)."""
     return Run.start(scene, out_dir, overwrite, progress)
@@ -451,7 +451,7 @@ def resumed_run(out_dir: str | Path, progress: bool = True, duration: float | No
     return Run.resume(out_dir, progress, duration)
 
 
-def run_scene(scene: str | Path | dict, out_dir: str | Path, overrides: list[str] | None = None,
+def run_scene(scene: str | Path | dict | Scene, out_dir: str | Path, overrides: list[str] | None = None,
               overwrite: bool = False, progress: bool = True) -> RunDirectory:
     """Load, validate and run a scene into ``out_dir``; returns the finished run (:func:`load_run`),
     which also reads as its summary dict (``run["steady_area"]``)."""

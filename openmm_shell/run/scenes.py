@@ -2,7 +2,8 @@
 
 :func:`load_scene` reads a path or a built-in name, applies ``--set`` overrides, fills the
 defaults and refuses unknown keys, wrong types, out-of-range values and runs that would not fit
-in this machine's memory with one line naming the key, before anything runs. A relative
+in this machine's memory with one line naming the key, before anything runs; it returns the typed
+:class:`~openmm_shell.run.schema.Scene`. A relative
 ``network.path`` is read from the scene file's folder (from the current one in an override or a
 dict) and the resolved scene holds it absolute. :func:`dump_scene`
 writes the resolved scene back as TOML.
@@ -37,6 +38,7 @@ from openmm_shell.run.schema import (
     OUTPUT_INTERVAL,
     SCHEMA,
     STEP_TIMES,
+    Scene,
     SceneError,
     check_value,
     default_engine,
@@ -70,20 +72,21 @@ def builtin_scenes() -> dict[str, str]:
     return scenes
 
 
-def load_scene(scene: str | Path | dict, overrides: list[str] | None = None) -> dict[str, dict[str, Any]]:
+def load_scene(scene: str | Path | dict | Scene, overrides: list[str] | None = None) -> Scene:
     """Read, override, default-fill and validate a scene.
 
     Parameters
     ----------
-    scene : str, Path or dict
-        A TOML file path, a built-in scene name (see :func:`builtin_scenes`) or a nested dict.
+    scene : str, Path, dict or Scene
+        A TOML file path, a built-in scene name (see :func:`builtin_scenes`), a nested dict, or a
+        resolved scene (validated again, with the overrides).
     overrides : list of str
         ``section.key=value`` items; the value is parsed as TOML (a bare word as a string).
 
     Returns
     -------
-    dict
-        section -> key -> value, every key of :data:`SCHEMA` present (None for "absent").
+    Scene
+        One frozen section per table of :data:`SCHEMA`, every key present (None for "absent").
 
     Raises
     ------
@@ -93,16 +96,16 @@ def load_scene(scene: str | Path | dict, overrides: list[str] | None = None) -> 
     Examples
     --------
     >>> scene = load_scene("single-tr1", ["run.duration=20", "excitations.spring=3"])
-    >>> scene["excitations"]["mode"], scene["excitations"]["spring"], scene["run"]["duration"]
+    >>> scene.excitations.mode, scene.excitations.spring, scene.run.duration
     ('single', 3, 20.0)
-    >>> scene["pressure"]["value"], scene["integrator"]["dt"], scene["model"]["friction"]  # the paper's
+    >>> scene.pressure.value, scene.integrator.dt, scene.model.friction  # the paper's
     (0.1, 0.01, 6.0)
     >>> load_scene("single-tr1", ["run.duration=-1"])
     Traceback (most recent call last):
         ...
     openmm_shell.run.schema.SceneError: run.duration out of range (simulated time after t = 0): -1.0
     """
-    data = scene if isinstance(scene, dict) else read_scene(scene)
+    data = scene.to_dict() if isinstance(scene, Scene) else scene if isinstance(scene, dict) else read_scene(scene)
     data = {k: dict(v) if isinstance(v, dict) else v for k, v in data.items()}
     for item in overrides or []:
         _apply_override(data, item)
@@ -163,8 +166,9 @@ def _apply_override(data: dict, item: str) -> None:
     body[name] = value
 
 
-def validate(data: dict) -> dict[str, dict[str, Any]]:
-    """Default-fill and check a scene dict (see :func:`load_scene`)."""
+def validate(data: dict) -> Scene:
+    """Default-fill and check a scene dict: the :class:`~openmm_shell.run.schema.Scene` it
+    describes (see :func:`load_scene`)."""
     for section, body in data.items():
         if section not in SCHEMA:
             raise SceneError(f"unknown section [{key_name(section)}] (known: {', '.join(SCHEMA)})")
@@ -183,7 +187,9 @@ def validate(data: dict) -> dict[str, dict[str, Any]]:
                 value = check_value(f"{section}.{key}", value, types, check, what)
             resolved[section][key] = value
     _check_relations(resolved)
-    return resolved
+    scene = Scene.from_dict(resolved)
+    _check_built(scene)
+    return scene
 
 
 def _check_kind_keys(network: dict) -> None:
@@ -221,7 +227,7 @@ def _check_native_platform(engine: str, platform: str) -> None:
 
 
 def _check_relations(s: dict[str, dict[str, Any]]) -> None:
-    """Checks between keys, those of list elements, memory, and those that need the network."""
+    """Checks between keys and those of list elements, filling the defaults that depend on other keys."""
     net, integ, p, ex, out = s["network"], s["integrator"], s["pressure"], s["excitations"], s["output"]
     replicas = s["run"]["replicas"]
     if net["kind"] == "voronoi" and net["radius"] is not None and net["scale"] is not None:
@@ -275,29 +281,35 @@ def _check_relations(s: dict[str, dict[str, Any]]) -> None:
         raise SceneError("excitations.events must list [[time, spring], ...] when excitations.mode = \"explicit\"")
     for key in ("triangles", "springs"):
         _index_list(f"output.{key}", out[key])
-    _check_memory(s)
-    work = net["cells"] * net["lloyd_iterations"]
-    if net["kind"] == "voronoi" and work > MAX_LLOYD_WORK:
-        raise SceneError(f"network.lloyd_iterations = {net['lloyd_iterations']} with network.cells = {net['cells']}: "
+
+
+def _check_built(scene: Scene) -> None:
+    """The checks of a scene whose keys are checked: memory, and those that need the network."""
+    net, out, ex = scene.network, scene.output, scene.excitations
+    _check_memory(scene)
+    work = net.cells * net.lloyd_iterations
+    if net.kind == "voronoi" and work > MAX_LLOYD_WORK:
+        raise SceneError(f"network.lloyd_iterations = {net.lloyd_iterations} with network.cells = {net.cells}: "
                          f"{work:.3g} cell-iterations, more than {MAX_LLOYD_WORK:.0e} (minutes of tessellations); "
                          "use fewer iterations (a few make the cells regular)")
-    network = _network(s)
-    out["triangles"] = _index_list("output.triangles", out["triangles"], network.n_triangles)
-    out["springs"] = _index_list("output.springs", out["springs"], network.n_springs)
-    if ex["spring"] is not None and ex["spring"] >= network.n_springs:
-        raise SceneError(f"excitations.spring {ex['spring']} out of range 0..{network.n_springs - 1}")
-    for event in ex["events"]:
+    network = _network(scene)
+    _index_list("output.triangles", out.triangles, network.n_triangles)
+    _index_list("output.springs", out.springs, network.n_springs)
+    if ex.spring is not None and ex.spring >= network.n_springs:
+        raise SceneError(f"excitations.spring {ex.spring} out of range 0..{network.n_springs - 1}")
+    for event in ex.events:
         if not event[1] < network.n_springs:
-            raise SceneError(f"excitations.events: {event!r} has a spring out of range 0..{network.n_springs - 1}")
+            raise SceneError(f"excitations.events: {list(event)!r} has a spring out of range "
+                             f"0..{network.n_springs - 1}")
 
 
-def _network(s: dict[str, dict[str, Any]]) -> ShellNetwork:
+def _network(scene: Scene) -> ShellNetwork:
     """The scene's network, built; SceneError naming the [network] keys if it cannot be, or if
     its positions or area are not finite."""
-    keys = NETWORK_KEYS[s["network"]["kind"]]
+    keys = NETWORK_KEYS[scene.network.kind]
     with np.errstate(all="ignore"):  # overflowing sizes are refused below, not warned about
         try:
-            network = scene_network(s)
+            network = scene_network(scene)
         except NETWORK_ERRORS as exc:
             detail = exc if isinstance(exc, (ValueError, OSError)) else f"{type(exc).__name__} while building it"
             raise SceneError(f"{keys}: not a valid shell network: {detail}") from None
@@ -324,47 +336,48 @@ def _event(event: Any, dt: float) -> list:
     return [time, event[1]]
 
 
-def _check_memory(s: dict[str, dict[str, Any]]) -> None:
+def _check_memory(scene: Scene) -> None:
     """Refuse a run whose estimated memory (:mod:`~openmm_shell.run.resources`) exceeds what this
     machine has, naming the key to lower: the network's, the schedule's or run.replicas."""
-    net, run, ex = s["network"], s["run"], s["excitations"]
+    net, run, ex = scene.network, scene.run, scene.excitations
     try:
         size = resources.network_size(net)
     except NETWORK_ERRORS as exc:
-        raise SceneError(f"network.path {show(net['path'])}: not a network .npz or mesh file ({exc})") from None
-    available, need = resources.available_bytes(), resources.run_bytes(s, size)
+        raise SceneError(f"network.path {show(net.path)}: not a network .npz or mesh file ({exc})") from None
+    available, need = resources.available_bytes(), resources.run_bytes(scene, size)
     if need <= available:
         return
     has = f"this machine has {resources.gib(available)} available"
-    one_shell = resources.run_bytes(s, size, replicas=1, with_schedule=False)
+    one_shell = resources.run_bytes(scene, size, replicas=1, with_schedule=False)
     if one_shell > available:
-        key = SIZE_KEYS[net["kind"]]
-        value = net["path"] if net["kind"] == "file" else net[key.split(".")[1]]
+        key = SIZE_KEYS[net.kind]
+        value = net.path if net.kind == "file" else getattr(net, key.split(".")[1])
         raise SceneError(f"{key} = {show(value)}: a network of {size.vertices:.3g} vertices and {size.springs:.3g} "
                          f"springs needs about {resources.gib(one_shell)} for one shell, {has}")
-    one_replica = resources.run_bytes(s, size, replicas=1)
+    one_replica = resources.run_bytes(scene, size, replicas=1)
     if one_replica > available:
-        interval = "excitations.interval_range" if ex["mode"] == "nonperiodic" else "excitations.interval"
-        raise SceneError(f"run.duration = {run['duration']!r} with {interval} = {show(ex[interval.split('.')[1]])}: "
-                         f"about {resources.windows_per_replica(s):.3g} excitations per replica need about "
+        interval = "excitations.interval_range" if ex.mode == "nonperiodic" else "excitations.interval"
+        value = scene.to_dict()["excitations"][interval.split(".")[1]]
+        raise SceneError(f"run.duration = {run.duration!r} with {interval} = {show(value)}: "
+                         f"about {resources.windows_per_replica(scene):.3g} excitations per replica need about "
                          f"{resources.gib(one_replica)}, {has}")
-    raise SceneError(f"run.replicas = {run['replicas']}: the run needs about {resources.gib(need)} "
+    raise SceneError(f"run.replicas = {run.replicas}: the run needs about {resources.gib(need)} "
                      f"({resources.mib(one_replica - resources.FIXED_BYTES)} per replica), {has}")
 
 
-def scene_network(scene: dict[str, dict[str, Any]]) -> ShellNetwork:
+def scene_network(scene: Scene) -> ShellNetwork:
     """The ShellNetwork a scene's [network] section describes.
 
     A generated network (fullerene, icosphere, voronoi) is built once per process for the same
     keys (:func:`generated_network`; networks are immutable), so validating a scene and running
     it, or validating a sweep's points, do not build it again.
     """
-    net = scene["network"]
-    if net["kind"] != "file":
-        return generated_network(net["kind"], *(net[key] for key in NETWORK_KIND_KEYS[net["kind"]]))
-    if Path(net["path"]).suffix.lower() == ".npz":
-        return ShellNetwork.load(net["path"])
-    return read_mesh(net["path"], 1.0 if net["scale"] is None else net["scale"])
+    net = scene.network
+    if net.kind != "file":
+        return generated_network(net.kind, *(getattr(net, key) for key in NETWORK_KIND_KEYS[net.kind]))
+    if Path(net.path).suffix.lower() == ".npz":
+        return ShellNetwork.load(net.path)
+    return read_mesh(net.path, 1.0 if net.scale is None else net.scale)
 
 
 @lru_cache(maxsize=8)
@@ -379,11 +392,10 @@ def generated_network(kind: str, *keys: Any) -> ShellNetwork:
     return voronoi_shell(net["cells"], net["lloyd_iterations"], net["seed"], net["radius"], net["scale"])
 
 
-def dump_scene(scene: dict[str, dict[str, Any]]) -> str:
+def dump_scene(scene: Scene) -> str:
     """The resolved scene as TOML text (absent values omitted); :func:`load_scene` reads it back
     to the same scene."""
-    kind = scene["network"]["kind"]
-    foreign = {("network", key) for key in KIND_ONLY_KEYS if key not in NETWORK_KIND_KEYS[kind]}
+    foreign = {("network", key) for key in KIND_ONLY_KEYS if key not in NETWORK_KIND_KEYS[scene.network.kind]}
     return tomli_w.dumps({section: {key: value for key, value in body.items()
                                     if value is not None and (section, key) not in foreign}
-                          for section, body in scene.items()})
+                          for section, body in scene.to_dict().items()})

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from openmm_shell.model.excitations import nonperiodic_onsets, periodic_onsets, single_onsets
+from openmm_shell.run.schema import Scene
 
 #: First spawn-key element of the replicas' seeds (see :func:`replica_seeds`).
 REPLICA_KEY = 0x7265706C  # "repl"
@@ -25,25 +24,24 @@ def replica_seeds(seed: int, replicas: int) -> list[np.random.SeedSequence]:
                                              for r in range(1, replicas)]
 
 
-def replica_onsets(scene: dict[str, dict[str, Any]], n_springs: int) -> list[np.ndarray]:
+def replica_onsets(scene: Scene, n_springs: int) -> list[np.ndarray]:
     """Each replica's excitation onsets, (K_r, 2) float64 rows of (time, spring), drawn as
     :func:`excitation_onsets` does for one run, from :func:`replica_seeds`."""
-    onsets = []
-    for seed in replica_seeds(scene["run"]["seed"], scene["run"]["replicas"]):
-        onsets.append(excitation_onsets({**scene, "run": {**scene["run"], "seed": seed}}, n_springs))
-    return onsets
+    return [excitation_onsets(scene, n_springs, seed) for seed in replica_seeds(scene.run.seed, scene.run.replicas)]
 
 
-def excitation_onsets(scene: dict[str, dict[str, Any]], n_springs: int) -> np.ndarray:
-    """The scene's excitation onsets, (K, 2) float64 rows of (time, spring), from its seed."""
-    ex, duration = scene["excitations"], scene["run"]["duration"]
-    rng = np.random.default_rng(scene["run"]["seed"])
-    if ex["mode"] == "single":
-        return single_onsets(ex["start"], ex["spring"], n_springs, rng)
-    if ex["mode"] == "periodic":
-        return periodic_onsets(ex["start"], ex["interval"], duration, n_springs, rng)
-    if ex["mode"] == "nonperiodic":
-        return nonperiodic_onsets(ex["start"], tuple(ex["interval_range"]), duration, n_springs, rng)
-    if ex["mode"] == "explicit":
-        return np.array(sorted(map(tuple, ex["events"])), dtype=np.float64).reshape(-1, 2)
+def excitation_onsets(scene: Scene, n_springs: int,
+                      seed: int | np.random.SeedSequence | None = None) -> np.ndarray:
+    """The scene's excitation onsets, (K, 2) float64 rows of (time, spring), drawn from ``seed``
+    (default: run.seed)."""
+    ex, duration = scene.excitations, scene.run.duration
+    rng = np.random.default_rng(scene.run.seed if seed is None else seed)
+    if ex.mode == "single":
+        return single_onsets(ex.start, ex.spring, n_springs, rng)
+    if ex.mode == "periodic":
+        return periodic_onsets(ex.start, ex.interval, duration, n_springs, rng)
+    if ex.mode == "nonperiodic":
+        return nonperiodic_onsets(ex.start, ex.interval_range, duration, n_springs, rng)
+    if ex.mode == "explicit":
+        return np.array(sorted(ex.events), dtype=np.float64).reshape(-1, 2)
     return np.empty((0, 2))

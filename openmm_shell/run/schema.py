@@ -1,13 +1,18 @@
 """The scene schema: every key with its default, type, check and meaning (defaults are the
-paper's values), and the checks of a single value. :mod:`openmm_shell.run.scenes` reads,
-overrides and validates whole scenes with it."""
+paper's values), the checks of a single value, and the typed scene built from the table
+(:class:`Scene`, one frozen section per table, whose attributes are its keys).
+:mod:`openmm_shell.run.scenes` reads, overrides and validates whole scenes with it."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from typing import Any
 
+from openmm_shell.model.excitations import Excitation
+from openmm_shell.model.integrator import PressureFeedback
+from openmm_shell.model.physics import ShellPhysics
 from openmm_shell.platforms import PLATFORMS
 
 #: Engines that run a scene (``integrator.engine``): "per-event", a plain OpenMM Simulation whose
@@ -234,3 +239,98 @@ def is_int(x: Any) -> bool:
 def is_number(x: Any) -> bool:
     """An int or float that is not a bool."""
     return isinstance(x, NUMBER) and not isinstance(x, bool)
+
+
+#: The attribute type of a key of each SCHEMA type (a number is a float once checked; a list, a tuple).
+_ATTRIBUTE_TYPES = {str: str, int: int, NUMBER: float, bool: bool, list: tuple, (list, str): tuple | str}
+
+
+def _frozen(value: Any) -> Any:
+    """A scene value with its lists (and theirs) as tuples."""
+    return tuple(_frozen(v) for v in value) if isinstance(value, (list, tuple)) else value
+
+
+def _thawed(value: Any) -> Any:
+    """A section attribute with its tuples as lists again, as TOML and JSON hold it."""
+    return [_thawed(v) for v in value] if isinstance(value, (list, tuple)) else value
+
+
+def _section(name: str) -> type:
+    """The frozen dataclass of section ``name`` of :data:`SCHEMA`: one attribute per key, in the
+    table's order, its default the table's (a list as a tuple) and its docstring the table's
+    descriptions."""
+    fields, attributes = [], []
+    for key, (default, types, _, what) in SCHEMA[name].items():
+        kind = _ATTRIBUTE_TYPES[types]
+        fields.append((key, kind if default is not None else kind | None, dataclasses.field(default=_frozen(default))))
+        shown = "absent" if default is None else repr(_frozen(default))
+        attributes.append(f"{key} : {getattr(kind, '__name__', 'tuple or str')}{' or None' * (default is None)}\n"
+                          f"    {what} (default: {shown}).")
+    cls = dataclasses.make_dataclass(f"{name.capitalize()}Section", fields, frozen=True)
+    cls.__module__ = __name__
+    cls.__doc__ = (f"The [{name}] section of a resolved scene, generated from :data:`SCHEMA` (lists as tuples; "
+                   "None: absent).\n\nAttributes\n----------\n" + "\n".join(attributes))
+    return cls
+
+
+#: The section dataclass of each section of :data:`SCHEMA`, by name.
+SECTIONS: dict[str, type] = {name: _section(name) for name in SCHEMA}
+NetworkSection, ModelSection, PressureSection, IntegratorSection = (SECTIONS[name] for name in (
+    "network", "model", "pressure", "integrator"))
+RunSection, ExcitationsSection, OutputSection, GuardsSection = (SECTIONS[name] for name in (
+    "run", "excitations", "output", "guards"))
+
+
+@dataclasses.dataclass(frozen=True)
+class Scene:
+    """A resolved scene: one frozen section per table of :data:`SCHEMA`, its attributes the
+    section's keys (``scene.run.replicas``, ``scene.pressure.feedback``), every one present
+    (None for "absent") and checked. :func:`~openmm_shell.run.scenes.load_scene` builds it.
+
+    Attributes
+    ----------
+    network, model, pressure, integrator, run, excitations, output, guards
+        The sections (:data:`SECTIONS`).
+    """
+
+    network: NetworkSection
+    model: ModelSection
+    pressure: PressureSection
+    integrator: IntegratorSection
+    run: RunSection
+    excitations: ExcitationsSection
+    output: OutputSection
+    guards: GuardsSection
+
+    @classmethod
+    def from_dict(cls, data: dict[str, dict[str, Any]]) -> Scene:
+        """The scene of a resolved section -> key -> value dict (:meth:`to_dict`), not checked again
+        (:func:`~openmm_shell.run.scenes.load_scene` checks one)."""
+        return cls(**{name: SECTIONS[name](**{key: _frozen(value) for key, value in body.items()})
+                      for name, body in data.items()})
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """section -> key -> value, lists as lists: the scene as TOML and JSON hold it
+        (``scene.toml``, the summary, a checkpoint's identity)."""
+        return {field.name: {key: _thawed(value) for key, value in vars(getattr(self, field.name)).items()}
+                for field in dataclasses.fields(self)}
+
+    def replace(self, **sections: dict[str, Any]) -> Scene:
+        """This scene with some keys changed, by section: ``scene.replace(run={"replicas": 8})``. The
+        values are not checked: ``load_scene(scene, overrides)`` checks them."""
+        return dataclasses.replace(self, **{name: dataclasses.replace(getattr(self, name), **{
+            key: _frozen(value) for key, value in values.items()}) for name, values in sections.items()})
+
+    def physics(self, A0: float | None = None) -> ShellPhysics:
+        """The physics the engines integrate: [model], pressure.value, the excitation of
+        [excitations], integrator.dt and integrator.temperature, and the noise's seed
+        integrator.noise_seed, or run.seed when the scene has none; with ``A0`` (the reference
+        area, known after equilibrating) the feedback of pressure.feedback, without it none (the
+        equilibration at constant p0)."""
+        m, p, ex, integ = self.model, self.pressure, self.excitations, self.integrator
+        feedback = None if A0 is None or p.feedback == "none" else PressureFeedback(p.feedback, p.value, A0, p.Amax)
+        return ShellPhysics(mass=m.mass, spring_law=m.spring_law, spring_constant=m.spring_constant,
+                            friction=m.friction, pressure=p.value, feedback=feedback,
+                            excitation=Excitation(ex.length_factor, ex.stiffness, ex.lifetime), dt=integ.dt,
+                            temperature=integ.temperature,
+                            noise_seed=self.run.seed if integ.noise_seed is None else integ.noise_seed)

@@ -23,6 +23,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from openmm_shell.run.schema import Scene
 from openmm_shell.sweep.results import point_observables
 from openmm_shell.sweep.spec import Point, Sweep
 
@@ -53,7 +54,7 @@ def outcome_of(directory: Path, summary: dict[str, Any], discard: float, blocks:
     return outcome
 
 
-def run_point(directory: str, scene: dict[str, dict[str, Any]], discard: float, blocks: int) -> dict[str, Any]:
+def run_point(directory: str, scene: Scene, discard: float, blocks: int) -> dict[str, Any]:
     """The Dask task of one point: run, resume or leave the run in ``directory``; its outcome.
 
     A run that fails (a guard trips, the scene cannot start, the disk is full) is an outcome with

@@ -38,7 +38,7 @@ import tomli_w
 from tqdm import tqdm
 
 from openmm_shell.run.scenes import dump_scene, load_scene, read_scene
-from openmm_shell.run.schema import SCHEMA, SceneError, is_int, is_number, key_name, show
+from openmm_shell.run.schema import SCHEMA, Scene, SceneError, is_int, is_number, key_name, show
 
 #: Built-in sweep files (``openmm-shell sweep NAME``).
 BUILTIN_SWEEPS = Path(__file__).resolve().parent / "sweeps"
@@ -88,14 +88,14 @@ class Point:
         ``run.seed`` of the point's scene.
     name : str
         The point's directory name under ``DIR/points`` (from the values and the seed).
-    scene : dict
-        The resolved, validated scene (section -> key -> value).
+    scene : Scene
+        The resolved, validated scene.
     """
 
     values: tuple
     seed: int
     name: str
-    scene: dict
+    scene: Scene
 
     def directory(self, out: str | Path) -> Path:
         """The point's run directory in the sweep directory ``out``."""
@@ -184,10 +184,10 @@ def read_sweep(sweep: str | Path) -> Sweep:
     points = _points(base, fixed, list(vary), combos, seeds)
     for key in vary:
         _check_changes(key, base, points)
-    if seeds is not None and all(p.scene["excitations"]["mode"] in ("none", "explicit") for p in points):
+    if seeds is not None and all(p.scene.excitations.mode in ("none", "explicit") for p in points):
         raise SweepError("sweep.seeds: no point draws excitations (excitations.mode), so seeds change nothing")
     discard = body.get("discard", 0.0)
-    if not is_number(discard) or not 0 <= discard < min(p.scene["run"]["duration"] for p in points):
+    if not is_number(discard) or not 0 <= discard < min(p.scene.run.duration for p in points):
         raise SweepError(f"sweep.discard must be a time >= 0 and below every point's run.duration, got {show(discard)}")
     blocks = body.get("blocks", 8)
     if not is_int(blocks) or not 2 <= blocks <= 1000:
@@ -333,11 +333,11 @@ def _points(base: str | Path, fixed: dict, keys: list[str], combos: list[tuple],
             except SceneError as exc:
                 where = f"sweep point {label}: " if label else ""
                 raise SweepError(f"{where}{exc}") from None
-            name = point_name(keys, values, scene["run"]["seed"])
+            name = point_name(keys, values, scene.run.seed)
             if name in names:
                 raise SweepError(f"sweep.vary: two points would share the directory points/{name}")
             names.add(name)
-            points.append(Point(tuple(values), scene["run"]["seed"], name, scene))
+            points.append(Point(tuple(values), scene.run.seed, name, scene))
     return points
 
 
@@ -357,8 +357,8 @@ def _check_changes(key: str, base: str | Path, points: list[Point]) -> None:
         return
     other, ignoring = INERT_UNLESS[key]
     section, name = other.split(".")
-    if all(p.scene[section][name] in ignoring for p in points):
-        value = points[0].scene[section][name]
+    if all(getattr(getattr(p.scene, section), name) in ignoring for p in points):
+        value = getattr(getattr(points[0].scene, section), name)
         raise SweepError(f"{_where(key)}: scene {show(str(base))} does not use it ({other} = {show(value)}), "
                          "so sweeping it changes nothing")
 

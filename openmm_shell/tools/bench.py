@@ -33,6 +33,7 @@ from openmm_shell.model.excitations import (
     nonperiodic_onsets,
 )
 from openmm_shell.model.network import ShellNetwork, fullerene
+from openmm_shell.model.physics import ShellPhysics
 from openmm_shell.platforms import DEVICE_PLATFORMS, HOST_PLATFORMS, NATIVE_PLATFORMS, PLATFORMS, PRECISIONS
 from openmm_shell.run.options import Checked, Number, Numbers, OptionError, Text, bound, refuse_unless_it_fits
 from openmm_shell.run.scenes import load_scene
@@ -99,8 +100,9 @@ def relaxed_positions(network: ShellNetwork, pressure: float = P0, spring_consta
 
     Returns (N, 3) float64 positions, length units.
     """
+    physics = ShellPhysics(spring_constant=spring_constant, friction=FRICTION, dt=dt, pressure=pressure)
     positions, _ = equilibrated_shell(network, int(round(duration / dt)), mm.Platform.getPlatformByName("Reference"),
-                                      spring_constant=spring_constant, friction=FRICTION, dt=dt, pressure=pressure)
+                                      physics=physics)
     return positions
 
 
@@ -225,13 +227,12 @@ def check_arguments(args: argparse.Namespace) -> None:
                               f"per row, more than {bound(MAX_REPLICA_STEPS)}; lower one")
         scene = replica_scene(args.steps)
         for engine in sorted(set(args.engines) - {"per-event"}):
-            refuse_unless_it_fits("--replicas", largest, {**scene, "integrator": {**scene["integrator"],
-                                                                                  "engine": engine}}, largest)
+            refuse_unless_it_fits("--replicas", largest, scene.replace(integrator={"engine": engine}), largest)
     if args.traffic:
         refuse_unless_it_fits("--traffic", args.traffic, traffic_scene(1), args.traffic)
     if args.sizes:
         network = {"kind": "icosphere", "subdivisions": icosphere_subdivisions(args.sizes)}
-        refuse_unless_it_fits("--sizes", args.sizes, {**load_scene({}), "network": network}, 1)
+        refuse_unless_it_fits("--sizes", args.sizes, load_scene({}).replace(network=network), 1)
     if args.workload:
         check_workload(args)
 

@@ -33,11 +33,12 @@ from openmm_shell.model.excitations import (
 )
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork
+from openmm_shell.model.physics import ShellPhysics
 from openmm_shell.model.reference import ReferenceShell
 from openmm_shell.run.build import openmm_platform, scene_guard
 from openmm_shell.run.guards import ShellGuard
 from openmm_shell.run.log import RunLog
-from openmm_shell.run.schema import SCHEMA
+from openmm_shell.run.schema import GuardsSection
 from openmm_shell.tools import yardstick
 
 #: The paper's parameters (Methods): step, friction, pressure, feedback area scale.
@@ -66,13 +67,9 @@ class Workload:
 WORKLOADS = [Workload(f, e, g) for f in (False, True) for e in (False, True) for g in (False, True)]
 
 
-#: The [guards] section of a scene with every key at its default.
-DEFAULT_GUARDS = {"guards": {key: default for key, (default, *_rest) in SCHEMA["guards"].items()}}
-
-
 def default_guard(network: ShellNetwork) -> ShellGuard:
     """A :class:`ShellGuard` with the scene defaults of the [guards] section (as a run builds it)."""
-    return scene_guard(DEFAULT_GUARDS, network)
+    return scene_guard(GuardsSection(), network)
 
 
 #: The two clocks of every timing: wall time, and the CPU time of this process (all its threads),
@@ -130,8 +127,8 @@ def openmm_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
     """The :class:`~openmm_shell.engines.per_event.PerEventEngine` (an OpenMM ``Simulation``)
     running ``workload``, the rows written by its reporter; returns its ``step``."""
     feedback = setup.feedback if workload.feedback else None
-    engine = ENGINES["per-event"](setup.network, 1, *openmm_platform(platform, precision), friction=FRICTION,
-                                  dt=setup.dt, pressure=P0, feedback=feedback,
+    engine = ENGINES["per-event"](setup.network, 1, *openmm_platform(platform, precision),
+                                  physics=ShellPhysics(friction=FRICTION, dt=setup.dt, pressure=P0, feedback=feedback),
                                   timelines=[setup.timeline] if workload.excitations else ())
     engine.set_state(setup.start)
     if workload.logging:
@@ -155,9 +152,10 @@ def native_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
     written by a run's :class:`~openmm_shell.run.log.RunLog` (its guards included), as in a run;
     returns its ``step``."""
     timelines = [setup.timeline] if workload.excitations else ()
-    engine = ENGINES["native"](setup.network, 1, *openmm_platform(platform, precision), friction=FRICTION,
-                               dt=setup.dt,
-                               pressure=P0, feedback=setup.feedback if workload.feedback else None, timelines=timelines)
+    physics = ShellPhysics(friction=FRICTION, dt=setup.dt, pressure=P0,
+                           feedback=setup.feedback if workload.feedback else None)
+    engine = ENGINES["native"](setup.network, 1, *openmm_platform(platform, precision), physics=physics,
+                               timelines=timelines)
     engine.set_state(setup.start)
     if not workload.logging:
         return _waiting(engine.step, engine.context)

@@ -29,8 +29,8 @@ import openmm as mm
 from openmm_shell.engines import ENGINES
 from openmm_shell.engines.base import Engine, wait_for_device
 from openmm_shell.model.excitations import ExcitationTimeline
-from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork, fullerene, icosphere
+from openmm_shell.model.physics import ShellPhysics
 from openmm_shell.run.build import equilibrate
 from openmm_shell.run.scenes import load_scene
 from openmm_shell.run.schedules import replica_onsets
@@ -48,8 +48,8 @@ class GpuCheck:
         scene = load_scene({"pressure": {"feedback": "negative"}, "excitations": {"mode": "nonperiodic"},
                             "run": {"duration": (steps + 20) * 0.01}})
         self.start, _ = equilibrate(scene, self.network)
-        self.feedback = PressureFeedback("negative", 0.1, self.network.total_area(self.start), 1100.0)
-        ensemble = {**scene, "run": {**scene["run"], "replicas": max_replicas}}  # no run: no memory check
+        self.physics = scene.physics(self.network.total_area(self.start))  # negative feedback around it
+        ensemble = scene.replace(run={"replicas": max_replicas})  # no run: no memory check
         self.timelines = [ExcitationTimeline.from_onsets(o, 1.0, 0.01)
                           for o in replica_onsets(ensemble, self.network.n_springs)]
 
@@ -57,7 +57,7 @@ class GpuCheck:
         """An engine of R replicas started at the relaxed shell."""
         properties = {"Precision": precision} if precision else {}
         engine = ENGINES[name](self.network, replicas, mm.Platform.getPlatformByName(platform), properties,
-                               feedback=self.feedback, timelines=self.timelines[:replicas])
+                               physics=self.physics, timelines=self.timelines[:replicas])
         engine.set_state(self.start)
         return engine
 
@@ -171,7 +171,7 @@ def _big_shell_rate(network: ShellNetwork, engine_name: str, platform: str, prec
     its ground state."""
     built = time.perf_counter()
     engine = ENGINES[engine_name](network, 1, mm.Platform.getPlatformByName(platform), {"Precision": precision},
-                                  pressure=0.02)
+                                  physics=ShellPhysics(pressure=0.02))
     build_seconds = time.perf_counter() - built
     return {"build_seconds": build_seconds, "steps_per_second": steps / _timed(engine, steps)}
 

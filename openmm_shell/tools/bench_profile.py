@@ -32,7 +32,6 @@ import openmm as mm
 
 from openmm_shell.engines.native import NativeEngine
 from openmm_shell.model.excitations import ExcitationTimeline
-from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
 from openmm_shell.run.scenes import load_scene
 from openmm_shell.run.schedules import replica_onsets
@@ -61,10 +60,9 @@ def workload_engine(replicas: int, platform: str, steps: int) -> NativeEngine:
     network = fullerene()
     scene = load_scene({"pressure": {"feedback": "negative"}, "excitations": {"mode": "nonperiodic"},
                         "run": {"duration": 2 * steps * 0.01 + 1.0, "seed": 1, "replicas": replicas}})
-    feedback = PressureFeedback("negative", 0.1, network.total_area(network.positions), 1100.0)
     timelines = [ExcitationTimeline.from_onsets(o, 1.0, 0.01) for o in replica_onsets(scene, network.n_springs)]
     engine = NativeEngine(network, replicas, mm.Platform.getPlatformByName(platform), _properties(platform),
-                          feedback=feedback, timelines=timelines)
+                          physics=scene.physics(network.total_area(network.positions)), timelines=timelines)
     engine.set_state(network.positions)
     return engine
 

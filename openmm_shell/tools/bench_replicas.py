@@ -19,11 +19,12 @@ from openmm_shell.platforms import PLATFORMS
 from openmm_shell.run.build import equilibrate
 from openmm_shell.run.scenes import load_scene
 from openmm_shell.run.schedules import replica_onsets
+from openmm_shell.run.schema import Scene
 from openmm_shell.tools.yardstick import available as yardstick_available
 from openmm_shell.tools.yardstick import run_yardstick
 
 
-def replica_scene(steps: int, seed: int = 1) -> dict[str, dict[str, Any]]:
+def replica_scene(steps: int, seed: int = 1) -> Scene:
     """The scene of :func:`benchmark_replicas` (one replica): the paper's statistics run, for
     ``steps`` steps and the warm-up at dt = 0.01."""
     return load_scene({"pressure": {"feedback": "negative"}, "excitations": {"mode": "nonperiodic"},
@@ -85,11 +86,12 @@ def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: i
     scene = replica_scene(steps, seed)
     network = fullerene()
     start, _ = equilibrate(scene, network)
-    feedback = PressureFeedback("negative", 0.1, network.total_area(start), 1100.0)
+    physics = scene.physics(network.total_area(start))  # negative feedback around the relaxed area
+    feedback = physics.feedback
     rows = []
     for replicas in replica_counts:
         timelines = [ExcitationTimeline.from_onsets(o, 1.0, 0.01) for o in
-                     replica_onsets({**scene, "run": {**scene["run"], "replicas": replicas}}, network.n_springs)]
+                     replica_onsets(scene.replace(run={"replicas": replicas}), network.n_springs)]
         check = min(replicas, 4)
         reference = _reference(network, start, feedback, timelines[:check])
         reference.advance(steps + 10)
@@ -107,7 +109,7 @@ def benchmark_replicas(replica_counts: list[int], platforms: list[str], steps: i
                 platform = mm.Platform.getPlatformByName(name)
                 properties = {"Precision": precision or "mixed"} if "Precision" in platform.getPropertyNames() else {}
                 options = {"slots": slots} if engine_name == "windowed" else {}
-                engine = ENGINES[engine_name](network, replicas, platform, properties, feedback=feedback,
+                engine = ENGINES[engine_name](network, replicas, platform, properties, physics=physics,
                                               timelines=timelines, **options)
                 engine.set_state(start)
                 engine.step(10)

@@ -21,9 +21,11 @@ from openmm_shell.engines.native import NativeEngine
 from openmm_shell.model.excitations import ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import fullerene
+from openmm_shell.model.physics import ShellPhysics
 from openmm_shell.platforms import NATIVE_PLATFORMS
 from openmm_shell.run.scenes import load_scene
 from openmm_shell.run.schedules import replica_onsets
+from openmm_shell.run.schema import Scene
 
 #: What is read after each chunk, by name.
 READOUTS = ("none", "areas", "records")
@@ -31,7 +33,7 @@ READOUTS = ("none", "areas", "records")
 CHUNK_STEPS, CHUNKS = 100, 2
 
 
-def traffic_scene(replicas: int, chunk_steps: int = CHUNK_STEPS, chunks: int = CHUNKS) -> dict[str, dict[str, Any]]:
+def traffic_scene(replicas: int, chunk_steps: int = CHUNK_STEPS, chunks: int = CHUNKS) -> Scene:
     """The scene of :func:`host_traffic`: the paper's ensemble of ``replicas`` shells, long enough for
     every read-out's chunks."""
     return load_scene({"pressure": {"feedback": "negative"}, "excitations": {"mode": "nonperiodic"},
@@ -68,7 +70,8 @@ def host_traffic(platform: str, replicas: int, chunk_steps: int, chunks: int,
     timelines = [ExcitationTimeline.from_onsets(o, 1.0, 0.01) for o in replica_onsets(scene, network.n_springs)]
     area = network.total_area(network.positions)
     engine = NativeEngine(network, replicas, mm.Platform.getPlatformByName(platform), {"Precision": precision},
-                          feedback=PressureFeedback("negative", 0.1, 3.5 * area, 6.0 * area), timelines=timelines)
+                          physics=ShellPhysics(feedback=PressureFeedback("negative", 0.1, 3.5 * area, 6.0 * area)),
+                          timelines=timelines)
     engine.step(10)
     engine.areas()
     reads = {"none": lambda: None, "areas": engine.areas, "records": engine.positions}

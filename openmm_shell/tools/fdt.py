@@ -15,12 +15,12 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from openmm_shell.analysis.fdt import MAX_LAGS, MAX_RECORDS, MAX_REPLICA_STEPS, check_scene, fdt_study, study_size
 from openmm_shell.run.options import Checked, Number, OptionError, Text, bound, refuse_unless_it_fits
+from openmm_shell.run.schema import Scene
 
 HELP = "fluctuation-dissipation test: volume response to a pressure step vs its autocorrelation, T_eff(t)"
 #: The files a study writes into --out.
@@ -57,11 +57,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      "all checked before the study starts.")
 
 
-def check_study(args: argparse.Namespace, scene: dict[str, dict[str, Any]]) -> None:
+def check_study(args: argparse.Namespace, scene: Scene) -> None:
     """:class:`~openmm_shell.run.options.OptionError` naming the options for a study of the resolved
     ``scene`` that has no record, or would take more than the limits of :mod:`openmm_shell.analysis.fdt`
     (steps, lags, records) or more memory than this machine has."""
-    dt = scene["integrator"]["dt"]
+    dt = scene.integrator.dt
     size = study_size(scene, args.cycles, args.window, args.interval, args.decorrelation)
     if size.every < 1:
         raise OptionError(f"--interval = {args.interval!r}: shorter than one step of integrator.dt = {dt!r}")

@@ -20,6 +20,7 @@ from openmm_shell.model.excitations import Excitation, ExcitationTimeline
 from openmm_shell.model.forces import PRESSURE, shell_system
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
 from openmm_shell.model.network import ShellNetwork, spring_lengths
+from openmm_shell.model.physics import ShellPhysics
 from openmm_shell.model.reference import hydrostatic_forces
 from openmm_shell.platforms import PRECISIONS
 from openmm_shell.run.build import openmm_platform, steps_of
@@ -240,10 +241,11 @@ def _simulate_engine(network: ShellNetwork, start: np.ndarray, physics: Physics,
     by its reporter, the feedback on the device; native: windows, the feedback in the force, in the
     platform's default precision)."""
     precision = PRECISIONS[engine.platform][0] if engine.kind == "native" else engine.precision
-    shell = ENGINES[engine.kind](network, 1, *openmm_platform(engine.platform, precision), mass=physics.mass,
-                                 spring_constant=physics.spring_constant, friction=physics.friction, dt=engine.dt,
+    shell_physics = ShellPhysics(mass=physics.mass, spring_constant=physics.spring_constant, friction=physics.friction,
                                  pressure=physics.pressure, feedback=_feedback(physics, network, start),
-                                 excitation=physics.excitation, timelines=[timeline])
+                                 excitation=physics.excitation, dt=engine.dt)
+    shell = ENGINES[engine.kind](network, 1, *openmm_platform(engine.platform, precision), physics=shell_physics,
+                                 timelines=[timeline])
     shell.set_state(start)
     guard, springs = default_guard(network), np.asarray(springs, dtype=np.int64)
     total, every = steps_of(duration, engine.dt), max(1, steps_of(sample_time, engine.dt))

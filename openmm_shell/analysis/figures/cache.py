@@ -42,7 +42,7 @@ class RunData:
     @property
     def seed(self) -> int:
         """The run's excitation seed (``run.seed``)."""
-        return self.scene["run"]["seed"]
+        return self.scene.run.seed
 
     @property
     def label(self) -> str:

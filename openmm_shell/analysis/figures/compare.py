@@ -76,7 +76,7 @@ def area_statistics(ctx: FigureContext, scene: str, max_lag: int) -> AreaStatist
     """:class:`AreaStatistics` of an ensemble scene, correlations up to ``max_lag`` samples."""
     runs = ctx.ensemble(scene)
     series = [r.bar("area")[r.after(ctx.burn_in(scene))] for r in runs]
-    dt = runs[0].scene["output"]["interval"]
+    dt = runs[0].scene.output.interval
     try:
         taus = analysis.decay_time_with_error(series, dt, max_lag)[1]
     except ValueError:  # too short to decay (smoke runs)
@@ -93,7 +93,7 @@ def plot_area_comparison(ctx: FigureContext, name: str, scenes: dict[str, str],
     C_AA(tau) pooled over seeds (bands: standard error), for ensembles ``scenes`` (label ->
     scene); writes ``<name>.png`` and ``<name>a/b/c.csv`` and returns the statistics per label."""
     runs = {label: ctx.ensemble(scene) for label, scene in scenes.items()}
-    dt = next(iter(runs.values()))[0].scene["output"]["interval"]
+    dt = next(iter(runs.values()))[0].scene.output.interval
     shortest = min(min(r.after(ctx.burn_in(s)).sum() for r in runs[k]) for k, s in scenes.items())
     max_lag = int(min(100.0 / dt, shortest // 2))
     stats = {label: area_statistics(ctx, scene, max_lag) for label, scene in scenes.items()}

@@ -118,6 +118,6 @@ def _verdict(claim: Claim) -> str:
 
 def _overrides(run: RunData) -> str:
     """The keys of a run's scene that differ from its built-in scene, as --set items."""
-    base = load_scene(run.dir.name.rsplit("-", 1)[0])
-    return " ".join(f"{s}.{k}={v!r}".replace("'", "") for s, body in run.scene.items() for k, v in body.items()
-                    if base[s][k] != v)
+    base = load_scene(run.dir.name.rsplit("-", 1)[0]).to_dict()
+    return " ".join(f"{s}.{k}={v!r}".replace("'", "") for s, body in run.scene.to_dict().items()
+                    for k, v in body.items() if base[s][k] != v)

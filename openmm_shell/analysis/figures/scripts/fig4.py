@@ -44,7 +44,7 @@ def make(ctx: FigureContext) -> None:
 def stability(ctx: FigureContext, stats: dict) -> None:
     """The positive-feedback collapse question, and a linear-response reading of the feedback."""
     runs = ctx.ensemble("feedback-positive")
-    p0, A0, Amax = (runs[0].scene["pressure"]["value"], runs[0].summary["A0"], runs[0].scene["pressure"]["Amax"])
+    p0, A0, Amax = (runs[0].scene.pressure.value, runs[0].summary["A0"], runs[0].scene.pressure.Amax)
     net = ctx.network
     pressures = np.linspace(0.0, 0.15, 61)
     areas = np.array([steady_area(net, p) for p in pressures])

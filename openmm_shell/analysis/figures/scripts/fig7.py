@@ -17,7 +17,7 @@ PAPER_R = {1: 0.822, 5: 6.718}
 
 def make(ctx: FigureContext) -> None:
     runs, burn = ctx.ensemble("nonperiodic"), ctx.burn_in("nonperiodic")
-    dt = runs[0].scene["output"]["interval"]
+    dt = runs[0].scene.output.interval
     a0 = [r.bar("a_0")[r.after(burn)] for r in runs]
     lag = int(min(MAX_LAG / dt, len(a0[0]) // 2))
     tau = dt * np.arange(lag + 1)

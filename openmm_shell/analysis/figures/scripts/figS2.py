@@ -31,7 +31,7 @@ def make(ctx: FigureContext) -> None:
               f"within 1 % of the plateau from t = {within[1e-2]:g}, within 0.1 % from t = {within[1e-3]:g}",
               40 <= within[1e-2] <= 50, "time after which A stays within 1 % of its value at t = 100")
     ctx.note(f"A0 depends on C60's two bond lengths, which the paper does not give: this package uses "
-             f"{run.scene['network']['bond_5_6']} and {run.scene['network']['bond_6_6']} (pentagon edge and "
+             f"{run.scene.network.bond_5_6} and {run.scene.network.bond_6_6} (pentagon edge and "
              f"hexagon-hexagon edge); the ground-state area is {area[0]:.2f}.")
 
 

@@ -14,7 +14,7 @@ from openmm_shell.analysis.figures import FigureContext, estimate, run_script
 
 def make(ctx: FigureContext) -> None:
     runs, burn = ctx.ensemble("nonperiodic"), ctx.burn_in("nonperiodic")
-    counts = [analysis.simultaneous_excitations(r.onsets[0], r.scene["excitations"]["lifetime"],
+    counts = [analysis.simultaneous_excitations(r.onsets[0], r.scene.excitations.lifetime,
                                                 r.time[r.after(burn)]) for r in runs]
     top = max(int(c.max()) for c in counts)
     probability = np.array([np.pad(analysis.count_distribution(c)[1], (0, top - int(c.max()))) for c in counts])

@@ -16,7 +16,7 @@ FRAME, FPS, DPI = 0.2, 10, 50  # time units between frames, frames per second, m
 def excited_at(run: RunData, time: float) -> np.ndarray:
     """Springs excited at ``time``: an onset in (time - t_r, time] (a re-draw restarts the lifetime)."""
     onsets, springs = run.onsets
-    lifetime = run.scene["excitations"]["lifetime"]
+    lifetime = run.scene.excitations.lifetime
     return np.unique(springs[(onsets <= time + 1e-9) & (onsets > time - lifetime + 1e-9)])
 
 
