@@ -65,12 +65,15 @@ def test_fastest_identical_platform_is_cpu_from_a_block_of_replicas():
 @pytest.mark.parametrize("feedback", ["none", "negative"])
 def test_tradeoff_runs_agree_between_native_and_per_event_on_reference(feedback):
     """The trade-off's statistics run (non-periodic excitations) on both engines: the same samples to round-off."""
-    from openmm_shell.tools.simulate import Integration, Physics
+    from openmm_shell.model.physics import ShellPhysics
+    from openmm_shell.tools.bench_engines import negative_feedback
+    from openmm_shell.tools.simulate import Variant
     from openmm_shell.tools.tradeoff_measure import nonperiodic_run
 
     network = fullerene()
     steady = bench.relaxed_positions(network, duration=30.0)
-    runs = [nonperiodic_run(network, steady, Physics(feedback=feedback), Integration(0.01, kind=kind), 20.0, seed=2)
+    physics = ShellPhysics(feedback=negative_feedback(network, steady) if feedback == "negative" else None)
+    runs = [nonperiodic_run(network, steady, physics, Variant(kind=kind), 20.0, seed=2)
             for kind in ("per-event", "native")]
     assert runs[0].stable and runs[1].stable
     np.testing.assert_array_equal(runs[0].times, runs[1].times)

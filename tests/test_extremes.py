@@ -5,6 +5,7 @@ energy bookkeeping, and a long run on the CPU platform against Reference."""
 
 import re
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -16,11 +17,12 @@ from openmm_shell.model.excitations import Excitation
 from openmm_shell.model.forces import AREA_GROUP, PRESSURE, REST_LENGTH, SPRING_ENERGIES, STIFFNESS, shell_system
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
 from openmm_shell.model.network import enclosed_volume, fullerene, spring_lengths, triangle_area_vectors
+from openmm_shell.model.physics import ShellPhysics
 from openmm_shell.model.reference import ReferenceShell, feedback_pressure, spring_forces
 from openmm_shell.run.guards import BlowUpError, ShellGuard
 from openmm_shell.run.runner import Run
 from openmm_shell.run.scenes import load_scene
-from openmm_shell.tools.simulate import Integration, Physics, excitation_trace, stiffest_spring
+from openmm_shell.tools.simulate import Variant, excitation_trace, stiffest_spring
 from openmm_shell.tools.stability import analytic_dt, largest_stable_dt
 from openmm_shell.tools.tradeoff_measure import nonperiodic_run
 
@@ -171,7 +173,7 @@ def test_analytic_limit_is_the_exact_linear_limit(reference_platform, friction):
     (growth per step at 1.01 x the limit: 1.33, 1.13, 1.027 for zeta = 0, 6, 20; without friction
     the bounded oscillation near the limit swells transiently, by up to 1/sqrt(1 - (omega dt / 2)^2))."""
     strain = 3.0  # 3 K_ex s^2 = 270 with K_ex = 10
-    physics = Physics(friction=friction, excitation=Excitation(length_factor=0.5, stiffness=10.0))
+    physics = ShellPhysics(friction=friction, excitation=Excitation(length_factor=0.5, stiffness=10.0))
     leapfrog, limit = analytic_dt(physics, stretch=0.5 * (1.0 + strain))
     k = 3.0 * 10.0 * strain**2
     assert leapfrog == pytest.approx(2.0 / np.sqrt(2.0 * k), rel=1e-12)
@@ -185,7 +187,7 @@ def test_analytic_limit_is_the_exact_linear_limit(reference_platform, friction):
 def stability_limit(relaxed_fullerene, stiffest) -> tuple[float, float]:
     """Largest stable and smallest unstable dt of the paper's single excitation (measured 0.1405 and
     0.1420; the linear estimate at the onset is 0.0818: the stiff phase lasts a few steps only)."""
-    return largest_stable_dt(NETWORK, relaxed_fullerene, Physics(), np.array([[0.0, stiffest]]))
+    return largest_stable_dt(NETWORK, relaxed_fullerene, ShellPhysics(), np.array([[0.0, stiffest]]))
 
 
 def single_excitation_scene(dt: float, spring: int, interval_steps: int, extra: tuple[str, ...] = ()) -> list[str]:
@@ -198,7 +200,7 @@ def test_stability_limit_measured(stability_limit, relaxed_fullerene, stiffest):
     assert 0.13 < low < high < 0.15
     assert high / low < 1.02
     stretch = spring_lengths(relaxed_fullerene, NETWORK.springs[[stiffest]])[0] / NETWORK.rest_lengths[stiffest]
-    assert analytic_dt(Physics(), stretch)[1] == pytest.approx(0.0818, abs=5e-4)
+    assert analytic_dt(ShellPhysics(), stretch)[1] == pytest.approx(0.0818, abs=5e-4)
 
 
 def test_dt_just_below_the_limit_runs(stability_limit, stiffest):
@@ -223,7 +225,8 @@ def test_dt_just_above_the_limit_is_reported(stability_limit, stiffest, interval
 def test_excitation_stiffness_100(reference_platform, relaxed_fullerene, stiffest):
     """K_ex = 100 (ten times the paper's): at dt = 0.01, below its limit (0.026 linear estimate), the
     run matches the NumPy reference and the spring contracts far deeper than at K_ex = 10."""
-    assert analytic_dt(Physics(excitation=Excitation(stiffness=100.0)), 2.1022)[1] == pytest.approx(0.0259, abs=5e-4)
+    stiff = ShellPhysics(excitation=Excitation(stiffness=100.0))
+    assert analytic_dt(stiff, 2.1022)[1] == pytest.approx(0.0259, abs=5e-4)
     context, integrator, springs = shell_context(reference_platform, relaxed_fullerene, friction=6.0)
     reference = ReferenceShell(NETWORK, friction=6.0, pressure=P0)
     reference.positions = np.array(relaxed_fullerene)
@@ -284,12 +287,12 @@ def test_length_factor_near_zero(reference_platform, relaxed_fullerene, stiffest
     s = 2.10 / 0.01 - 1 = 209 puts the limit near 0.0012 (linear estimate): at dt = 0.01 the guard
     stops the run; at dt = 0.0005 it stays finite, passes within 1e-4 l_s of r = 0 and agrees with
     the NumPy reference."""
-    physics = Physics(excitation=Excitation(length_factor=0.01))
+    physics = ShellPhysics(excitation=Excitation(length_factor=0.01))
     assert analytic_dt(physics, 2.1022)[1] == pytest.approx(0.00123, abs=2e-5)
-    coarse = excitation_trace(NETWORK, relaxed_fullerene, physics, Integration(0.01), stiffest, 1.0)
+    coarse = excitation_trace(NETWORK, relaxed_fullerene, replace(physics, dt=0.01), stiffest, 1.0)
     assert not coarse.stable and coarse.times[-1] < 0.1
     dt, steps, lifetime = 0.0005, 3000, 2000
-    fine = excitation_trace(NETWORK, relaxed_fullerene, physics, Integration(dt), stiffest, steps * dt)
+    fine = excitation_trace(NETWORK, relaxed_fullerene, replace(physics, dt=dt), stiffest, steps * dt)
     assert fine.stable and np.all(np.isfinite(fine.lengths)) and np.all(np.isfinite(fine.final))
     shortest = fine.lengths[:, 0].min() / fine.lengths[0, 0]
     assert shortest < 1e-3  # measured 9.1e-5 at t = 0.97
@@ -424,7 +427,7 @@ def test_cpu_platform_against_reference_long_run(relaxed_fullerene):
         mm.Platform.getPlatformByName("CPU")
     except mm.OpenMMException:
         pytest.skip("the CPU platform is not present")
-    runs = {name: nonperiodic_run(NETWORK, relaxed_fullerene, Physics(), Integration(DT, name, precision), 200.0,
+    runs = {name: nonperiodic_run(NETWORK, relaxed_fullerene, ShellPhysics(dt=DT), Variant(name, precision), 200.0,
                                   seed=1)
             for name, precision in (("Reference", "double"), ("CPU", "mixed"))}
     assert all(run.stable for run in runs.values())

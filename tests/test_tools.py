@@ -12,8 +12,8 @@ import pytest
 from openmm_shell import native
 from openmm_shell.cli import main
 from openmm_shell.model.network import fullerene
-from openmm_shell.tools.simulate import Integration, Physics, stiffest_spring
-from openmm_shell.tools.tradeoff_measure import GOLD_DT, Lengths, ladder_rows, measure
+from openmm_shell.tools.simulate import ON_DEVICE, stiffest_spring
+from openmm_shell.tools.tradeoff_measure import GOLD_PHYSICS, Lengths, ladder_rows, measure
 
 WORKLOADS = ["plain", "logging", "excitations", "excitations + logging", "feedback", "feedback + logging",
              "feedback + excitations", "feedback + excitations + logging"]
@@ -61,7 +61,7 @@ def test_dt_ladder_error_grows_with_dt():
     lengths = Lengths(relax=20.0, trace=2.0, nonperiodic=30.0, seeds=2, variants=2.0, timing=0.5)
     positions = network.positions
     spring = stiffest_spring(network, positions)
-    gold = measure(network, Physics(), Integration(GOLD_DT), lengths, spring)
+    gold = measure(network, GOLD_PHYSICS, ON_DEVICE, lengths, spring)
     assert gold.error is None
     rows = ladder_rows(network, gold, [("per-event", "Reference", "double")], [0.005, 0.01, 0.02, 0.04], lengths,
                        spring)

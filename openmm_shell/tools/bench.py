@@ -33,16 +33,12 @@ from openmm_shell.model.excitations import (
     nonperiodic_onsets,
 )
 from openmm_shell.model.network import ShellNetwork, fullerene
-from openmm_shell.model.physics import ShellPhysics
+from openmm_shell.model.physics import PAPER_PHYSICS, ShellPhysics
 from openmm_shell.platforms import DEVICE_PLATFORMS, HOST_PLATFORMS, NATIVE_PLATFORMS, PLATFORMS, PRECISIONS
 from openmm_shell.run.options import Checked, Number, Numbers, OptionError, Text, bound, refuse_unless_it_fits
 from openmm_shell.run.scenes import load_scene
 from openmm_shell.tools import bench_gpu, bench_sizes, bench_traffic, yardstick
 from openmm_shell.tools.bench_engines import (
-    DT,
-    FRICTION,
-    P0,
-    PAPER_EXCITATION,
     WORKLOADS,
     BenchSetup,
     NumPyEngine,
@@ -93,16 +89,15 @@ def present_platforms(wanted: list[str] | None = None) -> tuple[list[str], list[
     return [p for p in names if p in here], [p for p in names if p not in here]
 
 
-def relaxed_positions(network: ShellNetwork, pressure: float = P0, spring_constant: float = 1.0,
+def relaxed_positions(network: ShellNetwork, pressure: float = PAPER_PHYSICS.pressure, spring_constant: float = 1.0,
                       duration: float = RELAX_TIME, dt: float = RELAX_DT) -> np.ndarray:
     """Steady state of the shell at constant ``pressure`` (no excitations), relaxed from the ground
     state on the Reference platform (friction 6, m 1).
 
     Returns (N, 3) float64 positions, length units.
     """
-    physics = ShellPhysics(spring_constant=spring_constant, friction=FRICTION, dt=dt, pressure=pressure)
     positions, _ = equilibrated_shell(network, int(round(duration / dt)), mm.Platform.getPlatformByName("Reference"),
-                                      physics=physics)
+                                      physics=ShellPhysics(spring_constant=spring_constant, dt=dt, pressure=pressure))
     return positions
 
 
@@ -114,7 +109,7 @@ def nonperiodic_schedule(network: ShellNetwork, duration: float, seed: int = 1) 
 
 def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_interval: int,
               workloads: list[Workload] = WORKLOADS, network: ShellNetwork | None = None,
-              dt: float = DT, progress: bool = False) -> tuple[list[dict[str, Any]], dict[str, float]]:
+              dt: float = PAPER_PHYSICS.dt, progress: bool = False) -> tuple[list[dict[str, Any]], dict[str, float]]:
     """Steps per second of every (platform, precision) and of NumPy for each workload.
 
     The engines of one workload are timed in turn (:func:`interleaved_rates`); a rate is the median
@@ -140,7 +135,7 @@ def benchmark(platforms: list[str], steps: int, repeats: int, warmup: int, log_i
                 for q in PRECISIONS[p][:1 if p in NATIVE_PLATFORMS else None]]
     with tempfile.TemporaryFile("w+") as log, tempfile.TemporaryDirectory() as log_dir:
         timeline = ExcitationTimeline.from_onsets(nonperiodic_schedule(network, (total + 1) * dt),
-                                                  PAPER_EXCITATION.lifetime, dt)
+                                                  PAPER_PHYSICS.excitation.lifetime, dt)
         setup = BenchSetup(network, start, timeline, log_interval, log, Path(log_dir), dt)
         bar = tqdm(total=len(workloads) * (len(engines) + 1) * (repeats + 1), unit="chunk", file=sys.stderr,
                    disable=not progress, desc="bench")
@@ -270,8 +265,8 @@ def main(args: argparse.Namespace) -> int:
         workloads = [WORKLOADS[0], WORKLOADS[-1]]
     rows, guard = benchmark(platforms, args.steps, args.repeats, args.warmup, args.log_interval, workloads,
                             progress=True)
-    caption = (f"{machine_line()}; fullerene (92 vertices), dt {DT}, median of {args.repeats} x {args.steps} steps "
-               f"after {args.warmup}; logging every {args.log_interval} steps")
+    caption = (f"{machine_line()}; fullerene (92 vertices), dt {PAPER_PHYSICS.dt}, median of {args.repeats} x "
+               f"{args.steps} steps after {args.warmup}; logging every {args.log_interval} steps")
     text = [caption, "", bench_table(rows), "", "Cost of a logged row:", "",
             guard_table(guard, rows, args.log_interval)]
     write_csv(out / "bench.csv", rows)

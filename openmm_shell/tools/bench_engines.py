@@ -26,25 +26,16 @@ from openmm_shell.engines import ENGINES
 from openmm_shell.engines.base import wait_for_device
 from openmm_shell.engines.records import RowRequest
 from openmm_shell.engines.reporters import AreaReporter
-from openmm_shell.model.excitations import (
-    RESTORE,
-    Excitation,
-    ExcitationTimeline,
-)
+from openmm_shell.model.excitations import RESTORE, ExcitationTimeline
 from openmm_shell.model.integrator import PressureFeedback
 from openmm_shell.model.network import ShellNetwork
-from openmm_shell.model.physics import ShellPhysics
+from openmm_shell.model.physics import PAPER_PHYSICS, ShellPhysics
 from openmm_shell.model.reference import ReferenceShell
 from openmm_shell.run.build import openmm_platform, scene_guard
 from openmm_shell.run.guards import ShellGuard
 from openmm_shell.run.log import RunLog
-from openmm_shell.run.schema import GuardsSection
+from openmm_shell.run.schema import SCHEMA, GuardsSection
 from openmm_shell.tools import yardstick
-
-#: The paper's parameters (Methods): step, friction, pressure, feedback area scale.
-DT, FRICTION, P0, AMAX = 0.01, 6.0, 0.1, 1100.0
-#: The paper's excitation: l_eq -> 0.5 l_eq and K -> 10 for t_r = 1.
-PAPER_EXCITATION = Excitation()
 
 
 @dataclass(frozen=True)
@@ -65,6 +56,13 @@ class Workload:
 
 
 WORKLOADS = [Workload(f, e, g) for f in (False, True) for e in (False, True) for g in (False, True)]
+
+
+def negative_feedback(network: ShellNetwork, start: np.ndarray) -> PressureFeedback:
+    """Negative feedback (Eq. 12) at the paper's p0 around the area of ``start`` (Amax: the scene's
+    default pressure.Amax)."""
+    amax = SCHEMA["pressure"]["Amax"][0]
+    return PressureFeedback("negative", PAPER_PHYSICS.pressure, network.total_area(start), amax)
 
 
 def default_guard(network: ShellNetwork) -> ShellGuard:
@@ -110,12 +108,16 @@ class BenchSetup:
     log_interval: int
     log: IO[str]
     log_dir: Path
-    dt: float = DT
+    dt: float = PAPER_PHYSICS.dt
 
     @property
     def feedback(self) -> PressureFeedback:
-        """Negative feedback (Eq. 12) at p0 = 0.1 around the start state's area."""
-        return PressureFeedback("negative", P0, self.network.total_area(self.start), AMAX)
+        """Negative feedback (Eq. 12) around the start state's area (:func:`negative_feedback`)."""
+        return negative_feedback(self.network, self.start)
+
+    def physics(self, workload: Workload) -> ShellPhysics:
+        """The paper's physics at the setup's dt, with :attr:`feedback` when ``workload`` has it."""
+        return ShellPhysics(dt=self.dt, feedback=self.feedback if workload.feedback else None)
 
     def area_reporter(self, pressure_of: Callable, n_excited: Callable[[], int]) -> AreaReporter:
         """An :class:`~openmm_shell.engines.reporters.AreaReporter` logging to the bench's log (no header)."""
@@ -126,13 +128,14 @@ class BenchSetup:
 def openmm_engine(setup: BenchSetup, workload: Workload, platform: str, precision: str) -> Callable[[int], None]:
     """The :class:`~openmm_shell.engines.per_event.PerEventEngine` (an OpenMM ``Simulation``)
     running ``workload``, the rows written by its reporter; returns its ``step``."""
-    feedback = setup.feedback if workload.feedback else None
-    engine = ENGINES["per-event"](setup.network, 1, *openmm_platform(platform, precision),
-                                  physics=ShellPhysics(friction=FRICTION, dt=setup.dt, pressure=P0, feedback=feedback),
+    physics = setup.physics(workload)
+    engine = ENGINES["per-event"](setup.network, 1, *openmm_platform(platform, precision), physics=physics,
                                   timelines=[setup.timeline] if workload.excitations else ())
     engine.set_state(setup.start)
     if workload.logging:
-        pressure_of = (lambda area, state: feedback.pressure(area)) if feedback else (lambda area, state: P0)
+        feedback = physics.feedback
+        pressure_of = ((lambda area, state: feedback.pressure(area)) if feedback
+                       else (lambda area, state: physics.pressure))
         engine.simulation.reporters.append(setup.area_reporter(pressure_of, lambda: engine.excitations.n_excited))
     return _waiting(engine.step, engine.context)
 
@@ -152,10 +155,8 @@ def native_engine(setup: BenchSetup, workload: Workload, platform: str, precisio
     written by a run's :class:`~openmm_shell.run.log.RunLog` (its guards included), as in a run;
     returns its ``step``."""
     timelines = [setup.timeline] if workload.excitations else ()
-    physics = ShellPhysics(friction=FRICTION, dt=setup.dt, pressure=P0,
-                           feedback=setup.feedback if workload.feedback else None)
-    engine = ENGINES["native"](setup.network, 1, *openmm_platform(platform, precision), physics=physics,
-                               timelines=timelines)
+    engine = ENGINES["native"](setup.network, 1, *openmm_platform(platform, precision),
+                               physics=setup.physics(workload), timelines=timelines)
     engine.set_state(setup.start)
     if not workload.logging:
         return _waiting(engine.step, engine.context)
@@ -179,8 +180,9 @@ class NumPyEngine:
 
     def __init__(self, setup: BenchSetup, workload: Workload) -> None:
         self.setup, self.workload = setup, workload
-        self.shell = ReferenceShell(setup.network, friction=FRICTION, dt=setup.dt, pressure=P0,
-                                    feedback=setup.feedback if workload.feedback else None)
+        physics = setup.physics(workload)
+        self.shell = ReferenceShell(setup.network, friction=physics.friction, dt=physics.dt, pressure=physics.pressure,
+                                    feedback=physics.feedback)
         self.shell.positions = np.array(setup.start)
         self.excited: set[int] = set()
         self.next_action = 0
@@ -203,7 +205,7 @@ class NumPyEngine:
                 self.reporter.write_row(shell.step_count, shell.positions)
 
     def _apply_due(self) -> None:
-        t, rest, ex = self.setup.timeline, self.setup.network.rest_lengths, PAPER_EXCITATION
+        t, rest, ex = self.setup.timeline, self.setup.network.rest_lengths, PAPER_PHYSICS.excitation
         while self.next_action < len(t) and t.steps[self.next_action] <= self.shell.step_count:
             s, action = int(t.springs[self.next_action]), t.actions[self.next_action]
             if action == RESTORE:
@@ -217,8 +219,8 @@ class NumPyEngine:
 
 def yardstick_steps(setup: BenchSetup, feedback: PressureFeedback | None, n: int) -> None:
     """``n`` steps of the compiled scalar loop (:mod:`openmm_shell.tools.yardstick`) from the steady state."""
-    yardstick.run_yardstick(setup.network, setup.start, 1, n, dt=setup.dt, friction=FRICTION, pressure=P0,
-                            feedback=feedback)
+    yardstick.run_yardstick(setup.network, setup.start, 1, n, dt=setup.dt, friction=PAPER_PHYSICS.friction,
+                            pressure=PAPER_PHYSICS.pressure, feedback=feedback)
 
 
 def guard_cost(setup: BenchSetup, rows: int = 2000, repeats: int = 5) -> dict[str, float]:
@@ -226,8 +228,8 @@ def guard_cost(setup: BenchSetup, rows: int = 2000, repeats: int = 5) -> dict[st
     :class:`ShellGuard` (the relaxed state, the file in ``setup.log``); medians over ``repeats``."""
     writers = {}
     for name, guard in (("row_us", None), ("row_with_guard_us", default_guard(setup.network))):
-        reporter = AreaReporter(setup.log, setup.log_interval, setup.network, setup.dt, lambda a, s: P0,
-                                lambda: 0, guard=guard, header=False)
+        reporter = AreaReporter(setup.log, setup.log_interval, setup.network, setup.dt,
+                                lambda a, s: PAPER_PHYSICS.pressure, lambda: 0, guard=guard, header=False)
         writers[name] = functools.partial(_write_rows, reporter, setup.start)
     rates = interleaved_rates(writers, rows, repeats, warmup=rows // 10)
     result = {name: 1e6 / statistics.median(r["cpu"]) for name, r in rates.items()}

@@ -1,10 +1,11 @@
-"""A bare run of the shell model for the trade-off and stability tools: the model's parameters
-(:class:`Physics`) and how they are integrated (:class:`Integration`: platform, precision, dt, and the
-hydrostatic force or feedback pressure computed from Python every k steps instead of on device),
-sampled into a :class:`Trace`. Excitations are applied at their steps and the run stops at the
-first guard trip (scene defaults of [guards]) or NaN. Without a Python-computed part the run is
-stepped by the package's engines (:mod:`openmm_shell.engines`); the Python-side variants, which
-no engine has (they are what the trade-off measures), keep a loop of their own.
+"""A bare run of the shell model for the trade-off and stability tools: the physics the engines
+take (:class:`~openmm_shell.model.physics.ShellPhysics`) and how it is integrated (:class:`Variant`:
+engine, platform, precision, and the hydrostatic force or feedback pressure computed from Python
+every k steps instead of on device), sampled into a :class:`Trace`. Excitations are applied at
+their steps and the run stops at the first guard trip (scene defaults of [guards]) or NaN.
+Without a Python-computed part the run is stepped by the package's engines
+(:mod:`openmm_shell.engines`); the Python-side variants, which no engine has (they are what the
+trade-off measures), keep a loop of their own.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import openmm as mm
 
 from openmm_shell.engines import ENGINES
 from openmm_shell.engines.reporters import ExcitationReporter
-from openmm_shell.model.excitations import Excitation, ExcitationTimeline
+from openmm_shell.model.excitations import ExcitationTimeline
 from openmm_shell.model.forces import PRESSURE, shell_system
 from openmm_shell.model.integrator import FrictionLeapfrogIntegrator, PressureFeedback
 from openmm_shell.model.network import ShellNetwork, spring_lengths
@@ -25,26 +26,12 @@ from openmm_shell.model.reference import hydrostatic_forces
 from openmm_shell.platforms import PRECISIONS
 from openmm_shell.run.build import openmm_platform, steps_of
 from openmm_shell.run.guards import BlowUpError
-from openmm_shell.tools.bench_engines import CLOCKS, PAPER_EXCITATION, default_guard
+from openmm_shell.tools.bench_engines import CLOCKS, default_guard
 
 
 @dataclass(frozen=True)
-class Physics:
-    """The model's parameters (paper values by default); ``feedback`` "none" or as in Eqs. (12)-(13)
-    with A0 = the area of the starting state."""
-
-    pressure: float = 0.1
-    mass: float = 1.0
-    friction: float = 6.0
-    spring_constant: float = 1.0
-    excitation: Excitation = PAPER_EXCITATION
-    feedback: str = "none"
-    Amax: float = 1100.0
-
-
-@dataclass(frozen=True)
-class Integration:
-    """How the model is integrated.
+class Variant:
+    """How a bare run integrates its physics (whose ``dt`` is the step).
 
     ``hydrostatic_every`` k > 0: the hydrostatic force is a ``CustomExternalForce`` whose per-vertex
     forces are recomputed from Python (NumPy Eq. 1) every k steps (0: the on-device -3pV force).
@@ -55,12 +42,15 @@ class Integration:
     precision whatever ``precision`` says, and neither Python-side variant).
     """
 
-    dt: float
     platform: str = "Reference"
     precision: str = "double"
     hydrostatic_every: int = 0
     feedback_every: int = 0
     kind: str = "per-event"
+
+
+#: The plain variant: the per-event engine on Reference in double, nothing from Python.
+ON_DEVICE = Variant()
 
 
 @dataclass
@@ -100,7 +90,7 @@ def _positions(context: mm.Context) -> np.ndarray:
 
 @dataclass
 class _PythonSide:
-    """The Python-computed parts of an :class:`Integration`: the feedback pressure (Eqs. 12-13, from the
+    """The Python-computed parts of a :class:`Variant`: the feedback pressure (Eqs. 12-13, from the
     area every ``feedback_every`` steps) and/or the hydrostatic forces (Eq. 1, every
     ``hydrostatic_every`` steps), refreshed from the positions of that step. 0: not from Python."""
 
@@ -129,13 +119,6 @@ class _PythonSide:
             self.hydrostatic.updateParametersInContext(self.context)
 
 
-def _feedback(physics: Physics, network: ShellNetwork, start: np.ndarray) -> PressureFeedback | None:
-    """The feedback law of ``physics`` (Eqs. 12-13) with A0 = the area of ``start``; None without feedback."""
-    if physics.feedback == "none":
-        return None
-    return PressureFeedback(physics.feedback, physics.pressure, network.total_area(start), physics.Amax)
-
-
 def _sample(samples: list, guard, network: ShellNetwork, springs: np.ndarray, step: int, dt: float,
             positions: np.ndarray) -> None:
     """Guard the configuration at ``step`` and append its (time, area, spring lengths) sample."""
@@ -154,15 +137,15 @@ def _trace(samples: list, springs: np.ndarray, positions: np.ndarray, began: dic
                  error)
 
 
-def _build(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration
+def _build(network: ShellNetwork, start: np.ndarray, physics: ShellPhysics, variant: Variant
            ) -> tuple[mm.Context, mm.Integrator, mm.CustomBondForce, _PythonSide]:
     """Context, integrator, spring force and Python side of one run."""
-    feedback = _feedback(physics, network, start)
-    on_device = feedback is not None and engine.feedback_every == 0
-    system = shell_system(network, physics.mass, "cubic", physics.spring_constant, physics.pressure,
+    feedback = physics.feedback
+    on_device = feedback is not None and variant.feedback_every == 0
+    system = shell_system(network, physics.mass, physics.spring_law, physics.spring_constant, physics.pressure,
                           with_area=on_device)
     hydrostatic = None
-    if engine.hydrostatic_every:
+    if variant.hydrostatic_every:
         system.removeForce(next(i for i, f in enumerate(system.getForces()) if f.getName() == "ShellHydrostatic"))
         hydrostatic = mm.CustomExternalForce("-(shell_hx*x+shell_hy*y+shell_hz*z)")  # force = (hx, hy, hz)
         for name in ("shell_hx", "shell_hy", "shell_hz"):
@@ -170,27 +153,32 @@ def _build(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: I
         for i in range(network.n_vertices):
             hydrostatic.addParticle(i, [0.0, 0.0, 0.0])
         system.addForce(hydrostatic)
-    integrator = FrictionLeapfrogIntegrator(engine.dt, physics.friction, feedback if on_device else None)
-    context = mm.Context(system, integrator, *openmm_platform(engine.platform, engine.precision))
+    integrator = FrictionLeapfrogIntegrator(physics.dt, physics.friction, feedback if on_device else None,
+                                            physics.temperature, physics.noise_seed)
+    context = mm.Context(system, integrator, *openmm_platform(variant.platform, variant.precision))
     context.setPositions(start)
     springs = next(f for f in system.getForces() if f.getName() == "ShellSprings")
-    python = _PythonSide(network, context, physics.pressure, feedback, 0 if feedback is None else engine.feedback_every,
-                         hydrostatic, engine.hydrostatic_every)
+    python = _PythonSide(network, context, physics.pressure, feedback,
+                         0 if feedback is None else variant.feedback_every, hydrostatic, variant.hydrostatic_every)
     return context, integrator, springs, python
 
 
-def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration, onsets: np.ndarray,
-             duration: float, sample_time: float, springs: np.ndarray | list[int] = ()) -> Trace:
+def simulate(network: ShellNetwork, start: np.ndarray, physics: ShellPhysics, onsets: np.ndarray, duration: float,
+             sample_time: float, springs: np.ndarray | list[int] = (), variant: Variant = ON_DEVICE) -> Trace:
     """Run the model from ``start`` (at rest) for ``duration`` and sample it every ``sample_time``.
 
     Parameters
     ----------
     network : ShellNetwork
     start : (N, 3) float64 positions, length
-    physics, engine : Physics, Integration
+    physics : ShellPhysics
+        The model, its feedback (A0 chosen by the caller, e.g. the area of ``start``), its
+        excitation and its step ``dt``.
     onsets : (K, 2) float64 (time, spring) excitation onsets, mapped to steps round(t / dt)
     duration, sample_time : float, time units (``sample_time`` is rounded to whole steps)
     springs : (J,) int, springs whose lengths are sampled
+    variant : Variant
+        How it is integrated (default: the per-event engine on Reference, double, all on device).
 
     Returns
     -------
@@ -198,13 +186,13 @@ def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine:
         With ``error`` set (and the samples so far) when the guard (scene defaults of [guards])
         tripped or OpenMM refused a NaN state.
     """
-    dt = engine.dt
+    dt = physics.dt
     timeline = ExcitationTimeline.from_onsets(onsets, physics.excitation.lifetime, dt)
-    if not (engine.hydrostatic_every or engine.feedback_every):
-        return _simulate_engine(network, start, physics, engine, timeline, duration, sample_time, springs)
-    if engine.kind == "native":
+    if not (variant.hydrostatic_every or variant.feedback_every):
+        return _simulate_engine(network, start, physics, variant, timeline, duration, sample_time, springs)
+    if variant.kind == "native":
         raise ValueError("the native engine computes the pressure and the feedback in its force, not from Python")
-    context, integrator, spring_force, python = _build(network, start, physics, engine)
+    context, integrator, spring_force, python = _build(network, start, physics, variant)
     excitations = ExcitationReporter(spring_force, timeline, physics.excitation, network.rest_lengths,
                                      physics.spring_constant, dt)
     guard = default_guard(network)
@@ -234,21 +222,18 @@ def simulate(network: ShellNetwork, start: np.ndarray, physics: Physics, engine:
     return _trace(samples, springs, positions, began, error)
 
 
-def _simulate_engine(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration,
+def _simulate_engine(network: ShellNetwork, start: np.ndarray, physics: ShellPhysics, variant: Variant,
                      timeline: ExcitationTimeline, duration: float, sample_time: float,
                      springs: np.ndarray | list[int]) -> Trace:
-    """:func:`simulate` through the package's engine of ``engine.kind`` (per-event: the excitations
+    """:func:`simulate` through the package's engine of ``variant.kind`` (per-event: the excitations
     by its reporter, the feedback on the device; native: windows, the feedback in the force, in the
     platform's default precision)."""
-    precision = PRECISIONS[engine.platform][0] if engine.kind == "native" else engine.precision
-    shell_physics = ShellPhysics(mass=physics.mass, spring_constant=physics.spring_constant, friction=physics.friction,
-                                 pressure=physics.pressure, feedback=_feedback(physics, network, start),
-                                 excitation=physics.excitation, dt=engine.dt)
-    shell = ENGINES[engine.kind](network, 1, *openmm_platform(engine.platform, precision), physics=shell_physics,
-                                 timelines=[timeline])
+    precision = PRECISIONS[variant.platform][0] if variant.kind == "native" else variant.precision
+    shell = ENGINES[variant.kind](network, 1, *openmm_platform(variant.platform, precision), physics=physics,
+                                  timelines=[timeline])
     shell.set_state(start)
     guard, springs = default_guard(network), np.asarray(springs, dtype=np.int64)
-    total, every = steps_of(duration, engine.dt), max(1, steps_of(sample_time, engine.dt))
+    total, every = steps_of(duration, physics.dt), max(1, steps_of(sample_time, physics.dt))
     samples: list[tuple[float, float, np.ndarray]] = []
     positions, error = np.array(start, dtype=np.float64), None
     began = {clock: read() for clock, read in CLOCKS.items()}
@@ -256,7 +241,7 @@ def _simulate_engine(network: ShellNetwork, start: np.ndarray, physics: Physics,
         while True:
             step = shell.step_count
             if step % every == 0:  # as simulate() samples
-                _sample(samples, guard, network, springs, step, engine.dt, positions)
+                _sample(samples, guard, network, springs, step, physics.dt, positions)
             if step >= total:
                 break
             shell.step(min(total, (step // every + 1) * every) - step)
@@ -266,11 +251,11 @@ def _simulate_engine(network: ShellNetwork, start: np.ndarray, physics: Physics,
     return _trace(samples, springs, positions, began, error)
 
 
-def excitation_trace(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration, spring: int,
-                     duration: float, springs: np.ndarray | list[int] | None = None) -> Trace:
+def excitation_trace(network: ShellNetwork, start: np.ndarray, physics: ShellPhysics, spring: int, duration: float,
+                     springs: np.ndarray | list[int] | None = None, variant: Variant = ON_DEVICE) -> Trace:
     """A single excitation of ``spring`` at t = 0, sampled every step (``springs`` default: it alone)."""
-    return simulate(network, start, physics, engine, np.array([[0.0, spring]]), duration, engine.dt,
-                    [spring] if springs is None else springs)
+    return simulate(network, start, physics, np.array([[0.0, spring]]), duration, physics.dt,
+                    [spring] if springs is None else springs, variant)
 
 
 def stiffest_spring(network: ShellNetwork, steady: np.ndarray) -> int:

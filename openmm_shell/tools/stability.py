@@ -15,14 +15,16 @@ from typing import Any
 import numpy as np
 
 from openmm_shell.model.network import ShellNetwork, spring_lengths
+from openmm_shell.model.physics import PAPER_PHYSICS, ShellPhysics
 from openmm_shell.tools.bench import relaxed_positions
-from openmm_shell.tools.simulate import Integration, Physics, excitation_trace, simulate, stiffest_spring
+from openmm_shell.tools.simulate import excitation_trace, simulate, stiffest_spring
 
 #: A run is unstable if a spring grows beyond this many times its steady length. The physical
 #: response stays below 2: the excited spring shortens and pulls its neighbours longer, by up to
 #: 1.41 x at K_ex = 10 and 1.86 x at K_ex = 100 (measured at dt = 0.01), 1.97 x at length factor 0.01.
 STRETCH_BOUND = 3.0
-#: Parameters scanned one at a time around the paper's values, as Physics fields.
+#: Parameters scanned one at a time around the paper's values, as ShellPhysics fields (the
+#: excitation's stiffness for "stiffness").
 STABILITY_SCAN = {"stiffness": (3.0, 10.0, 30.0, 100.0), "mass": (0.5, 1.0, 2.0, 4.0),
                   "friction": (0.0, 2.0, 6.0, 20.0), "pressure": (0.025, 0.05, 0.1, 0.2)}
 #: Scene keys of the scanned parameters (for tables).
@@ -30,13 +32,13 @@ SCAN_KEYS = {"stiffness": "excitations.stiffness", "mass": "model.mass", "fricti
              "pressure": "pressure.value"}
 
 
-def _with(physics: Physics, name: str, value: float) -> Physics:
+def _with(physics: ShellPhysics, name: str, value: float) -> ShellPhysics:
     if name == "stiffness":
         return replace(physics, excitation=replace(physics.excitation, stiffness=value))
     return replace(physics, **{name: value})
 
 
-def analytic_dt(physics: Physics, stretch: float) -> tuple[float, float]:
+def analytic_dt(physics: ShellPhysics, stretch: float) -> tuple[float, float]:
     """Linear stability limit of the friction leapfrog for the excited spring's mode.
 
     The cubic law U = K l^2 s^4 / 4 (s = r/l - 1, Eq. 8) has curvature d2U/dr2 = 3 K s^2: at the
@@ -50,7 +52,7 @@ def analytic_dt(physics: Physics, stretch: float) -> tuple[float, float]:
 
     Parameters
     ----------
-    physics : Physics
+    physics : ShellPhysics
     stretch : float
         l_s / l_eq of the excited spring in the steady state.
 
@@ -71,11 +73,12 @@ def analytic_dt(physics: Physics, stretch: float) -> tuple[float, float]:
 MAX_SEARCH_DT = 1.28
 
 
-def is_stable(network: ShellNetwork, steady: np.ndarray, physics: Physics, dt: float, onsets: np.ndarray,
+def is_stable(network: ShellNetwork, steady: np.ndarray, physics: ShellPhysics, dt: float, onsets: np.ndarray,
               duration: float) -> tuple[bool, str]:
-    """Excitations ``onsets`` (time, spring) from ``steady`` at step ``dt``: stable if no guard tripped,
-    nothing is NaN and no spring grew beyond :data:`STRETCH_BOUND` times its steady length."""
-    run = simulate(network, steady, physics, Integration(dt), onsets, duration, dt, np.arange(network.n_springs))
+    """Excitations ``onsets`` (time, spring) from ``steady`` at step ``dt`` (instead of
+    ``physics.dt``): stable if no guard tripped, nothing is NaN and no spring grew beyond
+    :data:`STRETCH_BOUND` times its steady length."""
+    run = simulate(network, steady, replace(physics, dt=dt), onsets, duration, dt, np.arange(network.n_springs))
     if not run.stable:
         return False, run.error
     stretch = float(np.max(run.lengths / run.lengths[0]))
@@ -84,7 +87,7 @@ def is_stable(network: ShellNetwork, steady: np.ndarray, physics: Physics, dt: f
     return True, "stable"
 
 
-def largest_stable_dt(network: ShellNetwork, steady: np.ndarray, physics: Physics, onsets: np.ndarray,
+def largest_stable_dt(network: ShellNetwork, steady: np.ndarray, physics: ShellPhysics, onsets: np.ndarray,
                       duration: float = 3.0, start: float = 0.005, iterations: int = 6) -> tuple[float, float]:
     """Largest stable dt: doubling from ``start`` to the first unstable step (at most
     :data:`MAX_SEARCH_DT`), then ``iterations`` geometric bisections (precision 2^(1/2^iterations):
@@ -116,14 +119,14 @@ def prestretched_onsets(network: ShellNetwork, steady: np.ndarray, spring: int, 
     """
     best = (0.0, 0.0, -1)
     for neighbour in network.spring_neighbors(spring):
-        run = excitation_trace(network, steady, Physics(), Integration(dt), int(neighbour), 1.0, springs=[spring])
+        run = excitation_trace(network, steady, replace(PAPER_PHYSICS, dt=dt), int(neighbour), 1.0, springs=[spring])
         k = int(np.argmax(run.lengths[:, 0]))
         best = max(best, (float(run.lengths[k, 0]), float(run.times[k]), int(neighbour)))
     length, time_, neighbour = best
     return np.array([[0.0, neighbour], [time_, spring]]), length / network.rest_lengths[spring]
 
 
-def _stability_row(network: ShellNetwork, steady: np.ndarray, physics: Physics, onsets: np.ndarray, stretch: float,
+def _stability_row(network: ShellNetwork, steady: np.ndarray, physics: ShellPhysics, onsets: np.ndarray, stretch: float,
                    duration: float, **labels: Any) -> dict[str, Any]:
     leapfrog, with_friction = analytic_dt(physics, stretch)
     low, high = largest_stable_dt(network, steady, physics, onsets, duration)
@@ -141,7 +144,7 @@ def stability_rows(network: ShellNetwork, scan: dict[str, tuple[float, ...]] = S
     rows, steady_states = [], {}
     for name, values in scan.items():
         for value in values:
-            physics = _with(Physics(), name, value)
+            physics = _with(PAPER_PHYSICS, name, value)
             if physics.pressure not in steady_states:
                 steady_states[physics.pressure] = relaxed_positions(network, physics.pressure)
             steady = steady_states[physics.pressure]
@@ -149,10 +152,10 @@ def stability_rows(network: ShellNetwork, scan: dict[str, tuple[float, ...]] = S
             stretch = float(spring_lengths(steady, network.springs[[spring]])[0] / network.rest_lengths[spring])
             rows.append(_stability_row(network, steady, physics, np.array([[0.0, spring]]), stretch, duration,
                                        parameter=SCAN_KEYS[name], value=value))
-    steady = steady_states.get(Physics().pressure, None)
+    steady = steady_states.get(PAPER_PHYSICS.pressure, None)
     steady = relaxed_positions(network) if steady is None else steady
     onsets, stretch = prestretched_onsets(network, steady, stiffest_spring(network, steady))
-    rows.append(_stability_row(network, steady, Physics(), onsets, stretch, duration + onsets[-1, 0],
+    rows.append(_stability_row(network, steady, PAPER_PHYSICS, onsets, stretch, duration + onsets[-1, 0],
                                parameter=f"neighbour {int(onsets[0, 1])} excited {onsets[-1, 0]:g} before", value=""))
     return rows
 

@@ -41,11 +41,11 @@ from openmm_shell.platforms import NATIVE_PLATFORMS, PLATFORMS, PRECISIONS
 from openmm_shell.run.options import Checked, Number, Numbers, Text
 from openmm_shell.tools.bench import present_platforms, relaxed_positions
 from openmm_shell.tools.output import write_csv
-from openmm_shell.tools.simulate import Integration, Physics, stiffest_spring
+from openmm_shell.tools.simulate import ON_DEVICE, stiffest_spring
 from openmm_shell.tools.stability import stability_rows
 from openmm_shell.tools.tradeoff_measure import (
     FULL,
-    GOLD_DT,
+    GOLD_PHYSICS,
     QUICK,
     SAMPLE_TIME,
     feedback_rows,
@@ -117,7 +117,7 @@ def main(args: argparse.Namespace) -> int:
     began = time.perf_counter()
     steady = relaxed_positions(network)
     spring = stiffest_spring(network, steady)
-    gold = measure(network, Physics(), Integration(GOLD_DT), lengths, spring)
+    gold = measure(network, GOLD_PHYSICS, ON_DEVICE, lengths, spring)
     if gold.error is not None:
         print(f"openmm-shell: error: the gold run failed: {gold.error}", file=sys.stderr)
         return 3

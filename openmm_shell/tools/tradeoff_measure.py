@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -16,15 +16,19 @@ import numpy as np
 
 from openmm_shell.analysis.statistics import autocorrelation, fit_decay_time, pdf
 from openmm_shell.model.network import ShellNetwork
+from openmm_shell.model.physics import PAPER_PHYSICS, ShellPhysics
 from openmm_shell.platforms import PRECISIONS
 from openmm_shell.run.build import steps_of
 from openmm_shell.run.runner import start_run
 from openmm_shell.run.scenes import load_scene
 from openmm_shell.tools.bench import nonperiodic_schedule
-from openmm_shell.tools.simulate import NO_ONSETS, Integration, Physics, Trace, excitation_trace, simulate
+from openmm_shell.tools.bench_engines import negative_feedback
+from openmm_shell.tools.simulate import NO_ONSETS, ON_DEVICE, Trace, Variant, excitation_trace, simulate
 
-#: The gold setting's step (Reference platform, double precision).
+#: The gold setting's step (Reference platform, double precision: :data:`~openmm_shell.tools.simulate.ON_DEVICE`).
 GOLD_DT = 0.0025
+#: The gold setting's physics: the paper's at :data:`GOLD_DT`.
+GOLD_PHYSICS = replace(PAPER_PHYSICS, dt=GOLD_DT)
 #: Sampling interval of the non-periodic runs: a multiple of every dt of the ladder.
 SAMPLE_TIME = 0.16
 #: Samples before this time are dropped from PDFs and correlations (the area leaves A_s after the
@@ -73,11 +77,11 @@ QUICK = Lengths(relax=150.0, trace=5.0, nonperiodic=200.0, seeds=3, variants=50.
 FULL = Lengths(relax=200.0, trace=5.0, nonperiodic=1000.0, seeds=4, variants=200.0, timing=30.0)
 
 
-def nonperiodic_run(network: ShellNetwork, start: np.ndarray, physics: Physics, engine: Integration,
+def nonperiodic_run(network: ShellNetwork, start: np.ndarray, physics: ShellPhysics, variant: Variant,
                     duration: float, seed: int) -> Trace:
     """The paper's non-periodic excitations from ``start``, sampled every :data:`SAMPLE_TIME`."""
-    return simulate(network, start, physics, engine, nonperiodic_schedule(network, duration, seed), duration,
-                    SAMPLE_TIME)
+    return simulate(network, start, physics, nonperiodic_schedule(network, duration, seed), duration, SAMPLE_TIME,
+                    variant=variant)
 
 
 def trace_error(run: Trace, gold: Trace) -> float:
@@ -129,18 +133,18 @@ class Measured:
     error: str | None = None
 
 
-def measure(network: ShellNetwork, physics: Physics, engine: Integration, lengths: Lengths, spring: int,
+def measure(network: ShellNetwork, physics: ShellPhysics, variant: Variant, lengths: Lengths, spring: int,
             seed: int = 1) -> Measured:
     """Relax from the ground state, then the excitation trace and the non-periodic run from there."""
-    relax = simulate(network, network.positions, physics, engine, NO_ONSETS, lengths.relax, lengths.relax)
+    relax = simulate(network, network.positions, physics, NO_ONSETS, lengths.relax, lengths.relax, variant=variant)
     if not relax.stable:
         return Measured(error=f"unstable (relaxation): {relax.error}")
     result = Measured(steady_area=float(relax.areas[-1]), steady=relax.final)
-    result.trace = excitation_trace(network, relax.final, physics, engine, spring, lengths.trace)
+    result.trace = excitation_trace(network, relax.final, physics, spring, lengths.trace, variant=variant)
     if not result.trace.stable:
         result.error = f"unstable (single excitation): {result.trace.error}"
         return result
-    result.nonperiodic = nonperiodic_run(network, relax.final, physics, engine, lengths.nonperiodic, seed)
+    result.nonperiodic = nonperiodic_run(network, relax.final, physics, variant, lengths.nonperiodic, seed)
     if not result.nonperiodic.stable:
         result.error = f"unstable (non-periodic): {result.nonperiodic.error}"
     return result
@@ -150,14 +154,14 @@ def measure(network: ShellNetwork, physics: Physics, engine: Integration, length
 def gold_scatter(network: ShellNetwork, gold: Measured, lengths: Lengths) -> dict[str, float]:
     """Seed-to-seed scatter at the gold setting: mean L1 distance of seeds 2.. to seed 1's PDF, and
     the standard deviation (ddof 1) of tau over all seeds relative to their mean."""
-    others = [nonperiodic_run(network, gold.steady, Physics(), Integration(GOLD_DT), lengths.nonperiodic, seed)
+    others = [nonperiodic_run(network, gold.steady, GOLD_PHYSICS, ON_DEVICE, lengths.nonperiodic, seed)
               for seed in range(2, lengths.seeds + 1)]
     taus = np.array([decay_time(run) for run in [gold.nonperiodic, *others]])
     return {"seeds": lengths.seeds, "pdf_l1": float(np.mean([pdf_distance(run, gold.nonperiodic) for run in others])),
             "tau_mean": float(taus.mean()), "tau_relative_std": float(taus.std(ddof=1) / taus.mean())}
 
 
-def costs_in_turn(network: ShellNetwork, start: np.ndarray, settings: dict[Any, tuple[Physics, Integration]],
+def costs_in_turn(network: ShellNetwork, start: np.ndarray, settings: dict[Any, tuple[ShellPhysics, Variant]],
                   duration: float, repeats: int = COST_REPEATS) -> dict[Any, dict[str, float]]:
     """Seconds per simulated time unit of a non-periodic run (seed 1, ``duration``) of each setting,
     as {"seconds_per_time": wall, "cpu_seconds_per_time": CPU time of this process}: medians of
@@ -165,8 +169,8 @@ def costs_in_turn(network: ShellNetwork, start: np.ndarray, settings: dict[Any, 
     hits all alike. nan where the run is unstable."""
     spent: dict[Any, list[tuple[float, float]]] = {key: [] for key in settings}
     for _ in range(repeats):
-        for key, (physics, engine) in settings.items():
-            run = nonperiodic_run(network, start, physics, engine, duration, seed=1)
+        for key, (physics, variant) in settings.items():
+            run = nonperiodic_run(network, start, physics, variant, duration, seed=1)
             spent[key].append((run.wall / duration, run.cpu / duration) if run.stable else (np.nan, np.nan))
     return {key: dict(zip(("seconds_per_time", "cpu_seconds_per_time"), np.median(np.array(s), axis=0).tolist(),
                           strict=True)) for key, s in spent.items()}
@@ -175,13 +179,14 @@ def costs_in_turn(network: ShellNetwork, start: np.ndarray, settings: dict[Any, 
 def ladder_rows(network: ShellNetwork, gold: Measured, engines: list[tuple[str, str, str]], dts: list[float],
                 lengths: Lengths, spring: int) -> list[dict[str, Any]]:
     """One row per (engine, platform, precision, dt), up to the first unstable dt of each engine
-    (engine: :class:`~openmm_shell.tools.simulate.Integration`'s ``kind``)."""
+    (engine: :class:`~openmm_shell.tools.simulate.Variant`'s ``kind``)."""
     rows = []
     gold_tau = decay_time(gold.nonperiodic)
     for kind, platform, precision in engines:
         for dt in dts:
-            engine = Integration(dt, platform, precision, kind=kind)
-            m = gold if engine == Integration(GOLD_DT) else measure(network, Physics(), engine, lengths, spring)
+            physics, variant = replace(PAPER_PHYSICS, dt=dt), Variant(platform, precision, kind=kind)
+            m = (gold if (physics, variant) == (GOLD_PHYSICS, ON_DEVICE)
+                 else measure(network, physics, variant, lengths, spring))
             row: dict[str, Any] = dict.fromkeys(LADDER_COLUMNS, np.nan)
             row.update(engine=kind, platform=platform, precision=precision, dt=dt, status=m.error or "stable",
                        steady_error=abs(m.steady_area - gold.steady_area) / gold.steady_area)
@@ -194,9 +199,9 @@ def ladder_rows(network: ShellNetwork, gold: Measured, engines: list[tuple[str, 
             rows.append(row)
             if m.error is not None:
                 break
-    stable = {i: Integration(r["dt"], r["platform"], r["precision"], kind=r["engine"])
+    stable = {i: (replace(PAPER_PHYSICS, dt=r["dt"]), Variant(r["platform"], r["precision"], kind=r["engine"]))
               for i, r in enumerate(rows) if r["status"] == "stable"}
-    costs = costs_in_turn(network, gold.steady, {i: (Physics(), e) for i, e in stable.items()}, lengths.timing)
+    costs = costs_in_turn(network, gold.steady, stable, lengths.timing)
     for i, cost in costs.items():
         rows[i].update(cost)
     return rows
@@ -207,17 +212,18 @@ def hydrostatic_rows(network: ShellNetwork, gold: Measured, lengths: Lengths, sp
     """The on-device -3pV force against Eq. (1) from NumPy every k steps, at ``dt``: trace error
     against the gold run and against the on-device form at the same dt, area-trace error of a
     non-periodic run against the on-device form, and cost (:func:`costs_in_turn`)."""
-    rows, device, engines = [], {}, {k: Integration(dt, hydrostatic_every=k) for k in (0, *PYTHON_EVERY)}
-    for k, engine in engines.items():
-        trace = excitation_trace(network, gold.steady, Physics(), engine, spring, lengths.trace)
-        run = nonperiodic_run(network, gold.steady, Physics(), engine, lengths.variants, seed=1)
+    physics = replace(PAPER_PHYSICS, dt=dt)
+    rows, device, variants = [], {}, {k: Variant(hydrostatic_every=k) for k in (0, *PYTHON_EVERY)}
+    for k, variant in variants.items():
+        trace = excitation_trace(network, gold.steady, physics, spring, lengths.trace, variant=variant)
+        run = nonperiodic_run(network, gold.steady, physics, variant, lengths.variants, seed=1)
         device = device or {"trace": trace, "run": run}
         rows.append({"hydrostatic": "on device (-3pV)" if k == 0 else f"NumPy Eq. 1 every {k} steps", "every": k,
                      "status": run.error or trace.error or "stable",
                      "trace_error_vs_gold": trace_error(trace, gold.trace) if trace.stable else np.nan,
                      "trace_error_vs_device": trace_error(trace, device["trace"]) if trace.stable else np.nan,
                      "area_trace_error_vs_device": area_trace_error(run, device["run"]) if run.stable else np.nan})
-    costs = costs_in_turn(network, gold.steady, {k: (Physics(), e) for k, e in engines.items()}, lengths.timing)
+    costs = costs_in_turn(network, gold.steady, {k: (physics, v) for k, v in variants.items()}, lengths.timing)
     for row in rows:
         row.update(costs[row["every"]])
     return rows
@@ -228,17 +234,17 @@ def feedback_rows(network: ShellNetwork, steady: np.ndarray, lengths: Lengths, d
     """Negative feedback (Eq. 12) updated on device every step against from Python every k steps:
     a non-periodic run each, compared with the on-device one (area trace, mean area, PDF), and cost
     (:func:`costs_in_turn`)."""
-    physics, rows, device = Physics(feedback="negative"), [], None
-    engines = {k: Integration(dt, feedback_every=k) for k in (0, *PYTHON_EVERY)}
-    for k, engine in engines.items():
-        run = nonperiodic_run(network, steady, physics, engine, lengths.variants, seed=1)
+    physics, rows, device = replace(PAPER_PHYSICS, dt=dt, feedback=negative_feedback(network, steady)), [], None
+    variants = {k: Variant(feedback_every=k) for k in (0, *PYTHON_EVERY)}
+    for k, variant in variants.items():
+        run = nonperiodic_run(network, steady, physics, variant, lengths.variants, seed=1)
         device = device or run
         rows.append({"feedback": "on device, every step" if k == 0 else f"Python setParameter every {k} steps",
                      "every": k, "status": run.error or "stable",
                      "area_trace_error": area_trace_error(run, device),
                      "mean_area_error": abs(run.areas.mean() - device.areas.mean()) / device.areas.mean(),
                      "pdf_l1": pdf_distance(run, device)})
-    costs = costs_in_turn(network, steady, {k: (physics, e) for k, e in engines.items()}, lengths.timing)
+    costs = costs_in_turn(network, steady, {k: (physics, v) for k, v in variants.items()}, lengths.timing)
     for row in rows:
         row.update(costs[row["every"]])
     return rows
