@@ -29,7 +29,7 @@ from hypothesis import strategies as st
 from openmm_shell.cli import main
 from openmm_shell.model.network import fullerene, icosphere
 from openmm_shell.run.scenes import SceneError, dump_scene, load_scene, validate
-from openmm_shell.run.schema import SCHEMA, key_name
+from openmm_shell.run.schema import NUMBER, SCHEMA, key_name
 
 #: Network files that ``network.path`` may name, written by the ``files`` fixture; "@name" in a
 #: generated value stands for the file's path.
@@ -138,6 +138,8 @@ def key_value(section: str, key: str, strict: bool = False) -> st.SearchStrategy
         plausible = st.integers(0, 5)
     elif plausible is None and default is not None and not isinstance(default, (str, list)):
         plausible = st.sampled_from([default, default, default * 2, default / 3, default * 1e3, 1e300, 1e-300])
+    elif plausible is None and types is NUMBER:  # absent by default: a key added without an entry above
+        plausible = st.sampled_from([1.0, 0.01, 100.0, 1e-300, 1e300])
     return plausible if strict else often(plausible, values, 3)
 
 
