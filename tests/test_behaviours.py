@@ -28,6 +28,7 @@ from openmm_shell.run import runner
 from openmm_shell.run.files import RunError
 from openmm_shell.run.runner import Run
 from openmm_shell.run.scenes import load_scene, scene_network
+from openmm_shell.run.schema import Scene
 
 REFERENCE = 'integrator.platform="Reference"'
 ENGINES = ["per-event", "windowed",
@@ -135,7 +136,7 @@ class StopError(Exception):
     """Raised from a checkpoint to end a run as a kill would, right after the checkpoint."""
 
 
-def stopped_after_checkpoints(scene: dict, out: Path, count: int) -> None:
+def stopped_after_checkpoints(scene: Scene, out: Path, count: int) -> None:
     run = Run.start(scene, out, progress=False)
     taken = []
     checkpoint = run.checkpoint

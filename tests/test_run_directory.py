@@ -26,6 +26,7 @@ from openmm_shell.run import runner
 from openmm_shell.run.files import RunError, checksum
 from openmm_shell.run.lock import lock_run
 from openmm_shell.run.scenes import dump_scene, load_scene
+from openmm_shell.run.schema import Scene
 from openmm_shell.run.trajectory import DCDWriter
 
 #: Events, feedback and a trajectory: every file a checkpoint records. Checkpoints every 0.5.
@@ -49,7 +50,7 @@ def one_line(capsys, *needles: str) -> str:
     return lines[0]
 
 
-def killed_at_one(scene: dict, out: Path) -> None:
+def killed_at_one(scene: Scene, out: Path) -> None:
     """Run ``scene`` (checkpoints every 0.5) into ``out`` and end it as a kill right after its
     checkpoint at t = 1 would (the second one it runs to, after t = 0.5)."""
     stopped_after_checkpoints(scene, out, 2)

@@ -231,7 +231,7 @@ def test_builtin_scenes_listed_with_descriptions():
         load_scene(path.stem)  # every built-in is valid
 
 
-def round_trip(tmp_path, scene: dict) -> dict:
+def round_trip(tmp_path, scene: Scene) -> Scene:
     """``scene`` written by dump_scene and read back by load_scene."""
     path = tmp_path / "scene.toml"
     path.write_text(dump_scene(scene))
