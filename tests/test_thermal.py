@@ -168,9 +168,9 @@ def test_scene_takes_the_largest_seeds_and_any_seed_at_kT_zero():
     for engine, seed in (("per-event", 2**30 - 2), ("windowed", 2**30 - 2), ("native", 2**62 - 2)):
         if engine != "native" or native.AVAILABLE:
             scene = load_scene("thermal", [f"integrator.engine=\"{engine}\"", f"integrator.noise_seed={seed}"])
-            assert scene["integrator"]["noise_seed"] == seed
+            assert scene.integrator.noise_seed == seed
     athermal = load_scene("periodic", ["integrator.engine=\"per-event\"", f"run.seed={2**63 - 1}"])
-    assert athermal["run"]["seed"] == 2**63 - 1 and athermal["integrator"]["temperature"] == 0.0
+    assert athermal.run.seed == 2**63 - 1 and athermal.integrator.temperature == 0.0
 
 
 @pytest.mark.parametrize("engine", ["per-event", "windowed"])
@@ -178,8 +178,8 @@ def test_custom_engines_give_the_extreme_seeds_their_own_noise(engine):
     """Seeds 0, 1 and the largest, 2^30 - 2: three different trajectories (0 and 2^31 - 1 gave one)."""
     ends = []
     for seed in (0, 1, 2**30 - 2):
-        shells = ENGINES[engine](icosphere(1), 1, mm.Platform.getPlatformByName("Reference"), pressure=0.1,
-                                 temperature=0.05, noise_seed=seed)
+        shells = ENGINES[engine](icosphere(1), 1, mm.Platform.getPlatformByName("Reference"),
+                                 physics=ShellPhysics(pressure=0.1, temperature=0.05, noise_seed=seed))
         shells.step(5)
         ends.append(shells.positions())
     assert all(np.abs(a - b).min() > 0 for i, a in enumerate(ends) for b in ends[i + 1:])
