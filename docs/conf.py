@@ -31,9 +31,10 @@ extensions = [
 ]
 
 # Every cross-reference must resolve (a broken one is a warning, an error under -W); names of other
-# libraries are left as literals, since the build reaches no network for their inventories.
+# libraries (and of the standard library) are left as literals, since the build reaches no network for their
+# inventories.
 nitpicky = True
-nitpick_ignore_regex = [(r"py:.*", r"(numpy|scipy|matplotlib|openmm|dask|meshio|mdtraj)(\..*)?")]
+nitpick_ignore_regex = [(r"py:.*", r"(numpy|scipy|matplotlib|openmm|dask|meshio|mdtraj|collections)(\..*)?")]
 # swig -doxygen writes the type of an argument with a default as "float, optional" (numpydoc's words),
 # whose "optional" a :type: field would look up as a class.
 nitpick_ignore = [("py:class", "optional")]

@@ -46,7 +46,7 @@ class GuardBounds:
         The lowest pressure that passes, energy / length^3 (0: a negative pressure fails).
     inversion_margin : float
         The relative margin of the plugin's inward test: it flags a triangle within that margin of
-        edge-on (n . (r_a - o) <= margin |a_i n_i|_1 (|r_a|_1 + |o|_1)), which makes its flag a
+        edge-on (``n . (r_a - o) <= margin * |a_i n_i|_1 * (|r_a|_1 + |o|_1)``, 1-norms), which makes its flag a
         superset of the exact test n . (r_a - o) < 0 of the host
         (:func:`~openmm_shell.model.geometry.inverted_triangles`) whatever the order in which it sums
         the centroid o.
@@ -62,15 +62,15 @@ class GuardBounds:
         return ~np.isfinite(positions).all(axis=(-2, -1)) | ~np.isfinite(areas)
 
     def below_pressure(self, pressures: np.ndarray | float) -> np.ndarray:
-        """Configurations whose pressure is below :attr:`min_pressure` (a NaN is not)."""
+        """Configurations whose pressure is below ``min_pressure`` (a NaN is not)."""
         return np.less(pressures, self.min_pressure)
 
     def swollen(self, areas: np.ndarray | float) -> np.ndarray:
-        """Configurations whose area exceeds :attr:`max_area` (a NaN does not)."""
+        """Configurations whose area exceeds ``max_area`` (a NaN does not)."""
         return np.greater(areas, self.max_area)
 
     def collapsed(self, areas: np.ndarray | float) -> np.ndarray:
-        """Configurations whose area is below :attr:`min_area` (a NaN is not)."""
+        """Configurations whose area is below ``min_area`` (a NaN is not)."""
         return np.less(areas, self.min_area)
 
 
