@@ -1,8 +1,10 @@
 """OpenMM reporters for a plain ``Simulation``: the per-event excitations and the area log.
 
-These are the design card's "reporter that swaps spring parameters and logs the area"; the
-per-event engine runs on them, and a user's own OpenMM script can attach them to its own
-``Simulation``.
+:class:`ExcitationReporter` swaps spring parameters at each excitation and restoration (the
+per-event engine and the trade-off's Python-side runs step on it); :class:`AreaReporter` logs the
+area in the run log's format (:func:`~openmm_shell.engines.records.log_row`), for a user's own
+OpenMM script and the benchmarks (a run's own log is written by :class:`~openmm_shell.run.log.RunLog`).
+Either attaches to any ``Simulation`` as OpenMM's own reporters do.
 """
 
 from __future__ import annotations
