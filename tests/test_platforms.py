@@ -96,3 +96,19 @@ def test_run_entry_points_at_the_top_are_lazy():
     code = "import sys, openmm_shell; print(sorted(m for m in sys.modules if m.startswith('openmm_shell.run')))"
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert loaded.strip() == "[]"
+
+
+def test_a_run_creates_its_platform_once(monkeypatch, tmp_path):
+    """One run looks its OpenMM platform up once (it did three times: the check, the equilibration
+    and the engine) and hands it on; the resume of a run likewise."""
+    from openmm_shell.run import build
+    from openmm_shell.run.runner import resume_run, run_scene
+
+    looked_up = []
+    lookup = build.openmm_platform
+    monkeypatch.setattr(build, "openmm_platform", lambda *a: looked_up.append(a) or lookup(*a))
+    run_scene("periodic", tmp_path / "run", ["run.duration=1.0", "run.equilibrate=0.0", "integrator.platform=\"CPU\""],
+              progress=False)
+    assert looked_up == [("CPU", "mixed")]  # the platform's default precision, resolved by the scene
+    resume_run(tmp_path / "run", progress=False, duration=2.0)
+    assert looked_up == [("CPU", "mixed")] * 2

@@ -28,7 +28,7 @@ import numpy as np
 
 from openmm_shell.engines import Engine
 from openmm_shell.engines.records import Rows
-from openmm_shell.run.build import create_engine, equilibrate, steps_of, timelines
+from openmm_shell.run.build import create_engine, create_platform, equilibrate, steps_of, timelines
 from openmm_shell.run.guards import BlowUpError, diverged, divergence_stops
 from openmm_shell.run.scenes import scene_network
 from openmm_shell.run.schema import Scene
@@ -219,9 +219,11 @@ def fdt_study(scene: Scene, dp: float, *, cycles: int, window: float, interval: 
         raise ValueError(f"need 0 < interval ({interval!r}) <= window ({window!r}), at least one step each")
     network = scene_network(scene)
     schedule = timelines(scene, network)
-    x, v = equilibrate(scene, network)
+    platform = create_platform(scene)
+    x, v = equilibrate(scene, network, platform=platform)
     p0 = scene.pressure.value
-    unperturbed, perturbed = (create_engine(scene, network, network.total_area(x), schedule) for _ in range(2))
+    unperturbed, perturbed = (create_engine(scene, network, network.total_area(x), schedule, platform)
+                              for _ in range(2))
     unperturbed.set_state(x, v)
     _set_pressure(perturbed, p0 + dp)
     series: list[np.ndarray] = []

@@ -29,7 +29,8 @@ def steps_of(time_: float, dt: float) -> int:
 
 
 def create_platform(scene: Scene) -> tuple[mm.Platform, dict[str, str]]:
-    """The scene's OpenMM platform and its properties (:func:`openmm_platform`)."""
+    """The scene's OpenMM platform and its properties (:func:`openmm_platform`): a run creates it
+    once and hands it to :func:`equilibrate` and :func:`create_engine`."""
     return openmm_platform(scene.integrator.platform, scene.integrator.precision)
 
 
@@ -78,7 +79,8 @@ def timelines(scene: Scene, network: ShellNetwork) -> list[ExcitationTimeline]:
 
 
 def equilibrate(scene: Scene, network: ShellNetwork, progress: bool = False,
-                samples: list[tuple[float, float]] | None = None) -> tuple[np.ndarray, np.ndarray]:
+                samples: list[tuple[float, float]] | None = None,
+                platform: tuple[mm.Platform, dict[str, str]] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The shell relaxed at constant p0 for [run] equilibrate from its ground state: positions
     (N, 3) nm and velocities (N, 3) nm/ps, the start of every replica.
 
@@ -87,10 +89,11 @@ def equilibrate(scene: Scene, network: ShellNetwork, progress: bool = False,
     other engines relax it on the Custom* forces (:func:`~openmm_shell.engines.equilibrated_shell`).
 
     With ``progress``, a progress bar on stderr; ``samples``, when given, receives (time, total area)
-    pairs along the way, among them those that :func:`~openmm_shell.run.steady.steady_state` needs."""
+    pairs along the way, among them those that :func:`~openmm_shell.run.steady.steady_state` needs.
+    ``platform``: the run's :func:`create_platform` (default: created here)."""
     dt = scene.integrator.dt
     steps = steps_of(scene.run.equilibrate, dt)
-    relax = _relaxation(scene, network)
+    relax = _relaxation(scene, network, create_platform(scene) if platform is None else platform)
     if not (progress or samples is not None):
         return relax(steps)
     bar = progress_bar(steps, dt, enabled=progress, desc=f"equilibrating, t = {steps * dt:g}")
@@ -108,9 +111,11 @@ def equilibrate(scene: Scene, network: ShellNetwork, progress: bool = False,
         bar.close()
 
 
-def _relaxation(scene: Scene, network: ShellNetwork) -> Callable[..., tuple[np.ndarray, np.ndarray]]:
-    """``relax(steps, monitor=..., monitor_steps=...)`` of :func:`equilibrate` on the run's engine."""
-    platform, properties = create_platform(scene)
+def _relaxation(scene: Scene, network: ShellNetwork,
+                choice: tuple[mm.Platform, dict[str, str]]) -> Callable[..., tuple[np.ndarray, np.ndarray]]:
+    """``relax(steps, monitor=..., monitor_steps=...)`` of :func:`equilibrate` on the run's engine
+    and platform."""
+    platform, properties = choice
     physics = scene.physics()
     if scene.integrator.engine != "native":
         return partial(equilibrated_shell, network, platform=platform, properties=properties, physics=physics)
@@ -120,11 +125,14 @@ def _relaxation(scene: Scene, network: ShellNetwork) -> Callable[..., tuple[np.n
     return partial(relaxed_on, ENGINES["native"](network, 1, platform, properties, physics=physics))
 
 
-def create_engine(scene: Scene, network: ShellNetwork, A0: float, schedule: list[ExcitationTimeline]) -> Engine:
-    """The scene's engine with its physics, the feedback around ``A0`` and one timeline per replica."""
+def create_engine(scene: Scene, network: ShellNetwork, A0: float, schedule: list[ExcitationTimeline],
+                  platform: tuple[mm.Platform, dict[str, str]] | None = None) -> Engine:
+    """The scene's engine with its physics, the feedback around ``A0`` and one timeline per replica,
+    on ``platform`` (the run's :func:`create_platform`; default: created here)."""
     name = scene.integrator.engine
     options = {}
     if name == "windowed":  # every window held from the start on GPUs, 2 per bond reloaded elsewhere
         options["slots"] = platform_slots(scene.integrator.platform)
-    return ENGINES[name](network, scene.run.replicas, *create_platform(scene), physics=scene.physics(A0),
+    return ENGINES[name](network, scene.run.replicas, *(create_platform(scene) if platform is None else platform),
+                         physics=scene.physics(A0),
                          timelines=schedule, **options)

@@ -95,7 +95,7 @@ class Run:
                  network: ShellNetwork | None = None) -> None:
         self.scene, self.out, self.progress = scene, Path(out_dir), progress
         self.network = scene_network(scene) if network is None else network
-        create_platform(scene)  # an absent platform is refused before anything is written
+        self.platform = create_platform(scene)  # once per run; an absent one is refused before anything is written
         self.dt, self.replicas = scene.integrator.dt, scene.run.replicas
         self.total_steps = steps_of(scene.run.duration, self.dt)
         self.timelines = timelines(scene, self.network)
@@ -129,7 +129,7 @@ class Run:
         samples: list[tuple[float, float]] = []
         try:
             with divergence_stops(lambda: 0, self.dt):  # OpenMM's NaN while equilibrating: as the guard at t = 0
-                positions, velocities = equilibrate(scene, self.network, self.progress, samples)
+                positions, velocities = equilibrate(scene, self.network, self.progress, samples, self.platform)
             steady = self.network.total_area(positions)
             self.guards[0](0, 0.0, positions, steady)
         except BlowUpError as exc:  # stopped before t = 0: record it as run() records later stops
@@ -264,7 +264,7 @@ class Run:
         self.unlock = weakref.finalize(self, release)
 
     def _build_engine(self) -> None:
-        self.engine = create_engine(self.scene, self.network, self.info["A0"], self.timelines)
+        self.engine = create_engine(self.scene, self.network, self.info["A0"], self.timelines, self.platform)
 
     def _open_outputs(self, resume: dict | None) -> None:
         """Open the logs and the trajectory (appending after truncation to the checkpoint's
