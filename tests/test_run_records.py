@@ -107,7 +107,8 @@ def test_summary_reads_the_platform_from_the_context(tmp_path, monkeypatch):
     cpu_or_skip()
     import openmm as mm
 
-    monkeypatch.setattr(build, "create_platform", lambda scene: (mm.Platform.getPlatformByName("Reference"), {}))
+    reference = mm.Platform.getPlatformByName("Reference")
+    monkeypatch.setattr(build, "openmm_platform", lambda name, precision: (reference, {}))
     run = started(tmp_path, "pressure-step", 'integrator.platform="CPU"', 'integrator.engine="per-event"',
                   "run.equilibrate=0.0", "run.duration=0.1")
     summary = run.run()
