@@ -152,6 +152,9 @@ def test_run_scene_returns_the_run_which_reads_as_its_summary(runs):
     assert "steady_area" in run and run["steady_area"] == summary["steady_area"]
     again = load_run(run.path)
     assert again is not run and again != run and again.summary == run.summary
+    assert again.scene == run.scene  # the run's own scene and network, handed over: those on disk
+    for name in ("positions", "triangles", "springs", "rest_lengths", "vertex_kinds"):
+        np.testing.assert_array_equal(getattr(again.network, name), getattr(run.network, name))
     assert openmm_shell.load_run is directory.load_run and "load_run" in openmm_shell.__all__
 
 

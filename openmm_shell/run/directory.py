@@ -31,6 +31,9 @@ if TYPE_CHECKING:
     import mdtraj
     import pandas
 
+    from openmm_shell.model.network import ShellNetwork
+    from openmm_shell.run.schema import Scene
+
 #: The columns of every ``area.csv`` after ``time`` (and ``replica``), before the logged triangles and springs.
 BASE_COLUMNS = ("area", "pressure", "n_excited")
 
@@ -140,7 +143,10 @@ class RunDirectory(Mapping[str, Any]):
         The replica of the run this view shows (:meth:`replica`); None: the whole run.
     """
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, recorded: tuple[Scene, ShellNetwork] | None = None) -> None:
+        """``recorded``: the run's scene and network where the caller holds them already (a
+        :class:`~openmm_shell.run.runner.Run` that has just written the directory), else read from
+        it (:func:`~openmm_shell.run.files.recorded_scene`)."""
         self.path = Path(path)
         if not self.path.is_dir():
             raise RunError(f"{self.path}: not a directory; load_run takes the --out directory of a run")
@@ -149,7 +155,7 @@ class RunDirectory(Mapping[str, Any]):
         if not (self.path / "scene.toml").exists():
             raise RunError(f"{self.path} holds no run (no scene.toml): load_run takes the --out directory of "
                            "`openmm-shell run SCENE --out DIR`")
-        self.scene, self.network = recorded_scene(self.path)
+        self.scene, self.network = recorded_scene(self.path) if recorded is None else recorded
         summary = self.path / "summary.json"
         self.summary: dict[str, Any] | None = read_json(summary) if summary.exists() else None
         self.replica_index: int | None = None

@@ -43,7 +43,7 @@ from openmm_shell.run.build import (
     steps_of,
     timelines,
 )
-from openmm_shell.run.directory import RunDirectory, load_run
+from openmm_shell.run.directory import RunDirectory
 from openmm_shell.run.files import (
     NETWORK_COPY,
     RUN_FILES,
@@ -297,6 +297,12 @@ class Run:
         finally:
             self.unlock()
 
+    def finished(self) -> RunDirectory:
+        """:meth:`run`, then the run's directory (:func:`~openmm_shell.run.directory.load_run`), given
+        the scene and network in hand rather than read again."""
+        self.run()
+        return RunDirectory(self.out, (self.scene, self.network))
+
     def _integrate(self) -> dict[str, Any]:
         run = self.scene.run
         every = steps_of(run.checkpoint_interval, self.dt) or self.total_steps
@@ -453,15 +459,15 @@ def resumed_run(out_dir: str | Path, progress: bool = True, duration: float | No
 
 def run_scene(scene: str | Path | dict | Scene, out_dir: str | Path, overrides: list[str] | None = None,
               overwrite: bool = False, progress: bool = True) -> RunDirectory:
-    """Load, validate and run a scene into ``out_dir``; returns the finished run (:func:`load_run`),
-    which also reads as its summary dict (``run["steady_area"]``)."""
-    start_run(load_scene(scene, overrides), out_dir, overwrite, progress).run()
-    return load_run(out_dir)
+    """Load, validate and run a scene into ``out_dir``; returns the finished run
+    (:func:`~openmm_shell.run.directory.load_run`), which also reads as its summary dict
+    (``run["steady_area"]``)."""
+    return start_run(load_scene(scene, overrides), out_dir, overwrite, progress).finished()
 
 
 def resume_run(out_dir: str | Path, progress: bool = True, duration: float | None = None) -> RunDirectory:
     """Continue the run in ``out_dir`` from its last checkpoint; returns the finished run
-    (:func:`load_run`), which also reads as its summary dict.
+    (:func:`~openmm_shell.run.directory.load_run`), which also reads as its summary dict.
 
     Parameters
     ----------
@@ -474,5 +480,4 @@ def resume_run(out_dir: str | Path, progress: bool = True, duration: float | Non
         :meth:`Run.resume`). Without it, a run that has already completed raises
         :class:`~openmm_shell.run.files.CompletedRunError`.
     """
-    resumed_run(out_dir, progress, duration).run()
-    return load_run(out_dir)
+    return resumed_run(out_dir, progress, duration).finished()
