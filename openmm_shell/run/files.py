@@ -162,7 +162,7 @@ def run_identity(scene: Scene, network_sha256: str, extensions: list[dict[str, f
 def scene_digest(scene: Scene) -> str:
     """The SHA-256 of a resolved scene: of its JSON (:meth:`~openmm_shell.run.schema.Scene.to_dict`)
     with sorted keys."""
-    return hashlib.sha256(json.dumps(scene.to_dict(), sort_keys=True).encode()).hexdigest()
+    return json_digest(scene.to_dict())
 
 
 def network_digest(network: ShellNetwork) -> str:
@@ -253,8 +253,12 @@ def extended_scene(out: Path, scene: Scene, step: int, duration: float) -> tuple
 def checksum(checkpoint: dict[str, Any]) -> str:
     """The SHA-256 of a checkpoint's content (its JSON with sorted keys, the ``sha256`` key left out):
     OpenMM loads some damaged engine states without a word, so the checkpoint carries this."""
-    content = {key: value for key, value in checkpoint.items() if key != "sha256"}
-    return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()
+    return json_digest({key: value for key, value in checkpoint.items() if key != "sha256"})
+
+
+def json_digest(data: Any) -> str:
+    """The SHA-256 (hex) of ``data`` as JSON with sorted keys."""
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
 
 def check_sizes(out: Path, sizes: dict[str, Any]) -> None:

@@ -89,7 +89,7 @@ def run_point(directory: str, scene: Scene, discard: float, blocks: int) -> dict
     return outcome
 
 
-def _run_point(out: Path, scene: dict[str, dict[str, Any]], discard: float, blocks: int) -> dict[str, Any]:
+def _run_point(out: Path, scene: Scene, discard: float, blocks: int) -> dict[str, Any]:
     from openmm_shell.run.guards import BlowUpError
     from openmm_shell.run.runner import resumed_run, start_run
 
