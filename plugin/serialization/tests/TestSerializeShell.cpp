@@ -95,9 +95,8 @@ void testIntegratorRoundTrip() {
     ASSERT_EQUAL(integrator.getIntegrationForceGroups(), copy->getIntegrationForceGroups());
 }
 
-/** Each property removed in turn from the XML of a ShellForce, and a version that does not exist: every
- * deserialization throws (and frees what it had built: the proxies own the object until they return it). */
-void testIncompleteXmlIsRefused() {
+/** The XML of a ShellForce with one of everything: a shell under feedback, a triangle, a spring and a window. */
+string smallForceXml() {
     ShellForce force;
     force.addShell(0.1);
     force.setShellFeedback(0, 1, 0.1, 10.0, 20.0);
@@ -106,7 +105,13 @@ void testIncompleteXmlIsRefused() {
     force.addWindow(0, 1, 2);
     stringstream buffer;
     XmlSerializer::serialize<ShellForce>(&force, "ShellForce", buffer);
-    const string xml = buffer.str();
+    return buffer.str();
+}
+
+/** Each property removed in turn from the XML of a ShellForce, and a version that does not exist: every
+ * deserialization throws (and frees what it had built: the proxies own the object until they return it). */
+void testIncompleteXmlIsRefused() {
+    const string xml = smallForceXml();
     int refused = 0;
     for (const char* property : {"version", "springLaw", "excitedStiffness", "p0", "Amax", "p1", "k", "l", "on", "off"}) {
         const string key = string(" ") + property + "=\"";
@@ -169,14 +174,6 @@ string withAttribute(const string& xml, const string& tag, const string& name, c
 /** Each numeric attribute of both proxies, damaged in turn (not a number, not an integer, beyond its type, or
  * refused by its setter): every deserialization throws one line that names the attribute and holds its text. */
 void testDamagedAttributesAreRefused() {
-    ShellForce force;
-    force.addShell(0.1);
-    force.setShellFeedback(0, 1, 0.1, 10.0, 20.0);
-    force.addTriangle(0, 0, 1, 2);
-    force.addSpring(0, 1, 1.0, 1.0);
-    force.addWindow(0, 1, 2);
-    stringstream forceBuffer;
-    XmlSerializer::serialize<ShellForce>(&force, "ShellForce", forceBuffer);
     FrictionLeapfrogIntegrator integrator(0.01, 6.0);
     integrator.setTemperature(0.5);
     integrator.setNoiseSeed(7);
@@ -230,7 +227,7 @@ void testDamagedAttributesAreRefused() {
     };
     int refused = 0, cases = 0;
     for (const auto& [xml, damages, count] : {make_tuple(integratorBuffer.str(), integratorDamage, size(integratorDamage)),
-                                              make_tuple(forceBuffer.str(), forceDamage, size(forceDamage))}) {
+                                              make_tuple(smallForceXml(), forceDamage, size(forceDamage))}) {
         for (size_t i = 0; i < count; i++, cases++) {
             const Damage& damage = damages[i];
             stringstream input(withAttribute(xml, damage.tag, damage.name, damage.value));
